@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(grainflow VERSION 0.1.0 LANGUAGES C CXX)
+
+# grainflow: CFD-DEM simulation service for dense granular column collapses.
+# Targets: grainflow_api (api/), grainflow_solver (solver/), grainflowd (server/), grainflow (client/),
+# grainflow-bench (bench/), tests (tests/, mirroring the source tree).
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(GRAINFLOW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(GRAINFLOW_WERROR "Treat warnings as errors" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GrainflowWarnings)
+
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(CLI11 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(api)
+add_subdirectory(solver)
+add_subdirectory(client)
+add_subdirectory(server)
+add_subdirectory(bench)
+
+include(CTest)
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+
+include(GrainflowFormat)

@@ -1,0 +1,1 @@
+# DEM engine sources (target_sources(grainflow_solver PRIVATE ...)).

@@ -1,0 +1,1 @@
+# Fluid solver sources (target_sources(grainflow_solver PRIVATE ...)).

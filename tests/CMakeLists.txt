@@ -1,0 +1,20 @@
+# Tests mirror the source tree. Labels: unit, verification, integration, slow.
+include(GoogleTest)
+
+# grainflow_add_gtest(NAME <exe> LABEL <label> SOURCES ... LIBS ...)
+# Builds one GoogleTest executable and registers each of its tests with CTest under the given label.
+function(grainflow_add_gtest)
+  cmake_parse_arguments(ARG "" "NAME;LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} grainflow_options GTest::gtest_main)
+  target_compile_definitions(${ARG_NAME} PRIVATE GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 600)
+  endif()
+  gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT})
+endfunction()
+
+add_subdirectory(api)
+add_subdirectory(solver)
+add_subdirectory(client)

@@ -1,0 +1,2 @@
+add_subdirectory(dem)
+add_subdirectory(fluid)

@@ -1,0 +1,1 @@
+# DEM tests (grainflow_add_gtest).

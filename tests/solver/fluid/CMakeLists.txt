@@ -1,0 +1,1 @@
+# Fluid tests (grainflow_add_gtest).
