@@ -1,6 +1,11 @@
 # Project-wide warning and sanitizer flags, applied to every grainflow target through grainflow_options.
 add_library(grainflow_options INTERFACE)
 target_compile_options(grainflow_options INTERFACE -Wall -Wextra -Wpedantic)
+# GCC 12 reports false -Wrestrict positives inside libstdc++'s std::string operator+ at -O3
+# (GCC bug 105651, fixed in GCC 13); keep the warning for other compilers.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(grainflow_options INTERFACE -Wno-restrict)
+endif()
 if(GRAINFLOW_WERROR)
   target_compile_options(grainflow_options INTERFACE -Werror)
 endif()

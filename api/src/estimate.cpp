@@ -1,0 +1,97 @@
+#include "grainflow/api/estimate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace grainflow::api {
+namespace {
+
+// Memory model (upper estimate until the solver measures its own): per grain the state arrays
+// (position, velocity, angular velocity, force, torque, old position, radius, mass, inertia, strip: ~21
+// doubles), a Verlet list of ~40 neighbours (4-byte indices) and ~12 contacts of tangential history
+// (3 doubles + partner index): ~168 + 160 + 300 bytes, rounded up to 1 KiB for allocator slack.
+// Per CFD cell ~40 doubles (velocities, fluxes, pressure, VOF fields, solver work vectors).
+constexpr double bytes_per_grain = 1024.0;
+constexpr double bytes_per_cell = 40.0 * 8.0;
+
+std::int64_t cells_along(double length, double cell) {
+  return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::llround(length / cell)));
+}
+
+}  // namespace
+
+double rayleigh_time(double radius, double density, double youngs_modulus, double poisson_ratio) {
+  const double shear_modulus = youngs_modulus / (2.0 * (1.0 + poisson_ratio));
+  return std::numbers::pi * radius * std::sqrt(density / shear_modulus) / (0.1631 * poisson_ratio + 0.8766);
+}
+
+SpecEstimate estimate(const JobSpec& s) {
+  SpecEstimate e;
+  const std::string& kind = s.scenario.kind;
+  e.aspect_ratio = s.column.h0 / s.column.l0;
+  e.reference_height = kind == "collapse"    ? s.column.h0
+                       : kind == "dam_break" ? s.dam_break.height
+                                             : std::max(s.fluid.depth, s.grains.diameter);
+  e.time_scale = std::sqrt(e.reference_height / gravity);
+  e.end_time = s.numerics.end_time ? *s.numerics.end_time : s.numerics.end_T * e.time_scale;
+
+  e.d_min = s.grains.diameter * (1.0 - s.grains.size_spread);
+  e.d_max = s.grains.diameter * (1.0 + s.grains.size_spread);
+  if (kind == "collapse") {
+    // Mean volume of a sphere whose diameter is uniform on [d(1-s), d(1+s)]:
+    // E[d^3] = d^3 (1 + s^2), so V = pi/6 d^3 (1 + s^2).
+    const double spread = s.grains.size_spread;
+    const double mean_volume =
+        std::numbers::pi / 6.0 * std::pow(s.grains.diameter, 3) * (1.0 + spread * spread);
+    e.grains = static_cast<std::int64_t>(
+        std::llround(s.column.phi0 * s.column.l0 * s.column.h0 * s.tank.width / mean_volume));
+  } else if (kind == "settling") {
+    e.grains = 1;
+  }
+
+  if (e.grains > 0) {
+    e.rayleigh_time =
+        rayleigh_time(0.5 * e.d_min, s.grains.density, s.grains.youngs_modulus, s.grains.poisson_ratio);
+    e.dem_dt = s.numerics.dem_dt ? *s.numerics.dem_dt : s.numerics.dem_dt_rayleigh_fraction * e.rayleigh_time;
+    e.dem_dt_over_rayleigh = e.dem_dt / e.rayleigh_time;
+    e.dem_steps = static_cast<std::int64_t>(std::ceil(e.end_time / e.dem_dt));
+  }
+
+  e.solves_fluid = kind != "collapse" || s.fluid.depth > 0.0 || s.fluid.air_in_dry_runs;
+  if (e.solves_fluid) {
+    const double h = s.numerics.cell_size;
+    e.cells = {cells_along(s.tank.length, h), cells_along(s.tank.width, h), cells_along(s.tank.height, h)};
+    e.cell_count = e.cells[0] * e.cells[1] * e.cells[2];
+    if (e.grains > 0) {
+      e.cell_over_d = h / e.d_max;
+      e.particle_relaxation_time =
+          s.grains.density * s.grains.diameter * s.grains.diameter / (18.0 * s.fluid.water_viscosity);
+    }
+  }
+  e.memory_bytes =
+      bytes_per_grain * static_cast<double>(e.grains) + bytes_per_cell * static_cast<double>(e.cell_count);
+  return e;
+}
+
+nlohmann::json to_json(const SpecEstimate& e) {
+  return {{"aspect_ratio", e.aspect_ratio},
+          {"reference_height_m", e.reference_height},
+          {"time_scale_s", e.time_scale},
+          {"end_time_s", e.end_time},
+          {"grains", e.grains},
+          {"d_min_m", e.d_min},
+          {"d_max_m", e.d_max},
+          {"rayleigh_time_s", e.rayleigh_time},
+          {"dem_dt_s", e.dem_dt},
+          {"dem_dt_over_rayleigh", e.dem_dt_over_rayleigh},
+          {"dem_steps", e.dem_steps},
+          {"cells", e.cells},
+          {"cell_count", e.cell_count},
+          {"solves_fluid", e.solves_fluid},
+          {"cell_over_d", e.cell_over_d},
+          {"particle_relaxation_time_s", e.particle_relaxation_time},
+          {"memory_bytes", e.memory_bytes}};
+}
+
+}  // namespace grainflow::api

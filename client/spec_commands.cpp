@@ -1,0 +1,149 @@
+#include "spec_commands.hpp"
+
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "grainflow/api/estimate.hpp"
+#include "grainflow/api/parameter.hpp"
+#include "grainflow/api/presets.hpp"
+#include "grainflow/api/schema.hpp"
+#include "grainflow/api/spec_io.hpp"
+
+namespace grainflow::cli {
+namespace {
+
+using nlohmann::json;
+
+struct SpecOptions {
+  std::string preset;
+  std::string resolution = "paper";
+  std::vector<std::string> sets;
+  std::string spec_file;
+  bool as_json = false;
+};
+
+// One line per parameter, generated from the table: the reference of every --set key.
+std::string parameter_reference() {
+  std::ostringstream os;
+  os << "Parameters (--set path=value; units SI; null = derived):\n";
+  for (const auto& p : api::parameters()) {
+    os << "  " << std::left << std::setw(36) << p.path << " default " << std::setw(12)
+       << api::format_value(p.default_value, p.unit) << " " << p.allowed_text() << "\n      " << p.doc
+       << "\n";
+  }
+  return os.str();
+}
+
+bool read_json_file(const std::string& path, json& out, std::string& error) {
+  std::ifstream in(path);
+  if (!in) {
+    error = "cannot read " + path;
+    return false;
+  }
+  try {
+    out = json::parse(in);
+  } catch (const json::parse_error& e) {
+    error = path + ": not valid JSON: " + e.what();
+    return false;
+  }
+  return true;
+}
+
+void print_report(const api::SpecReport& report) {
+  for (const auto& e : report.errors) std::cerr << "error: " << e.message << "\n";
+  for (const auto& w : report.warnings) std::cerr << "warning: " << w.message << "\n";
+}
+
+int run_spec(const SpecOptions& o) {
+  api::SpecRequest request;
+  request.preset = o.preset;
+  request.resolution = o.resolution;
+  request.assignments = o.sets;
+  if (!o.spec_file.empty()) {
+    std::string error;
+    if (!read_json_file(o.spec_file, request.document, error)) {
+      std::cerr << "error: " << error << "\n";
+      return exit_failure;
+    }
+  }
+  api::JobSpec spec;
+  const api::SpecReport report = api::build_spec(request, spec);
+  if (o.as_json) {
+    json out = report.to_json();
+    out["valid"] = report.ok();
+    if (report.ok()) {
+      out["spec"] = api::to_json(spec);
+      out["spec_hash"] = api::spec_hash(spec);
+      out["estimate"] = api::to_json(api::estimate(spec));
+    }
+    std::cout << out.dump(2) << "\n";
+  } else {
+    print_report(report);
+    if (report.ok()) {
+      std::cout << api::to_json(spec).dump(2) << "\n";
+      std::cerr << "spec_hash: " << api::spec_hash(spec) << "\n";
+    }
+  }
+  return report.ok() ? exit_ok : exit_invalid_spec;
+}
+
+}  // namespace
+
+void add_spec_commands(CLI::App& app) {
+  auto* schema = app.add_subcommand("schema", "Print the JSON Schema of the job specification");
+  schema->callback([] { std::cout << api::job_schema().dump(2) << "\n"; });
+
+  auto* presets = app.add_subcommand("presets", "List the presets (paper Table 1 and verification cases)");
+  auto presets_json = std::make_shared<bool>(false);
+  presets->add_flag("--json", *presets_json, "Print each preset's full spec as JSON");
+  presets->callback([presets_json] {
+    json all = json::object();
+    for (const auto& p : api::preset_list()) {
+      api::JobSpec spec;
+      api::make_preset(p.name, spec);
+      if (*presets_json) {
+        all[std::string(p.name)] = {{"description", p.doc}, {"spec", api::to_json(spec)}};
+      } else {
+        const auto e = api::estimate(spec);
+        std::cout << std::left << std::setw(10) << p.name << " " << p.doc << "\n"
+                  << std::setw(10) << ""
+                  << " grains " << e.grains << ", cells " << e.cell_count << ", end " << e.end_time << " s\n";
+      }
+    }
+    if (*presets_json) std::cout << all.dump(2) << "\n";
+  });
+
+  auto* params = app.add_subcommand("params", "List every job parameter: unit, default, allowed range, doc");
+  params->callback([] { std::cout << parameter_reference(); });
+
+  auto options = std::make_shared<SpecOptions>();
+  auto* spec = app.add_subcommand("spec",
+                                  "Build a job spec from a preset, a resolution, a file and overrides; "
+                                  "validate it and print its canonical form and hash");
+  spec->add_option("--preset", options->preset, "D1, D2, S1, S2, settling or dam_break");
+  spec->add_option("--resolution", options->resolution, "paper, coarse or tiny")->capture_default_str();
+  spec->add_option("--set", options->sets, "Override one parameter: path=value (repeatable)");
+  spec->add_option("--spec", options->spec_file, "JSON spec file overlaid on the preset");
+  spec->add_flag("--json", options->as_json,
+                 "Print {valid, errors, warnings, spec, spec_hash, estimate} as JSON");
+  spec->footer(parameter_reference());
+  spec->callback([options] { throw CLI::RuntimeError(run_spec(*options)); });
+
+  auto file = std::make_shared<std::string>();
+  auto validate_json = std::make_shared<bool>(false);
+  auto* validate = app.add_subcommand("validate", "Validate a JSON job spec file (exit 3 on field errors)");
+  validate->add_option("file", *file, "Spec file")->required();
+  validate->add_flag("--json", *validate_json, "Print the report as JSON");
+  validate->callback([file, validate_json] {
+    SpecOptions o;
+    o.spec_file = *file;
+    o.as_json = *validate_json;
+    throw CLI::RuntimeError(run_spec(o));
+  });
+}
+
+}  // namespace grainflow::cli

@@ -1,0 +1,75 @@
+#include "http/router.hpp"
+
+namespace grainflow::server {
+namespace {
+
+std::vector<std::string> split_path(std::string_view path) {
+  std::vector<std::string> segments;
+  std::size_t start = 0;
+  while (start < path.size()) {
+    if (path[start] == '/') {
+      ++start;
+      continue;
+    }
+    const std::size_t end = path.find('/', start);
+    segments.emplace_back(path.substr(start, end == std::string_view::npos ? path.npos : end - start));
+    if (end == std::string_view::npos) break;
+    start = end;
+  }
+  return segments;
+}
+
+bool match(const std::vector<std::string>& pattern, const std::vector<std::string>& path,
+           PathParams& params) {
+  if (pattern.size() != path.size()) return false;
+  PathParams found;
+  for (std::size_t i = 0; i < pattern.size(); ++i) {
+    const std::string& p = pattern[i];
+    if (p.size() > 2 && p.front() == '{' && p.back() == '}')
+      found[p.substr(1, p.size() - 2)] = path[i];
+    else if (p != path[i])
+      return false;
+  }
+  params = std::move(found);
+  return true;
+}
+
+}  // namespace
+
+void Router::add(http::verb method, std::string pattern, Handler handler) {
+  auto segments = split_path(pattern);
+  routes_.push_back(Route{method, std::move(pattern), std::move(segments), std::move(handler)});
+}
+
+Response Router::handle(const Request& request) const {
+  const auto path = split_path(request_path(request));
+  std::string allowed;
+  for (const auto& route : routes_) {
+    PathParams params;
+    if (!match(route.segments, path, params)) continue;
+    if (route.method == request.method() ||
+        (request.method() == http::verb::head && route.method == http::verb::get)) {
+      Response response = route.handler(request, params);
+      if (request.method() == http::verb::head) response.body().clear();
+      return response;
+    }
+    allowed += (allowed.empty() ? "" : ", ") + std::string(http::to_string(route.method));
+  }
+  if (!allowed.empty()) {
+    Response r =
+        error_response(request, http::status::method_not_allowed,
+                       std::string(request.method_string()) + " is not allowed here; allowed: " + allowed);
+    r.set(http::field::allow, allowed);
+    return r;
+  }
+  return error_response(request, http::status::not_found,
+                        "no such resource: " + std::string(request_path(request)));
+}
+
+std::vector<std::string> Router::routes() const {
+  std::vector<std::string> out;
+  for (const auto& r : routes_) out.push_back(std::string(http::to_string(r.method)) + " " + r.pattern);
+  return out;
+}
+
+}  // namespace grainflow::server

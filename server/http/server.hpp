@@ -1,0 +1,40 @@
+#pragma once
+// The HTTP/1.1 server of grainflowd on Boost.Beast: one strand per connection, a body limit and a read
+// timeout per message, an idle timeout between keep-alive requests, and one request in flight per
+// connection (requests pipelined behind it wait in the socket: the pipeline is bounded by construction).
+#include <functional>
+#include <memory>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+
+#include "http/message.hpp"
+
+namespace grainflow::server {
+
+struct HttpLimits {
+  std::size_t body_limit_bytes = 1024 * 1024;
+  int read_timeout_s = 30;
+  int idle_timeout_s = 60;
+};
+
+using RequestHandler = std::function<Response(const Request&)>;
+
+class HttpServer {
+ public:
+  HttpServer(boost::asio::io_context& io, const boost::asio::ip::tcp::endpoint& endpoint,
+             RequestHandler handler, HttpLimits limits);
+  ~HttpServer();
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
+
+  void start();  // begins accepting
+  void stop();   // stops accepting; open connections finish their current request
+  boost::asio::ip::tcp::endpoint local_endpoint() const;
+
+ private:
+  struct Listener;
+  std::shared_ptr<Listener> listener_;
+};
+
+}  // namespace grainflow::server

@@ -1,0 +1,64 @@
+// grainflowd: the grainflow job service.
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <thread>
+#include <vector>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/signal_set.hpp>
+
+#include "config.hpp"
+#include "http/server.hpp"
+#include "service_api.hpp"
+
+int main(int argc, char** argv) {
+  using namespace grainflow::server;
+  ServerConfig config;
+  if (auto code = parse_config(argc, argv, config)) return *code;
+  if (const std::string problem = check_config(config); !problem.empty()) {
+    std::cerr << "grainflowd: " << problem << "\n";
+    return 2;
+  }
+  std::error_code fs_error;
+  std::filesystem::create_directories(config.data_dir, fs_error);
+  if (fs_error) {
+    std::cerr << "grainflowd: --data-dir: cannot create " << config.data_dir << ": " << fs_error.message()
+              << "\n";
+    return 2;
+  }
+
+  try {
+    boost::asio::io_context io(config.io_threads);
+    const ServiceApi service(config);
+    const auto address =
+        boost::asio::ip::make_address(config.bind == "localhost" ? "127.0.0.1" : config.bind);
+    HttpServer server(
+        io, {address, config.port}, [&service](const Request& r) { return service.handle(r); },
+        HttpLimits{config.body_limit_bytes, config.read_timeout_s, config.idle_timeout_s});
+    server.start();
+
+    // SIGINT/SIGTERM: stop accepting, let the open requests finish, then leave.
+    boost::asio::signal_set signals(io, SIGINT, SIGTERM);
+    signals.async_wait([&](const boost::system::error_code& ec, int signal) {
+      if (ec) return;
+      std::cout << "grainflowd: signal " << signal << ", shutting down" << std::endl;
+      server.stop();
+      io.stop();
+    });
+
+    const auto endpoint = server.local_endpoint();
+    std::cout << "grainflowd listening on http://" << endpoint.address().to_string() << ":" << endpoint.port()
+              << " (data dir " << config.data_dir << ")" << std::endl;
+
+    std::vector<std::thread> threads;
+    for (int i = 1; i < config.io_threads; ++i) threads.emplace_back([&io] { io.run(); });
+    io.run();
+    for (auto& t : threads) t.join();
+  } catch (const std::exception& e) {
+    std::cerr << "grainflowd: " << e.what() << "\n";
+    return 1;
+  }
+  std::cout << "grainflowd: stopped" << std::endl;
+  return 0;
+}

@@ -1,0 +1,24 @@
+#pragma once
+// The HTTP API of grainflowd as a pure function: authentication, then the route table.
+#include "config.hpp"
+#include "http/router.hpp"
+
+namespace grainflow::server {
+
+class ServiceApi {
+ public:
+  explicit ServiceApi(const ServerConfig& config);
+  Response handle(const Request& request) const;
+  const Router& router() const { return router_; }
+
+ private:
+  bool authorized(const Request& request) const;
+
+  const ServerConfig& config_;
+  Router router_;
+};
+
+// Constant-time comparison of two secrets (the time depends on the lengths only).
+bool secrets_equal(std::string_view a, std::string_view b);
+
+}  // namespace grainflow::server

@@ -1,0 +1,192 @@
+// Cross-field rules: each rule has a case that triggers it and names the field; presets pass clean.
+#include <gtest/gtest.h>
+
+#include "grainflow/api/presets.hpp"
+#include "grainflow/api/validation.hpp"
+
+namespace grainflow::api {
+namespace {
+
+JobSpec preset(const char* name) {
+  JobSpec s;
+  EXPECT_TRUE(make_preset(name, s));
+  return s;
+}
+
+const FieldIssue* find(const std::vector<FieldIssue>& list, const std::string& field) {
+  for (const auto& i : list)
+    if (i.field == field) return &i;
+  return nullptr;
+}
+
+void expect_error(const JobSpec& s, const std::string& field, const std::string& fragment,
+                  const ValidationLimits& limits = {}) {
+  const auto report = validate(s, limits);
+  const FieldIssue* e = find(report.errors, field);
+  ASSERT_NE(e, nullptr) << "expected an error on '" << field << "', got " << report.to_json().dump(2);
+  EXPECT_NE(e->message.find(fragment), std::string::npos) << e->message;
+  EXPECT_EQ(e->message.rfind(field.empty() ? "" : field + ":", 0), 0u) << "message must start with the field";
+}
+
+void expect_warning(const JobSpec& s, const std::string& field) {
+  const auto report = validate(s);
+  EXPECT_TRUE(report.ok()) << report.to_json().dump(2);
+  EXPECT_NE(find(report.warnings, field), nullptr) << report.to_json().dump(2);
+}
+
+TEST(Validation, PaperPresetsAreValidWithoutWarnings) {
+  for (const char* name : {"D1", "D2", "S1", "S2", "dam_break"}) {
+    const auto report = validate(preset(name));
+    EXPECT_TRUE(report.ok()) << name << report.to_json().dump(2);
+    EXPECT_TRUE(report.warnings.empty()) << name << report.to_json().dump(2);
+  }
+}
+
+TEST(Validation, SettlingPresetWarnsAboutItsSmallCellsLikeThePaper) {
+  // Paper 4.2 uses cells of 2.5 d: legal but below the ~3 d of unresolved CFD-DEM, hence a warning.
+  expect_warning(preset("settling"), "numerics.cell_size");
+}
+
+TEST(Validation, ColumnMustFitInTheTank) {
+  auto s = preset("D1");
+  s.column.l0 = 0.2995;
+  expect_error(s, "column.l0", "does not fit in tank.length");
+  s = preset("D1");
+  s.column.h0 = 0.15;
+  expect_error(s, "column.h0", "tank.height");
+}
+
+TEST(Validation, ColumnMustHoldSeveralGrains) {
+  auto s = preset("D1");
+  s.column.l0 = 0.002;
+  expect_error(s, "column.l0", "fewer than 4 grains");
+  s = preset("D1");
+  s.column.h0 = 0.002;
+  expect_error(s, "column.h0", "fewer than 4 grains");
+}
+
+TEST(Validation, GrainsMustFitTheSlabOrTheWalls) {
+  auto s = preset("D1");
+  s.tank.width = 0.0015;  // < 2 d
+  expect_error(s, "tank.width", "periodic image");
+  s = preset("D1");
+  s.tank.width = 0.0030;  // between 2 d and 5 d
+  expect_warning(s, "tank.width");
+  s = preset("D1");
+  s.tank.sides = "walls";
+  s.tank.width = 0.0005;
+  expect_error(s, "grains.diameter", "larger than tank.width");
+}
+
+TEST(Validation, WaterMustCoverASubmergedColumnAndLeaveAir) {
+  auto s = preset("S1");
+  s.fluid.depth = 0.03;
+  expect_error(s, "fluid.depth", "cover the column");
+  s = preset("S1");
+  s.fluid.depth = 0.15;
+  expect_error(s, "fluid.depth", "air above");
+}
+
+TEST(Validation, FillFrictionAboveFrictionWarns) {
+  auto s = preset("D1");
+  s.column.fill_friction = 0.8;
+  expect_warning(s, "column.fill_friction");
+}
+
+TEST(Validation, SettlingRules) {
+  auto s = preset("settling");
+  s.fluid.depth = 0.0;
+  expect_error(s, "fluid.depth", "needs water");
+  s = preset("settling");
+  s.settling.release_height = 0.0039;
+  expect_error(s, "settling.release_height", "not inside tank.height");
+  s = preset("settling");
+  s.grains.diameter = 0.0045;
+  s.numerics.cell_size = 0.001;
+  expect_error(s, "grains.diameter", "cross-section");
+}
+
+TEST(Validation, DamBreakRules) {
+  auto s = preset("dam_break");
+  s.dam_break.width = 0.6;
+  expect_error(s, "dam_break.width", "tank.length");
+  s = preset("dam_break");
+  s.dam_break.height = 0.3;
+  expect_error(s, "dam_break.height", "tank.height");
+  s = preset("dam_break");
+  s.fluid.depth = 0.3;
+  expect_error(s, "fluid.depth", "tank.height");
+}
+
+TEST(Validation, DemStepAgainstRayleighTime) {
+  auto s = preset("D1");
+  s.numerics.dem_dt_rayleigh_fraction = 0.3;
+  expect_warning(s, "numerics.dem_dt_rayleigh_fraction");
+  s.numerics.dem_dt_rayleigh_fraction = 0.7;
+  expect_error(s, "numerics.dem_dt_rayleigh_fraction", "Rayleigh time");
+  s = preset("D1");
+  s.numerics.dem_dt = 1e-5;  // T_R = 1.59e-5 s for d = 0.8 mm: 63%
+  expect_error(s, "numerics.dem_dt", "at most 60%");
+  s.numerics.dem_dt = 2e-6;  // the benchmark's step: 12.5%
+  EXPECT_TRUE(validate(s).ok());
+}
+
+TEST(Validation, CellSizeAgainstGrainsAndTank) {
+  auto s = preset("S1");
+  s.numerics.cell_size = 0.0006;
+  expect_error(s, "numerics.cell_size", "smaller than the largest grain");
+  s.numerics.cell_size = 0.0016;
+  expect_warning(s, "numerics.cell_size");
+  s.numerics.cell_size = 0.05;
+  expect_error(s, "numerics.cell_size", "fewer than 4 cells");
+}
+
+TEST(Validation, DryRunsDoNotCheckTheGrid) {
+  auto s = preset("D1");
+  s.numerics.cell_size = 0.0006;  // irrelevant: no fluid is solved
+  EXPECT_TRUE(validate(s).ok());
+  s.fluid.air_in_dry_runs = true;
+  expect_error(s, "numerics.cell_size", "smaller than the largest grain");
+}
+
+TEST(Validation, CouplingIntervalNotShorterThanTheDemStep) {
+  auto s = preset("S1");
+  s.numerics.coupling_interval = 1e-7;
+  expect_error(s, "numerics.coupling_interval", "shorter than the DEM step");
+}
+
+TEST(Validation, LimitsOnGrainsCellsTimeAndMemory) {
+  ValidationLimits limits;
+  limits.max_grains = 10000;
+  expect_error(preset("D1"), "grains.diameter", "more than the limit of 10000", limits);
+  limits = {};
+  limits.max_cells = 1000;
+  expect_error(preset("S1"), "numerics.cell_size", "more than the limit of 1000", limits);
+  limits = {};
+  limits.max_simulated_time_s = 0.5;
+  expect_error(preset("D1"), "numerics.end_T", "more than the limit", limits);
+  auto s = preset("D1");
+  s.numerics.end_time = 1.0;
+  expect_error(s, "numerics.end_time", "more than the limit", limits);
+  limits = {};
+  limits.max_memory_bytes = 1e6;
+  expect_error(preset("D1"), "", "GiB", limits);
+}
+
+TEST(Validation, SeriesLongerThanSnapshotsWarns) {
+  auto s = preset("D1");
+  s.output.series_interval_T = 2.0;
+  expect_warning(s, "output.series_interval_T");
+}
+
+TEST(Validation, OutOfRangeValuesSetInCodeAreCaught) {
+  auto s = preset("D1");
+  s.grains.restitution = 1.5;
+  s.tank.sides = "open";
+  const auto report = validate(s);
+  EXPECT_NE(find(report.errors, "grains.restitution"), nullptr);
+  EXPECT_NE(find(report.errors, "tank.sides"), nullptr);
+}
+
+}  // namespace
+}  // namespace grainflow::api

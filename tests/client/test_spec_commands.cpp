@@ -1,0 +1,115 @@
+// `grainflow schema|presets|params|spec|validate` as a user runs them: output, messages, exit codes.
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "grainflow/api/schema.hpp"
+
+namespace {
+
+struct Result {
+  int status = -1;
+  std::string out;  // stdout and stderr together
+};
+
+Result run(const std::string& args) {
+  const std::string command = std::string(GRAINFLOW_CLI) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buffer{};
+  std::size_t n = 0;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
+  const int raw = pclose(pipe);
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return r;
+}
+
+Result run_stdout(const std::string& args) {
+  return run(args + " 2>/dev/null");
+}
+
+TEST(CliSpec, SchemaMatchesTheLibrary) {
+  const Result r = run_stdout("schema");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(nlohmann::json::parse(r.out), grainflow::api::job_schema());
+}
+
+TEST(CliSpec, PresetsListsAllCases) {
+  const Result r = run("presets");
+  ASSERT_EQ(r.status, 0);
+  for (const char* name : {"D1", "D2", "S1", "S2", "settling", "dam_break"})
+    EXPECT_NE(r.out.find(name), std::string::npos) << name;
+  const Result j = run_stdout("presets --json");
+  ASSERT_EQ(j.status, 0);
+  EXPECT_DOUBLE_EQ(nlohmann::json::parse(j.out)["S2"]["spec"]["fluid"]["depth"].get<double>(), 0.10);
+}
+
+TEST(CliSpec, SpecPrintsCanonicalJsonHashAndEstimate) {
+  const Result r = run_stdout("spec --preset D1 --resolution tiny --set numerics.seed=5 --json");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["valid"].get<bool>());
+  EXPECT_EQ(j["spec"]["numerics"]["seed"], 5);
+  EXPECT_EQ(j["spec_hash"].get<std::string>().size(), 64u);
+  EXPECT_LE(j["estimate"]["grains"].get<int>(), 2000);
+}
+
+TEST(CliSpec, FieldErrorsArePrintedOnePerLineWithExitCode3) {
+  const Result r =
+      run("spec --preset S1 --set grains.diamter=1 --set column.phi0=0.9 --set fluid.depth=0.02");
+  EXPECT_EQ(r.status, 3) << r.out;
+  EXPECT_NE(r.out.find("error: grains.diamter: unknown field (did you mean grains.diameter?)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("error: column.phi0: 0.9 is outside the allowed range [0.5, 0.64]"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("error: fluid.depth: 0.02 m is below column.h0 0.049 m"), std::string::npos) << r.out;
+}
+
+TEST(CliSpec, WarningsDoNotFailTheSpec) {
+  const Result r = run("spec --preset settling");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("warning: numerics.cell_size"), std::string::npos) << r.out;
+}
+
+TEST(CliSpec, ValidateReadsAFile) {
+  const auto dir = std::filesystem::temp_directory_path() / ("grainflow-cli-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto good = dir / "good.json", bad = dir / "bad.json", broken = dir / "broken.json";
+  std::ofstream(good) << R"({"column": {"l0": 0.05, "h0": 0.05}})";
+  std::ofstream(bad) << R"({"column": {"l0": 0.05, "h0": 0.2}})";
+  std::ofstream(broken) << R"({"column": )";
+  EXPECT_EQ(run("validate " + good.string()).status, 0);
+  const Result b = run("validate " + bad.string());
+  EXPECT_EQ(b.status, 3);
+  EXPECT_NE(b.out.find("column.h0"), std::string::npos) << b.out;
+  const Result x = run("validate " + broken.string());
+  EXPECT_EQ(x.status, 1);
+  EXPECT_NE(x.out.find("not valid JSON"), std::string::npos) << x.out;
+  EXPECT_EQ(run("validate " + (dir / "missing.json").string()).status, 1);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliSpec, HelpListsEveryParameterFromTheTable) {
+  const Result r = run("spec --help");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.out.find("grains.rolling_friction"), std::string::npos);
+  EXPECT_NE(r.out.find("numerics.cell_size"), std::string::npos);
+  const Result p = run("params");
+  EXPECT_NE(p.out.find("fluid.surface_tension"), std::string::npos);
+}
+
+TEST(CliSpec, BadCommandLinesExitWith2) {
+  EXPECT_EQ(run("").status, 2);
+  EXPECT_EQ(run("frobnicate").status, 2);
+  EXPECT_EQ(run("spec --no-such-flag").status, 2);
+}
+
+}  // namespace
