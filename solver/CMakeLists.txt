@@ -9,3 +9,6 @@ set_source_files_properties(build_info.cpp PROPERTIES COMPILE_DEFINITIONS
 # Each module adds its own sources with target_sources(grainflow_solver PRIVATE ...).
 add_subdirectory(dem)
 add_subdirectory(fluid)
+add_subdirectory(mapping)
+add_subdirectory(collapse)
+add_subdirectory(io)

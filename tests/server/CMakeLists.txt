@@ -1,5 +1,5 @@
 grainflow_add_gtest(NAME test_server_routes LABEL unit
-  SOURCES test_router.cpp test_service_api.cpp test_config.cpp LIBS grainflow_server)
+  SOURCES test_router.cpp test_service_api.cpp test_config.cpp test_job_store.cpp LIBS grainflow_server)
 grainflow_add_gtest(NAME test_daemon_http LABEL integration SOURCES test_daemon_http.cpp LIBS grainflow_server)
 target_compile_definitions(test_daemon_http PRIVATE GRAINFLOWD="$<TARGET_FILE:grainflowd>")
 add_dependencies(test_daemon_http grainflowd)

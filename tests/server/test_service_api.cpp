@@ -1,4 +1,8 @@
 // The API as a pure function: routes, validation errors, authentication.
+#include <cctype>
+#include <fstream>
+#include <set>
+
 #include <gtest/gtest.h>
 
 #include "grainflow/api/schema.hpp"
@@ -100,6 +104,39 @@ TEST(ServiceApi, SecretsCompareByValue) {
   EXPECT_FALSE(secrets_equal("abc", "abd"));
   EXPECT_FALSE(secrets_equal("abc", "abcd"));
   EXPECT_FALSE(secrets_equal("", "a"));
+}
+
+}  // namespace
+}  // namespace grainflow::server
+
+namespace grainflow::server {
+namespace {
+
+// Every route the daemon serves is described in api/openapi.yaml, and every described path is served.
+TEST(ServiceApi, RoutesMatchOpenApi) {
+  std::ifstream in(std::string(GRAINFLOW_SOURCE_DIR) + "/api/openapi.yaml");
+  ASSERT_TRUE(in);
+  std::set<std::string> documented;
+  std::string line, path;
+  bool in_paths = false;
+  while (std::getline(in, line)) {
+    if (line == "paths:") {
+      in_paths = true;
+      continue;
+    }
+    if (!in_paths) continue;
+    if (line.size() > 3 && line.rfind("  /", 0) == 0 && line.back() == ':') {
+      path = line.substr(2, line.size() - 3);
+    } else if (line.rfind("    ", 0) == 0 && line.size() > 5 && line[4] != ' ' && line.back() == ':') {
+      std::string method = line.substr(4, line.size() - 5);
+      for (auto& c : method) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+      documented.insert(method + " " + path);
+    }
+  }
+  ServerConfig config;
+  ServiceApi api(config);
+  const auto served = api.router().routes();
+  EXPECT_EQ(std::set<std::string>(served.begin(), served.end()), documented);
 }
 
 }  // namespace

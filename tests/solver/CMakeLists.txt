@@ -1,2 +1,5 @@
 add_subdirectory(dem)
 add_subdirectory(fluid)
+add_subdirectory(mapping)
+add_subdirectory(collapse)
+add_subdirectory(io)

@@ -1,0 +1,107 @@
+#pragma once
+// The durable index of grainflowd: jobs, their state transitions and sweeps, in SQLite (WAL journal).
+// Every state change is one transaction, so a crash (kill -9) leaves the index consistent: a job is
+// queued, running (resumable from its checkpoint after a restart), or finished with its summary.
+#include <cstdint>
+#include <filesystem>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+struct sqlite3;
+
+namespace grainflow::server {
+
+enum class JobStatus { queued, running, succeeded, failed, cancelled };
+std::string to_string(JobStatus s);
+std::optional<JobStatus> parse_job_status(std::string_view s);
+bool is_finished(JobStatus s);
+
+struct NewJob {
+  nlohmann::json spec;  // canonical spec
+  std::string spec_hash;
+  std::string preset;      // scenario.preset label
+  std::string resolution;  // scenario.resolution label
+  double aspect_ratio = 0.0;
+  bool submerged = false;
+  std::string sweep_id;  // "" = not part of a sweep
+};
+
+struct JobRecord {
+  std::string id;
+  std::int64_t seq = 0;
+  JobStatus status = JobStatus::queued;
+  nlohmann::json spec;
+  std::string spec_hash, preset, resolution, sweep_id;
+  double aspect_ratio = 0.0;
+  bool submerged = false;
+  double created_at = 0.0, started_at = 0.0, finished_at = 0.0;  // Unix seconds, 0 = not yet
+  nlohmann::json progress;                                       // null until the first report
+  nlohmann::json summary;                                        // null until finished
+  std::string error;
+  std::string result_path;  // relative to the data directory, server-chosen
+  bool cancel_requested = false;
+  nlohmann::json to_json() const;
+};
+
+struct JobFilter {
+  std::optional<JobStatus> status;
+  std::string preset, sweep_id;
+  std::optional<double> min_aspect_ratio, max_aspect_ratio;
+  std::optional<bool> submerged;
+  std::optional<double> created_after, created_before;
+  std::int64_t limit = 50;  // 1..500
+  std::int64_t offset = 0;
+};
+
+struct JobPage {
+  std::vector<JobRecord> jobs;
+  std::int64_t total = 0;  // matching jobs, all pages
+};
+
+struct Transition {
+  JobStatus status;
+  double at;
+};
+
+class JobStore {
+ public:
+  explicit JobStore(const std::filesystem::path& database);
+  ~JobStore();
+  JobStore(const JobStore&) = delete;
+  JobStore& operator=(const JobStore&) = delete;
+
+  JobRecord create(const NewJob& job);
+  std::optional<JobRecord> get(const std::string& id) const;
+  // The newest succeeded job with this spec hash (result reuse).
+  std::optional<JobRecord> find_succeeded(const std::string& spec_hash) const;
+  JobPage list(const JobFilter& filter) const;
+  std::vector<Transition> transitions(const std::string& id) const;
+  std::int64_t count(JobStatus status) const;
+
+  // Atomically moves the oldest queued job to running and returns it.
+  std::optional<JobRecord> claim_next();
+  void set_progress(const std::string& id, const nlohmann::json& progress);
+  void finish(const std::string& id, JobStatus status, const nlohmann::json& summary,
+              const std::string& error, const std::string& result_path);
+  // A queued job is cancelled at once; a running one is flagged for its worker. False if unknown/finished.
+  bool request_cancel(const std::string& id);
+  // After a restart: jobs left running go back to the queue (they resume from their checkpoints).
+  int requeue_running();
+
+ private:
+  void exec(const std::string& sql) const;
+  void add_transition(const std::string& id, JobStatus status, double at);
+
+  sqlite3* db_ = nullptr;
+  mutable std::mutex mutex_;
+};
+
+// Job ids are server-generated: "j" + 6-digit sequence + "-" + 8 hex digits. Anything else is rejected
+// before it reaches a query or a path.
+bool is_valid_job_id(std::string_view id);
+
+}  // namespace grainflow::server

@@ -1,0 +1,1 @@
+target_sources(grainflow_solver PRIVATE diagnostics.cpp)

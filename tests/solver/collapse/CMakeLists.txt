@@ -1,0 +1,1 @@
+grainflow_add_gtest(NAME test_collapse_diagnostics LABEL unit SOURCES test_diagnostics.cpp LIBS grainflow_solver)

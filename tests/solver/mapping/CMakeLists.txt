@@ -1,0 +1,1 @@
+grainflow_add_gtest(NAME test_mapping LABEL unit SOURCES test_solid_fraction_field.cpp LIBS grainflow_solver)
