@@ -1,1 +1,2 @@
 # fluid benchmark sources
+target_sources(grainflow-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fluid_bench.cpp)

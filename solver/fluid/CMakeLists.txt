@@ -1,1 +1,8 @@
 # Fluid solver sources (target_sources(grainflow_solver PRIVATE ...)).
+target_sources(grainflow_solver PRIVATE
+  boundary.cpp
+  fluid_solver.cpp
+  momentum.cpp
+  pressure_solver.cpp
+  time_step.cpp
+  vof.cpp)
