@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "run_command.hpp"
 #include "spec_commands.hpp"
 
 int main(int argc, char** argv) {
@@ -10,8 +11,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.footer(
       "Exit codes: 0 success, 1 runtime error, 2 bad command line, 3 invalid job spec (errors are printed "
-      "one per line as 'error: <field>: <reason>').");
+      "one per line as 'error: <field>: <reason>'), 4 run cancelled (partial result kept).");
   grainflow::cli::add_spec_commands(app);
+  grainflow::cli::add_run_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {

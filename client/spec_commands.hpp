@@ -9,7 +9,8 @@ enum ExitCode : int {
   exit_ok = 0,
   exit_failure = 1,       // runtime error (file unreadable, ...)
   exit_usage = 2,         // bad command line
-  exit_invalid_spec = 3,  // the spec has field errors
+  exit_invalid_spec = 3,  // the spec has field errors (or needs what this build cannot run)
+  exit_cancelled = 4,     // the run was interrupted; its partial result was kept
 };
 
 void add_spec_commands(CLI::App& app);

@@ -6,9 +6,13 @@ add_library(grainflow_server STATIC
   http/router.cpp
   http/server.cpp
   routes/spec_routes.cpp
+  routes/job_routes.cpp
+  routes/sweep_routes.cpp
+  jobs/data_layout.cpp
+  jobs/worker_pool.cpp
   store/job_store.cpp)
 target_include_directories(grainflow_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(grainflow_server PUBLIC grainflow_api Boost::headers CLI11::CLI11 Threads::Threads SQLite::SQLite3
+target_link_libraries(grainflow_server PUBLIC grainflow_api grainflow_run Boost::headers CLI11::CLI11 Threads::Threads SQLite::SQLite3
                       PRIVATE grainflow_options)
 add_executable(grainflowd main.cpp)
 target_link_libraries(grainflowd PRIVATE grainflow_server grainflow_options)

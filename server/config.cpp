@@ -43,6 +43,11 @@ std::optional<int> parse_config(int argc, char** argv, ServerConfig& c) {
   app.add_option("--io-threads", c.io_threads, "Threads serving HTTP")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
+  app.add_option("--max-queued", c.max_queued, "Jobs waiting at most (429 beyond)")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{1000000}))
+      ->capture_default_str();
+  app.add_option("--packing-cache", c.packing_cache,
+                 "Directory of cached packings (default <data-dir>/cache)");
   app.add_option("--max-grains", c.limits.max_grains, "Largest grain count of one job")
       ->capture_default_str();
   app.add_option("--max-cells", c.limits.max_cells, "Largest CFD grid of one job")->capture_default_str();

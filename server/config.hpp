@@ -21,6 +21,8 @@ struct ServerConfig {
   int read_timeout_s = 30;  // a request must arrive completely within this time
   int idle_timeout_s = 60;  // keep-alive connections idle longer than this are closed
   int io_threads = 2;
+  std::int64_t max_queued = 1000;  // 429 beyond
+  std::string packing_cache;       // "" = <data-dir>/cache/packings
   api::ValidationLimits limits;
 };
 

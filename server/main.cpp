@@ -10,7 +10,10 @@
 
 #include "config.hpp"
 #include "http/server.hpp"
+#include "jobs/data_layout.hpp"
+#include "jobs/worker_pool.hpp"
 #include "service_api.hpp"
+#include "store/job_store.hpp"
 
 int main(int argc, char** argv) {
   using namespace grainflow::server;
@@ -29,8 +32,16 @@ int main(int argc, char** argv) {
   }
 
   try {
+    const DataLayout layout(config.data_dir, config.packing_cache);
+    JobStore store(layout.index());
+    if (const int requeued = store.requeue_running(); requeued > 0)
+      std::cout << "grainflowd: " << requeued << " job(s) left running by the last process are queued again"
+                << std::endl;
+    WorkerPool pool(store, layout, config.workers, config.threads_per_job);
+    pool.start();
+
     boost::asio::io_context io(config.io_threads);
-    const ServiceApi service(config);
+    const ServiceApi service(config, JobServices{config, store, layout, &pool});
     const auto address =
         boost::asio::ip::make_address(config.bind == "localhost" ? "127.0.0.1" : config.bind);
     HttpServer server(
@@ -44,12 +55,14 @@ int main(int argc, char** argv) {
       if (ec) return;
       std::cout << "grainflowd: signal " << signal << ", shutting down" << std::endl;
       server.stop();
+      pool.stop();  // running jobs go back to the queue
       io.stop();
     });
 
     const auto endpoint = server.local_endpoint();
     std::cout << "grainflowd listening on http://" << endpoint.address().to_string() << ":" << endpoint.port()
-              << " (data dir " << config.data_dir << ")" << std::endl;
+              << " (data dir " << config.data_dir << ", " << config.workers << " worker(s) x "
+              << config.threads_per_job << " thread(s))" << std::endl;
 
     std::vector<std::thread> threads;
     for (int i = 1; i < config.io_threads; ++i) threads.emplace_back([&io] { io.run(); });

@@ -1,6 +1,7 @@
 #include "service_api.hpp"
 
 #include "routes/spec_routes.hpp"
+#include "routes/sweep_routes.hpp"
 
 namespace grainflow::server {
 
@@ -15,11 +16,15 @@ bool secrets_equal(std::string_view a, std::string_view b) {
   return diff == 0;
 }
 
-ServiceApi::ServiceApi(const ServerConfig& config) : config_(config) {
+ServiceApi::ServiceApi(const ServerConfig& config, std::optional<JobServices> jobs) : config_(config) {
   router_.add(http::verb::get, "/healthz", [](const Request& request, const PathParams&) {
     return json_response(request, http::status::ok, {{"status", "ok"}});
   });
-  add_spec_routes(router_, config_);
+  add_spec_routes(router_);
+  if (jobs) {
+    add_job_routes(router_, *jobs);
+    add_sweep_routes(router_, *jobs);
+  }
 }
 
 bool ServiceApi::authorized(const Request& request) const {

@@ -1,13 +1,17 @@
 #pragma once
+#include <optional>
+
 // The HTTP API of grainflowd as a pure function: authentication, then the route table.
 #include "config.hpp"
 #include "http/router.hpp"
+#include "routes/job_routes.hpp"
 
 namespace grainflow::server {
 
 class ServiceApi {
  public:
-  explicit ServiceApi(const ServerConfig& config);
+  // Without job services only /healthz, the schema and the presets are served.
+  explicit ServiceApi(const ServerConfig& config, std::optional<JobServices> jobs = std::nullopt);
   Response handle(const Request& request) const;
   const Router& router() const { return router_; }
 

@@ -125,13 +125,22 @@ bool is_finished(JobStatus s) {
   return s == JobStatus::succeeded || s == JobStatus::failed || s == JobStatus::cancelled;
 }
 
-bool is_valid_job_id(std::string_view id) {
-  if (id.size() != 16 || id[0] != 'j' || id[7] != '-') return false;
+namespace {
+bool is_server_id(std::string_view id, char kind) {
+  if (id.size() != 16 || id[0] != kind || id[7] != '-') return false;
   for (std::size_t i = 1; i < 7; ++i)
     if (id[i] < '0' || id[i] > '9') return false;
   for (std::size_t i = 8; i < 16; ++i)
     if (!((id[i] >= '0' && id[i] <= '9') || (id[i] >= 'a' && id[i] <= 'f'))) return false;
   return true;
+}
+}  // namespace
+
+bool is_valid_job_id(std::string_view id) {
+  return is_server_id(id, 'j');
+}
+bool is_valid_sweep_id(std::string_view id) {
+  return is_server_id(id, 's');
 }
 
 nlohmann::json JobRecord::to_json() const {
@@ -183,6 +192,9 @@ JobStore::JobStore(const std::filesystem::path& database) {
       "NULL,"
       " at REAL NOT NULL)");
   exec("CREATE INDEX IF NOT EXISTS transitions_job ON transitions(job_id)");
+  exec(
+      "CREATE TABLE IF NOT EXISTS sweeps (id TEXT PRIMARY KEY, created_at REAL NOT NULL, request TEXT NOT "
+      "NULL)");
 }
 
 JobStore::~JobStore() {
@@ -206,41 +218,81 @@ void JobStore::add_transition(const std::string& id, JobStatus status, double at
       .step();
 }
 
+JobRecord JobStore::insert_job(const NewJob& job) {
+  Statement next(db_, "SELECT COALESCE(MAX(seq), 0) + 1 FROM jobs");
+  next.step();
+  const std::int64_t seq = next.integer(0);
+  char prefix[16];
+  std::snprintf(prefix, sizeof prefix, "j%06lld-", static_cast<long long>(seq % 1000000));
+  const std::string id = prefix + random_hex(8);
+  const double at = now_seconds();
+  Statement(db_,
+            "INSERT INTO jobs(id, seq, status, spec, spec_hash, preset, resolution, aspect_ratio, submerged,"
+            " sweep_id, created_at) VALUES (?, ?, 'queued', ?, ?, ?, ?, ?, ?, ?, ?)")
+      .bind(1, id)
+      .bind(2, seq)
+      .bind(3, job.spec.dump())
+      .bind(4, job.spec_hash)
+      .bind(5, job.preset)
+      .bind(6, job.resolution)
+      .bind(7, job.aspect_ratio)
+      .bind(8, std::int64_t{job.submerged})
+      .bind(9, job.sweep_id)
+      .bind(10, at)
+      .step();
+  add_transition(id, JobStatus::queued, at);
+  Statement s(db_, std::string("SELECT ") + job_columns + " FROM jobs WHERE id = ?");
+  s.bind(1, id).step();
+  return read_job(s);
+}
+
 JobRecord JobStore::create(const NewJob& job) {
   std::lock_guard lock(mutex_);
   exec("BEGIN IMMEDIATE");
   try {
-    Statement next(db_, "SELECT COALESCE(MAX(seq), 0) + 1 FROM jobs");
-    next.step();
-    const std::int64_t seq = next.integer(0);
-    char prefix[16];
-    std::snprintf(prefix, sizeof prefix, "j%06lld-", static_cast<long long>(seq % 1000000));
-    const std::string id = prefix + random_hex(8);
-    const double at = now_seconds();
-    Statement(
-        db_,
-        "INSERT INTO jobs(id, seq, status, spec, spec_hash, preset, resolution, aspect_ratio, submerged,"
-        " sweep_id, created_at) VALUES (?, ?, 'queued', ?, ?, ?, ?, ?, ?, ?, ?)")
-        .bind(1, id)
-        .bind(2, seq)
-        .bind(3, job.spec.dump())
-        .bind(4, job.spec_hash)
-        .bind(5, job.preset)
-        .bind(6, job.resolution)
-        .bind(7, job.aspect_ratio)
-        .bind(8, std::int64_t{job.submerged})
-        .bind(9, job.sweep_id)
-        .bind(10, at)
-        .step();
-    add_transition(id, JobStatus::queued, at);
+    JobRecord created = insert_job(job);
     exec("COMMIT");
-    Statement s(db_, std::string("SELECT ") + job_columns + " FROM jobs WHERE id = ?");
-    s.bind(1, id).step();
-    return read_job(s);
+    return created;
   } catch (...) {
     exec("ROLLBACK");
     throw;
   }
+}
+
+SweepRecord JobStore::create_sweep(const nlohmann::json& request, std::vector<NewJob> jobs,
+                                   std::vector<JobRecord>& created) {
+  std::lock_guard lock(mutex_);
+  exec("BEGIN IMMEDIATE");
+  try {
+    Statement next(db_, "SELECT COUNT(*) + 1 FROM sweeps");
+    next.step();
+    char prefix[16];
+    std::snprintf(prefix, sizeof prefix, "s%06lld-", static_cast<long long>(next.integer(0) % 1000000));
+    SweepRecord sweep{prefix + random_hex(8), now_seconds(), request};
+    Statement(db_, "INSERT INTO sweeps(id, created_at, request) VALUES (?, ?, ?)")
+        .bind(1, sweep.id)
+        .bind(2, sweep.created_at)
+        .bind(3, request.dump())
+        .step();
+    created.clear();
+    for (auto& job : jobs) {
+      job.sweep_id = sweep.id;
+      created.push_back(insert_job(job));
+    }
+    exec("COMMIT");
+    return sweep;
+  } catch (...) {
+    exec("ROLLBACK");
+    throw;
+  }
+}
+
+std::optional<SweepRecord> JobStore::get_sweep(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  Statement s(db_, "SELECT id, created_at, request FROM sweeps WHERE id = ?");
+  s.bind(1, id);
+  if (!s.step()) return std::nullopt;
+  return SweepRecord{s.text(0), s.real(1), nlohmann::json::parse(s.text(2))};
 }
 
 std::optional<JobRecord> JobStore::get(const std::string& id) const {
@@ -418,6 +470,21 @@ int JobStore::requeue_running() {
     }
     exec("COMMIT");
     return static_cast<int>(ids.size());
+  } catch (...) {
+    exec("ROLLBACK");
+    throw;
+  }
+}
+
+void JobStore::requeue(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  exec("BEGIN IMMEDIATE");
+  try {
+    Statement(db_, "UPDATE jobs SET status = 'queued', progress = NULL WHERE id = ? AND status = 'running'")
+        .bind(1, id)
+        .step();
+    if (sqlite3_changes(db_) > 0) add_transition(id, JobStatus::queued, now_seconds());
+    exec("COMMIT");
   } catch (...) {
     exec("ROLLBACK");
     throw;

@@ -67,6 +67,12 @@ struct Transition {
   double at;
 };
 
+struct SweepRecord {
+  std::string id;  // "s" + 6-digit sequence + "-" + 8 hex digits
+  double created_at = 0.0;
+  nlohmann::json request;  // the sweep as submitted (preset, resolution, ratios, keep, seeds)
+};
+
 class JobStore {
  public:
   explicit JobStore(const std::filesystem::path& database);
@@ -89,11 +95,19 @@ class JobStore {
               const std::string& error, const std::string& result_path);
   // A queued job is cancelled at once; a running one is flagged for its worker. False if unknown/finished.
   bool request_cancel(const std::string& id);
-  // After a restart: jobs left running go back to the queue (they resume from their checkpoints).
+  // A sweep and its jobs, created in one transaction (all or none).
+  SweepRecord create_sweep(const nlohmann::json& request, std::vector<NewJob> jobs,
+                           std::vector<JobRecord>& created);
+  std::optional<SweepRecord> get_sweep(const std::string& id) const;
+
+  // After a restart: jobs left running go back to the queue (they run again from the start).
   int requeue_running();
+  // One running job back to the queue (its worker was stopped by a shutdown).
+  void requeue(const std::string& id);
 
  private:
   void exec(const std::string& sql) const;
+  JobRecord insert_job(const NewJob& job);  // inside a transaction
   void add_transition(const std::string& id, JobStatus status, double at);
 
   sqlite3* db_ = nullptr;
@@ -103,5 +117,6 @@ class JobStore {
 // Job ids are server-generated: "j" + 6-digit sequence + "-" + 8 hex digits. Anything else is rejected
 // before it reaches a query or a path.
 bool is_valid_job_id(std::string_view id);
+bool is_valid_sweep_id(std::string_view id);
 
 }  // namespace grainflow::server

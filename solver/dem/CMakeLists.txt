@@ -1,1 +1,9 @@
 # DEM engine sources (target_sources(grainflow_solver PRIVATE ...)).
+target_sources(grainflow_solver PRIVATE
+  material.cpp
+  particles.cpp
+  walls.cpp
+  gate.cpp
+  neighbor_list.cpp
+  engine.cpp
+  packing.cpp)

@@ -2,6 +2,8 @@
 
 #include <hdf5.h>
 
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace grainflow::io {
@@ -137,6 +139,15 @@ struct ResultWriter::Impl {
   std::map<std::string, GrowingDataset> series;
   GrowingDataset profile_T, profile_h, profile_eta;
   std::size_t profile_bins = 0;
+  // What the XDMF sidecar needs to describe each snapshot.
+  struct SnapshotInfo {
+    std::size_t k, particles;
+    double t;
+    std::vector<std::pair<std::string, std::vector<std::size_t>>> fields;
+  };
+  std::vector<SnapshotInfo> snapshots;
+  double grid_origin[3] = {0.0, 0.0, 0.0};
+  double grid_cell = 0.0;
 
   ~Impl() { close(); }
   void close() {
@@ -231,6 +242,9 @@ void ResultWriter::write_snapshot(std::size_t k, double t, double T, const Snaps
   write_dataset(particles, "radius", H5T_NATIVE_DOUBLE, {n}, p.radius.data(), "m");
   write_dataset(particles, "strip", H5T_NATIVE_INT32, {n}, p.strip.data(), "1");
   Handle field_group(create_group(snapshot, "fields"), H5Gclose);
+  Impl::SnapshotInfo info{k, static_cast<std::size_t>(n), t, {}};
+  for (const auto& f : fields) info.fields.emplace_back(f.name, f.dims);
+  impl_->snapshots.push_back(std::move(info));
   for (const auto& f : fields) {
     std::vector<hsize_t> dims(f.dims.begin(), f.dims.end());
     hsize_t elements = 1;
@@ -240,10 +254,80 @@ void ResultWriter::write_snapshot(std::size_t k, double t, double T, const Snaps
   }
 }
 
+void ResultWriter::set_grid(const double origin[3], double cell_size) {
+  for (int i = 0; i < 3; ++i) impl_->grid_origin[i] = origin[i];
+  impl_->grid_cell = cell_size;
+}
+
+// The XDMF sidecar (XDMF 3, xdmf.org): a temporal collection with, per snapshot, a Polyvertex grid of the
+// grains and, when there are grid fields, a 3DCoRectMesh with the fields as cell attributes (ZYX order of
+// origin and spacing, as XDMF's CoRectMesh expects). Data stay in the HDF5 file.
 void ResultWriter::finish() {
   if (impl_->file < 0) throw std::logic_error("result file already finished");
   check_status(H5Fflush(impl_->file, H5F_SCOPE_GLOBAL), "flush");
   impl_->close();
+  if (!impl_->snapshots.empty()) {
+    const std::string h5 = final_.filename().string();
+    std::ostringstream x;
+    x << "<?xml version=\"1.0\"?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+      << "  <Grid Name=\"grains\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    for (const auto& s : impl_->snapshots) {
+      const std::string base = h5 + ":/snapshots/" + std::to_string(s.k);
+      const std::string n = std::to_string(s.particles);
+      x << "   <Grid Name=\"grains_" << s.k << "\" GridType=\"Uniform\">\n"
+        << "    <Time Value=\"" << s.t << "\"/>\n"
+        << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\"/>\n"
+        << "    <Geometry GeometryType=\"XYZ\"><DataItem Dimensions=\"" << n
+        << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << base
+        << "/particles/position</DataItem></Geometry>\n";
+      const auto attribute = [&](const char* name, const char* type, const char* dims, const char* number,
+                                 int precision) {
+        x << "    <Attribute Name=\"" << name << "\" AttributeType=\"" << type
+          << "\" Center=\"Node\"><DataItem Dimensions=\"" << dims << "\" NumberType=\"" << number
+          << "\" Precision=\"" << precision << "\" Format=\"HDF\">" << base << "/particles/" << name
+          << "</DataItem></Attribute>\n";
+      };
+      const std::string vec = n + " 3";
+      attribute("velocity", "Vector", vec.c_str(), "Float", 8);
+      attribute("radius", "Scalar", n.c_str(), "Float", 8);
+      attribute("strip", "Scalar", n.c_str(), "Int", 4);
+      attribute("id", "Scalar", n.c_str(), "UInt", 4);
+      x << "   </Grid>\n";
+    }
+    x << "  </Grid>\n";
+    if (impl_->grid_cell > 0.0 && !impl_->snapshots.front().fields.empty()) {
+      x << "  <Grid Name=\"fields\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+      for (const auto& s : impl_->snapshots) {
+        const auto& dims = s.fields.front().second;  // {nz, ny, nx}
+        x << "   <Grid Name=\"fields_" << s.k << "\" GridType=\"Uniform\">\n"
+          << "    <Time Value=\"" << s.t << "\"/>\n"
+          << "    <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"" << dims[0] + 1 << " " << dims[1] + 1
+          << " " << dims[2] + 1 << "\"/>\n"
+          << "    <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n"
+          << "     <DataItem Dimensions=\"3\" Format=\"XML\">" << impl_->grid_origin[2] << " "
+          << impl_->grid_origin[1] << " " << impl_->grid_origin[0] << "</DataItem>\n"
+          << "     <DataItem Dimensions=\"3\" Format=\"XML\">" << impl_->grid_cell << " " << impl_->grid_cell
+          << " " << impl_->grid_cell << "</DataItem>\n    </Geometry>\n";
+        for (const auto& [name, fdims] : s.fields) {
+          std::string d;
+          for (std::size_t v : fdims) d += (d.empty() ? "" : " ") + std::to_string(v);
+          x << "    <Attribute Name=\"" << name << "\" AttributeType=\""
+            << (fdims.size() == 4 ? "Vector" : "Scalar") << "\" Center=\"Cell\"><DataItem Dimensions=\"" << d
+            << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5 << ":/snapshots/" << s.k
+            << "/fields/" << name << "</DataItem></Attribute>\n";
+        }
+        x << "   </Grid>\n";
+      }
+      x << "  </Grid>\n";
+    }
+    x << " </Domain>\n</Xdmf>\n";
+    auto xmf = final_;
+    xmf.replace_extension(".xmf");
+    auto xmf_tmp = xmf;
+    xmf_tmp += ".partial";
+    std::ofstream(xmf_tmp) << x.str();
+    std::filesystem::rename(xmf_tmp, xmf);
+  }
   std::filesystem::rename(partial_, final_);
 }
 

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -110,6 +111,47 @@ TEST(CliSpec, BadCommandLinesExitWith2) {
   EXPECT_EQ(run("").status, 2);
   EXPECT_EQ(run("frobnicate").status, 2);
   EXPECT_EQ(run("spec --no-such-flag").status, 2);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(CliRun, TinyRunWritesAResultAndJsonProgress) {
+  const auto out =
+      std::filesystem::temp_directory_path() / ("grainflow-cli-run-" + std::to_string(::getpid()) + ".h5");
+  const Result r = run_stdout(
+      "run --preset D1 --resolution tiny --set numerics.end_T=0.5 --threads 2 --progress-json "
+      "--packing-cache " GRAINFLOW_TEST_CACHE " --out " +
+      out.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  std::istringstream lines(r.out);
+  std::string line, last;
+  int progress = 0;
+  while (std::getline(lines, line)) {
+    const auto j = nlohmann::json::parse(line);  // every stdout line is one JSON object
+    if (j.contains("phase")) ++progress;
+    last = line;
+  }
+  EXPECT_GE(progress, 2);
+  const auto summary = nlohmann::json::parse(last)["summary"];
+  EXPECT_EQ(summary["status"], "succeeded");
+  EXPECT_NEAR(summary["final_T"].get<double>(), 0.5, 1e-3);
+  EXPECT_TRUE(std::filesystem::exists(out));
+  std::filesystem::remove(out);
+  auto xmf = out;
+  std::filesystem::remove(xmf.replace_extension(".xmf"));
+}
+
+TEST(CliRun, RefusesSpecsItCannotRunAndBadOverrides) {
+  const Result submerged = run("run --preset S1 --resolution tiny --out /tmp/never.h5");
+  EXPECT_EQ(submerged.status, 3) << submerged.out;
+  EXPECT_NE(submerged.out.find("fluid.depth"), std::string::npos) << submerged.out;
+  const Result bad = run("run --preset D1 --set grains.friction=-1 --out /tmp/never.h5");
+  EXPECT_EQ(bad.status, 3);
+  EXPECT_NE(bad.out.find("error: grains.friction"), std::string::npos) << bad.out;
+  EXPECT_EQ(run("run --preset D1").status, 2) << "--out is required";
+  EXPECT_FALSE(std::filesystem::exists("/tmp/never.h5"));
 }
 
 }  // namespace

@@ -3,3 +3,8 @@ grainflow_add_gtest(NAME test_server_routes LABEL unit
 grainflow_add_gtest(NAME test_daemon_http LABEL integration SOURCES test_daemon_http.cpp LIBS grainflow_server)
 target_compile_definitions(test_daemon_http PRIVATE GRAINFLOWD="$<TARGET_FILE:grainflowd>")
 add_dependencies(test_daemon_http grainflowd)
+grainflow_add_gtest(NAME test_daemon_jobs LABEL integration TIMEOUT 900 SOURCES test_daemon_jobs.cpp
+                    LIBS grainflow_server grainflow_run)
+target_compile_definitions(test_daemon_jobs PRIVATE GRAINFLOWD="$<TARGET_FILE:grainflowd>"
+                           GRAINFLOW_TEST_CACHE="${CMAKE_BINARY_DIR}/test-packing-cache")
+add_dependencies(test_daemon_jobs grainflowd)

@@ -5,6 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <filesystem>
+
 #include "grainflow/api/schema.hpp"
 #include "service_api.hpp"
 
@@ -12,6 +16,23 @@ namespace grainflow::server {
 namespace {
 
 using nlohmann::json;
+
+// A store and data directory of its own, with no workers: jobs stay queued.
+struct Fixture {
+  Fixture()
+      : dir(std::filesystem::temp_directory_path() /
+            ("grainflow-api-" + std::to_string(::getpid()) + "-" +
+             ::testing::UnitTest::GetInstance()->current_test_info()->name())),
+        layout((std::filesystem::remove_all(dir), dir), ""),
+        store(layout.index()),
+        api(config, JobServices{config, store, layout, nullptr}) {}
+  ~Fixture() { std::filesystem::remove_all(dir); }
+  ServerConfig config;
+  std::filesystem::path dir;
+  DataLayout layout;
+  JobStore store;
+  ServiceApi api;
+};
 
 Request post_json(const std::string& target, const std::string& body) {
   Request r{http::verb::post, target, 11};
@@ -33,8 +54,8 @@ TEST(ServiceApi, HealthSchemaAndPresets) {
 }
 
 TEST(ServiceApi, DryRunValidatesAndEstimates) {
-  ServerConfig config;
-  ServiceApi api(config);
+  Fixture f;
+  auto& api = f.api;
   const auto r = api.handle(post_json("/api/v1/jobs?dry_run=1", R"({"preset": "D2", "resolution": "tiny"})"));
   ASSERT_EQ(r.result(), http::status::ok) << r.body();
   const auto body = json::parse(r.body());
@@ -44,8 +65,8 @@ TEST(ServiceApi, DryRunValidatesAndEstimates) {
 }
 
 TEST(ServiceApi, InvalidSpecIs400WithEveryFieldError) {
-  ServerConfig config;
-  ServiceApi api(config);
+  Fixture f;
+  auto& api = f.api;
   const auto r = api.handle(post_json(
       "/api/v1/jobs?dry_run=1", R"({"preset": "S1", "set": {"fluid.depth": 0.01, "grains.diamter": 1}})"));
   EXPECT_EQ(r.result(), http::status::bad_request);
@@ -56,17 +77,17 @@ TEST(ServiceApi, InvalidSpecIs400WithEveryFieldError) {
 }
 
 TEST(ServiceApi, ServiceLimitsApply) {
-  ServerConfig config;
-  config.limits.max_grains = 1000;
-  ServiceApi api(config);
+  Fixture f;
+  f.config.limits.max_grains = 1000;
+  auto& api = f.api;
   const auto r = api.handle(post_json("/api/v1/jobs?dry_run=1", R"({"preset": "D1", "resolution": "tiny"})"));
   EXPECT_EQ(r.result(), http::status::bad_request);
   EXPECT_NE(r.body().find("more than the limit of 1000"), std::string::npos) << r.body();
 }
 
 TEST(ServiceApi, MalformedJsonAndWrongContentType) {
-  ServerConfig config;
-  ServiceApi api(config);
+  Fixture f;
+  auto& api = f.api;
   const auto broken = api.handle(post_json("/api/v1/jobs?dry_run=1", R"({"preset": )"));
   EXPECT_EQ(broken.result(), http::status::bad_request);
   EXPECT_NE(broken.body().find("not valid JSON"), std::string::npos);
@@ -76,12 +97,83 @@ TEST(ServiceApi, MalformedJsonAndWrongContentType) {
   EXPECT_EQ(api.handle(text).result(), http::status::unsupported_media_type);
 }
 
-TEST(ServiceApi, RunningJobsIsNotAvailableYetAndSaysSo) {
-  ServerConfig config;
-  ServiceApi api(config);
-  const auto r = api.handle(post_json("/api/v1/jobs", R"({"preset": "D1"})"));
-  EXPECT_EQ(r.result(), http::status::not_implemented);
-  EXPECT_NE(r.body().find("dry_run=1"), std::string::npos);
+TEST(ServiceApi, SubmitQueuesListsGetsAndCancels) {
+  Fixture f;
+  const auto created = f.api.handle(post_json("/api/v1/jobs", R"({"preset": "D1", "resolution": "tiny"})"));
+  ASSERT_EQ(created.result(), http::status::created) << created.body();
+  const auto id = json::parse(created.body())["id"].get<std::string>();
+  EXPECT_EQ(created[http::field::location], "/api/v1/jobs/" + id);
+  const auto job = f.api.handle(Request{http::verb::get, "/api/v1/jobs/" + id, 11});
+  ASSERT_EQ(job.result(), http::status::ok);
+  const auto body = json::parse(job.body());
+  EXPECT_EQ(body["status"], "queued");
+  EXPECT_EQ(body["spec"]["scenario"]["preset"], "D1");
+  EXPECT_TRUE(body["preflight"]["runnable"].get<bool>());
+
+  const auto list =
+      json::parse(f.api.handle(Request{http::verb::get, "/api/v1/jobs?status=queued", 11}).body());
+  EXPECT_EQ(list["total"], 1);
+  EXPECT_FALSE(list["jobs"][0].contains("spec")) << "lists leave the spec out";
+  EXPECT_EQ(f.api.handle(Request{http::verb::get, "/api/v1/jobs?status=done", 11}).result(),
+            http::status::bad_request);
+  EXPECT_EQ(f.api.handle(Request{http::verb::get, "/api/v1/jobs?limit=0", 11}).result(),
+            http::status::bad_request);
+  EXPECT_EQ(f.api.handle(Request{http::verb::get, "/api/v1/jobs?min_aspect_ratio=x", 11}).result(),
+            http::status::bad_request);
+
+  EXPECT_EQ(f.api.handle(Request{http::verb::get, "/api/v1/jobs/" + id + "/series", 11}).result(),
+            http::status::conflict);
+  EXPECT_EQ(f.api.handle(post_json("/api/v1/jobs/" + id + "/cancel", "")).result(), http::status::accepted);
+  EXPECT_EQ(json::parse(f.api.handle(Request{http::verb::get, "/api/v1/jobs/" + id, 11}).body())["status"],
+            "cancelled");
+  EXPECT_EQ(f.api.handle(post_json("/api/v1/jobs/" + id + "/cancel", "")).result(), http::status::conflict);
+}
+
+TEST(ServiceApi, InvalidAndUnknownIds) {
+  Fixture f;
+  EXPECT_EQ(f.api.handle(Request{http::verb::get, "/api/v1/jobs/..%2f..%2fetc", 11}).result(),
+            http::status::bad_request);
+  EXPECT_EQ(f.api.handle(Request{http::verb::get, "/api/v1/jobs/j000999-0000abcd", 11}).result(),
+            http::status::not_found);
+  EXPECT_EQ(f.api.handle(Request{http::verb::get, "/api/v1/jobs/j000999-0000abcd/result.h5", 11}).result(),
+            http::status::not_found);
+}
+
+TEST(ServiceApi, QueueFullIs429) {
+  Fixture f;
+  f.config.max_queued = 2;
+  for (int seed = 1; seed <= 2; ++seed)
+    EXPECT_EQ(f.api
+                  .handle(post_json("/api/v1/jobs",
+                                    R"({"preset": "D1", "resolution": "tiny", "set": {"numerics.seed": )" +
+                                        std::to_string(seed) + "}}"))
+                  .result(),
+              http::status::created);
+  EXPECT_EQ(f.api.handle(post_json("/api/v1/jobs", R"({"preset": "D2", "resolution": "tiny"})")).result(),
+            http::status::too_many_requests);
+}
+
+TEST(ServiceApi, FinishedResultsAreReusedUnlessForced) {
+  Fixture f;
+  const auto first = json::parse(
+      f.api.handle(post_json("/api/v1/jobs", R"({"preset": "D1", "resolution": "tiny"})")).body());
+  const auto claimed = f.store.claim_next();
+  f.store.finish(claimed->id, JobStatus::succeeded, json::object(), "", "");
+  const auto again = f.api.handle(post_json("/api/v1/jobs", R"({"preset": "D1", "resolution": "tiny",
+                                                               "set": {"numerics.threads": 1}})"));
+  EXPECT_EQ(again.result(), http::status::ok) << "threads do not change the physics: same hash";
+  EXPECT_EQ(json::parse(again.body())["id"], first["id"]);
+  EXPECT_TRUE(json::parse(again.body())["reused"].get<bool>());
+  EXPECT_EQ(
+      f.api.handle(post_json("/api/v1/jobs?force=1", R"({"preset": "D1", "resolution": "tiny"})")).result(),
+      http::status::created);
+}
+
+TEST(ServiceApi, SpecsThisBuildCannotRunAre422) {
+  Fixture f;
+  const auto r = f.api.handle(post_json("/api/v1/jobs", R"({"preset": "S1", "resolution": "tiny"})"));
+  EXPECT_EQ(r.result(), http::status::unprocessable_entity);
+  EXPECT_NE(r.body().find("fluid.depth"), std::string::npos) << r.body();
 }
 
 TEST(ServiceApi, TokenGuardsEverythingButHealthz) {
@@ -133,10 +225,63 @@ TEST(ServiceApi, RoutesMatchOpenApi) {
       documented.insert(method + " " + path);
     }
   }
-  ServerConfig config;
-  ServiceApi api(config);
-  const auto served = api.router().routes();
+  Fixture f;
+  const auto served = f.api.router().routes();
   EXPECT_EQ(std::set<std::string>(served.begin(), served.end()), documented);
+}
+
+}  // namespace
+}  // namespace grainflow::server
+
+namespace grainflow::server {
+namespace {
+
+TEST(ServiceApi, SweepKeepsTheColumnVolumeAndListsItsJobs) {
+  Fixture f;
+  const std::string body = R"({"preset": "D1", "resolution": "tiny", "aspect_ratios": [0.5, 1.0, 1.46]})";
+  const auto dry = f.api.handle(post_json("/api/v1/sweeps?dry_run=1", body));
+  ASSERT_EQ(dry.result(), http::status::ok) << dry.body();
+  const auto plan = json::parse(dry.body())["jobs"];
+  ASSERT_EQ(plan.size(), 3u);
+  const double area = 0.0975 * 0.049;
+  for (const auto& j : plan) {
+    EXPECT_NEAR(j["l0"].get<double>() * j["h0"].get<double>(), area, 1e-12);
+    EXPECT_NEAR(j["h0"].get<double>() / j["l0"].get<double>(), j["aspect_ratio"].get<double>(), 1e-12);
+  }
+  EXPECT_EQ(f.store.count(JobStatus::queued), 0) << "a dry run queues nothing";
+
+  const auto created = f.api.handle(post_json("/api/v1/sweeps", body));
+  ASSERT_EQ(created.result(), http::status::created) << created.body();
+  const auto id = json::parse(created.body())["id"].get<std::string>();
+  EXPECT_EQ(f.store.count(JobStatus::queued), 3);
+  const auto sweep = json::parse(f.api.handle(Request{http::verb::get, "/api/v1/sweeps/" + id, 11}).body());
+  EXPECT_EQ(sweep["total"], 3);
+  EXPECT_EQ(sweep["table"][2]["aspect_ratio"], 1.46);
+  const auto list =
+      json::parse(f.api.handle(Request{http::verb::get, "/api/v1/jobs?sweep=" + id, 11}).body());
+  EXPECT_EQ(list["total"], 3);
+}
+
+TEST(ServiceApi, SweepErrorsNameTheRatio) {
+  Fixture f;
+  // Keeping l0 = 0.0975 m, a = 2 makes h0 = 0.195 m: taller than the 0.15 m tank.
+  const auto r =
+      f.api.handle(post_json("/api/v1/sweeps", R"({"preset": "D1", "resolution": "tiny", "keep": "l0",
+                                                             "aspect_ratios": [0.5, 2.0]})"));
+  EXPECT_EQ(r.result(), http::status::bad_request);
+  EXPECT_NE(r.body().find("aspect_ratios[1] (a = 2): column.h0"), std::string::npos) << r.body();
+  EXPECT_EQ(f.api.handle(post_json("/api/v1/sweeps", R"({"preset": "D1", "aspect_ratios": []})")).result(),
+            http::status::bad_request);
+  EXPECT_EQ(f.api
+                .handle(post_json("/api/v1/sweeps", R"({"preset": "D1", "aspect_ratios": {"from": 1, "to": 2,
+                                                                                           "count": 500}})"))
+                .result(),
+            http::status::bad_request);
+  EXPECT_EQ(
+      f.api.handle(post_json("/api/v1/sweeps", R"({"preset": "dam_break", "aspect_ratios": [1]})")).result(),
+      http::status::bad_request);
+  EXPECT_EQ(f.api.handle(Request{http::verb::get, "/api/v1/sweeps/s000001-00000000", 11}).result(),
+            http::status::not_found);
 }
 
 }  // namespace

@@ -1,1 +1,10 @@
-# DEM tests (grainflow_add_gtest).
+# DEM tests (grainflow_add_gtest). unit: fast, also under ASan; verification: physics vs analytic/reference.
+grainflow_add_gtest(NAME test_dem_impact LABEL verification SOURCES test_dem_impact.cpp LIBS grainflow_solver)
+grainflow_add_gtest(NAME test_dem_friction LABEL verification SOURCES test_dem_friction.cpp LIBS grainflow_solver)
+grainflow_add_gtest(NAME test_dem_gas LABEL verification SOURCES test_dem_gas.cpp LIBS grainflow_solver)
+grainflow_add_gtest(NAME test_dem_unit LABEL unit SOURCES test_dem_unit.cpp LIBS grainflow_solver)
+grainflow_add_gtest(NAME test_dem_threads LABEL verification SOURCES test_dem_threads.cpp LIBS grainflow_solver)
+grainflow_add_gtest(NAME test_dem_packing LABEL verification SOURCES test_dem_packing.cpp LIBS grainflow_solver)
+# the same packing checks on a larger column (excluded from CI)
+grainflow_add_gtest(NAME test_dem_packing_slow LABEL slow SOURCES test_dem_packing.cpp LIBS grainflow_solver)
+target_compile_definitions(test_dem_packing_slow PRIVATE GRAINFLOW_DEM_SLOW=1)

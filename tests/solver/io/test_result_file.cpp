@@ -2,6 +2,8 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include <gtest/gtest.h>
 
@@ -33,6 +35,8 @@ TEST(ResultFile, WritesAndReadsBackEveryPart) {
     const std::vector<double> position{0, 1, 2, 3, 4, 5}, velocity{0, 0, 0, 1, 1, 1}, radius{0.4, 0.5};
     const std::vector<std::int32_t> strip{0, 3};
     const std::vector<double> solid(2 * 1 * 3, 0.25);
+    const double origin[3] = {0.0, 0.0, 0.0};
+    w.set_grid(origin, 0.01);
     w.write_snapshot(0, 0.1, 1.4, {id, position, velocity, radius, strip},
                      {{"solid_fraction", "1", {2, 1, 3}, solid}});
     EXPECT_FALSE(std::filesystem::exists(path)) << "the final name appears only on finish()";
@@ -41,6 +45,17 @@ TEST(ResultFile, WritesAndReadsBackEveryPart) {
   }
   ASSERT_TRUE(std::filesystem::exists(path));
   EXPECT_FALSE(std::filesystem::exists(path.string() + ".partial"));
+  // The XDMF sidecar names the datasets of the file beside it (ParaView opens it directly).
+  auto xmf = path;
+  xmf.replace_extension(".xmf");
+  std::ifstream xin(xmf);
+  ASSERT_TRUE(xin) << xmf;
+  const std::string xdmf((std::istreambuf_iterator<char>(xin)), std::istreambuf_iterator<char>());
+  EXPECT_NE(xdmf.find(path.filename().string() + ":/snapshots/0/particles/position"), std::string::npos)
+      << xdmf;
+  EXPECT_NE(xdmf.find("TopologyType=\"3DCoRectMesh\" Dimensions=\"3 2 4\""), std::string::npos) << xdmf;
+  EXPECT_NE(xdmf.find("/fields/solid_fraction"), std::string::npos);
+  std::filesystem::remove(xmf);
   ResultReader r(path);
   EXPECT_EQ(r.string_attribute("spec"), R"({"a":1})");
   EXPECT_EQ(r.string_attribute("spec_hash"), "abc");

@@ -57,7 +57,11 @@ class ResultWriter {
   void write_snapshot(std::size_t k, double t, double T, const SnapshotParticles& particles,
                       const std::vector<SnapshotField>& fields);
 
-  // Flushes, closes and renames to the final path.
+  // Geometry of the grid fields (cell-centred, x fastest), for the XDMF sidecar.
+  void set_grid(const double origin[3], double cell_size);
+
+  // Flushes, closes and renames to the final path; writes `<path without .h5>.xmf` beside it so ParaView
+  // opens the snapshots (grains as points with their fields, grid fields as cells) without a script.
   void finish();
 
   const std::filesystem::path& partial_path() const { return partial_; }

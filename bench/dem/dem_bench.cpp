@@ -1,0 +1,238 @@
+// grainflow-bench dem: DEM throughput (particle-steps/s) and peak memory per particle.
+//   --case reference : issue 3 D1 column (l0 = 0.0975 m, h0 = 0.049 m, d = 0.8 mm glass, slab 4 mm, ~43k
+//   grains),
+//                      settled packing (cached next to the binary), gate removed, timing the collapse phase.
+//   --case scaling   : the reference packing tiled in y (wider slabs) / cut in x: ~10k, ~100k, ~1M grains.
+//   --threads T      : one row with T threads (default: rows for 1 and all threads)
+//   --steps N        : timed steps per row (default 2000 reference, scaled down for the big scaling rows)
+//   --export-liggghts FILE : also write the reference packing as a LIGGGHTS/LAMMPS data file (granular style)
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <omp.h>
+
+#include "bench_registry.hpp"
+#include "grainflow/solver/dem/engine.hpp"
+#include "grainflow/solver/dem/packing.hpp"
+
+namespace grainflow::bench {
+namespace {
+
+using namespace grainflow::dem;
+
+constexpr double kL0 = 0.0975, kH0 = 0.049, kWidth = 0.004, kD = 8e-4;
+
+PackingConfig reference_packing_config(int threads) {
+  PackingConfig c;
+  c.column_length = kL0;
+  c.column_height = kH0;
+  c.width = kWidth;
+  c.diameter = kD;
+  c.grain = Material{"glass", 2500.0, 5e7, 0.45};
+  c.wall = c.grain;
+  c.grain_grain = Interaction{0.9, 0.4, 0.0};
+  c.grain_wall = Interaction{0.9, 0.4, 0.0};
+  c.threads = threads;
+  return c;
+}
+
+std::filesystem::path cache_dir() {
+  if (const char* env = std::getenv("GRAINFLOW_BENCH_CACHE")) return env;
+  std::error_code ec;
+  auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::filesystem::current_path() : exe.parent_path();
+}
+
+// The reference column is built from one settled section of width l0/4 (same height), copied 4 times along x
+// and settled again as a whole behind the closed gate: a quarter of the cost of filling 43k grains at once
+// (documented in docs/dem.md; the copies are identical, so the packing is random within a section only).
+ParticleStore reference_packing(int threads) {
+  const auto path = cache_dir() / "dem_reference_packing.bin";
+  if (std::filesystem::exists(path)) return load_packing(path.string());
+  std::cerr << "grainflow-bench dem: packing the reference column (first run; cached in " << path << ")\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  constexpr int kSections = 4;
+  PackingConfig section = reference_packing_config(threads);
+  section.column_length = kL0 / kSections;
+  section.verbose = true;
+  const PackingResult r = pack_column(section);
+  std::cerr << "  section: " << r.particles.size() << " grains, phi0 = " << r.phi
+            << ", settled = " << r.settled << "\n";
+  const PackingConfig full = reference_packing_config(threads);
+  ParticleStore p;
+  const auto n = static_cast<std::uint32_t>(r.particles.size());
+  for (int c = 0; c < kSections; ++c)
+    for (std::size_t i = 0; i < r.particles.size(); ++i) {
+      const double x = r.particles.x[i] + c * section.column_length;
+      const int strip = std::min(full.strips - 1, static_cast<int>(x / kL0 * full.strips));
+      p.add(r.particles.id[i] + static_cast<std::uint32_t>(c) * n, {x, r.particles.y[i], r.particles.z[i]},
+            r.particles.radius[i], 2500.0, 0, strip);
+    }
+  Engine eng(packing_engine_config(full), packing_materials(full, false), std::move(p));
+  const double ke_scale = static_cast<double>(eng.particles().size()) * eng.particles().mass[0] * 9.81 * kD;
+  for (int k = 0; k < 20; ++k) {
+    eng.run(1000);
+    const double ke = eng.kinetic_energy() / ke_scale;
+    std::cerr << "  joint settle: step " << (k + 1) * 1000 << ", KE/(N m g d) = " << ke << "\n";
+    if (k >= 4 && ke < full.ke_tolerance) break;
+  }
+  ParticleStore out = eng.particles();
+  const double h = surface_height(out, 0.0, kL0, 2.0 * kD);
+  const double phi = solid_fraction(out, 3 * kD, kL0 - 3 * kD, 3 * kD, h - 3 * kD, kWidth);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::cerr << "  reference: " << out.size() << " grains, phi0 = " << phi << " (interior), surface " << h
+            << " m, max speed " << eng.max_speed() << " m/s, " << s << " s\n";
+  save_packing(path.string(), out, 2500.0);
+  return out;
+}
+
+// The collapse set-up: tank 0.3 m long, periodic slab of the packing's width, gate removed.
+EngineConfig collapse_config(double width, int threads) {
+  EngineConfig e;
+  e.dt = 2e-6;
+  e.skin = 2e-4;
+  e.threads = threads;
+  e.tank.length = 0.3;
+  e.tank.width = width;
+  e.tank.height = 0.1;
+  e.tank.periodic_y = true;
+  e.gate.mode = GateMode::absent;
+  return e;
+}
+
+MaterialSet reference_materials() {
+  const Material glass{"glass", 2500.0, 5e7, 0.45};
+  return MaterialSet::single(glass, Interaction{0.9, 0.4, 0.0}, glass, Interaction{0.9, 0.4, 0.0});
+}
+
+std::size_t peak_rss_bytes() {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
+  return 0;
+}
+
+ParticleStore tile_y(const ParticleStore& base, int copies) {
+  ParticleStore p;
+  const auto n = static_cast<std::uint32_t>(base.size());
+  for (int c = 0; c < copies; ++c)
+    for (std::size_t i = 0; i < base.size(); ++i)
+      p.add(base.id[i] + static_cast<std::uint32_t>(c) * n, {base.x[i], base.y[i] + c * kWidth, base.z[i]},
+            base.radius[i], 2500.0, base.type[i], base.color[i]);
+  return p;
+}
+
+ParticleStore cut_x(const ParticleStore& base, double xmax) {
+  ParticleStore p;
+  for (std::size_t i = 0; i < base.size(); ++i)
+    if (base.x[i] < xmax)
+      p.add(base.id[i], base.position(i), base.radius[i], 2500.0, base.type[i], base.color[i]);
+  return p;
+}
+
+void row(const std::string& name, ParticleStore p, double width, int threads, std::uint64_t steps) {
+  const std::size_t n = p.size();
+  Engine eng(collapse_config(width, threads), reference_materials(), std::move(p));
+  eng.run(10);  // warm-up (first rebuild, page faults)
+  const auto t0 = std::chrono::steady_clock::now();
+  eng.run(steps);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double rate = static_cast<double>(n) * static_cast<double>(steps) / s;
+  std::printf("%s,%zu,%d,%llu,%.6g,%.1f\n", name.c_str(), n, threads, static_cast<unsigned long long>(steps),
+              rate, static_cast<double>(peak_rss_bytes()) / static_cast<double>(n));
+  std::fflush(stdout);
+}
+
+// LAMMPS/LIGGGHTS data file, atom_style granular: id type diameter density x y z.
+void export_liggghts(const std::string& path, const ParticleStore& p) {
+  std::ofstream f(path);
+  f << "LIGGGHTS data file written by grainflow-bench dem (reference packing)\n\n"
+    << p.size() << " atoms\n1 atom types\n\n"
+    << "0 0.3 xlo xhi\n0 " << kWidth << " ylo yhi\n0 0.1 zlo zhi\n\nAtoms\n\n";
+  f.precision(17);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    f << p.id[i] + 1 << " 1 " << 2.0 * p.radius[i] << " 2500 " << p.x[i] << " " << p.y[i] << " " << p.z[i]
+      << "\n";
+  if (!f) throw std::runtime_error("cannot write " + path);
+}
+
+int dem_bench(const std::vector<std::string>& args) {
+  std::string which = "reference", liggghts_out;
+  int threads = 0;
+  std::uint64_t steps = 0;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    auto next = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw std::invalid_argument(args[i] + " needs a value");
+      return args[++i];
+    };
+    if (args[i] == "--threads")
+      threads = std::stoi(next());
+    else if (args[i] == "--case")
+      which = next();
+    else if (args[i] == "--steps")
+      steps = std::stoull(next());
+    else if (args[i] == "--export-liggghts")
+      liggghts_out = next();
+    else {
+      std::cerr << "grainflow-bench dem: unknown option '" << args[i] << "'\n";
+      return 2;
+    }
+  }
+  if (which != "reference" && which != "scaling") {
+    std::cerr << "grainflow-bench dem: --case must be reference or scaling\n";
+    return 2;
+  }
+  std::vector<int> thread_rows;
+  if (threads > 0)
+    thread_rows = {threads};
+  else
+    thread_rows =
+        omp_get_max_threads() > 1 ? std::vector<int>{1, omp_get_max_threads()} : std::vector<int>{1};
+
+  const ParticleStore base = reference_packing(thread_rows.back());
+  if (!liggghts_out.empty()) export_liggghts(liggghts_out, base);
+  std::printf("case,particles,threads,steps,particle_steps_per_s,peak_rss_bytes_per_particle\n");
+  if (which == "reference") {
+    for (int t : thread_rows) row("reference", base, kWidth, t, steps ? steps : 2000);
+  } else {
+    // ~10k (x-cut), ~100k (2 tiles + ...), ~1M (23 tiles): cost per particle-step vs N
+    struct S {
+      const char* name;
+      int tiles;
+      double xcut;
+      std::uint64_t steps;
+    };
+    for (const S s :
+         {S{"scaling_10k", 1, 0.023, 4000}, S{"scaling_100k", 2, 0.2, 400}, S{"scaling_1M", 23, 0.2, 40}}) {
+      ParticleStore p = s.tiles == 1 ? cut_x(base, s.xcut) : tile_y(base, s.tiles);
+      if (s.tiles == 2) {  // 2 tiles of 43k -> ~87k; add a third, x-cut, for ~100k
+        ParticleStore extra = cut_x(base, 0.032);
+        const auto n0 = static_cast<std::uint32_t>(2 * base.size());
+        for (std::size_t i = 0; i < extra.size(); ++i)
+          p.add(n0 + extra.id[i], {extra.x[i], extra.y[i] + 2 * kWidth, extra.z[i]}, extra.radius[i], 2500.0);
+        for (int t : thread_rows) row(s.name, p, 3 * kWidth, t, steps ? steps : s.steps);
+        continue;
+      }
+      for (int t : thread_rows) row(s.name, p, s.tiles * kWidth, t, steps ? steps : s.steps);
+    }
+  }
+  return 0;
+}
+
+BenchRegistration reg{
+    "dem", dem_bench,
+    "[--threads T] [--case reference|scaling] [--steps N] [--export-liggghts FILE]  DEM throughput CSV"};
+
+}  // namespace
+}  // namespace grainflow::bench

@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# Side-by-side: grainflow-bench dem vs LIGGGHTS 3.8 (Debian package) on the issue 3 reference case, from the
+# same settled packing, same walls, contact law, dt and skin, same number of steps, on 1 and 2 cores.
+# Usage: bench/liggghts/compare.sh [path/to/grainflow-bench] [steps]
+# Prints both throughputs (particle-steps/s), memory per particle, and the ratio ours / LIGGGHTS-best.
+set -euo pipefail
+HERE="$(cd "$(dirname "$0")" && pwd)"
+BENCH="${1:-build/release/bench/grainflow-bench}"
+STEPS="${2:-2000}"
+
+if ! command -v liggghts >/dev/null 2>&1; then
+  echo "installing liggghts (Debian package)..." >&2
+  if [ "$(id -u)" = 0 ]; then apt-get install -y liggghts >&2; else sudo apt-get install -y liggghts >&2; fi
+fi
+WORK="$(mktemp -d)"
+trap 'rm -rf "$WORK"' EXIT
+
+# Ours (the bench also writes the very packing it times as a LIGGGHTS data file).
+"$BENCH" dem --case reference --threads 1 --steps "$STEPS" --export-liggghts "$WORK/packing.data" > "$WORK/ours1.csv"
+"$BENCH" dem --case reference --threads 2 --steps "$STEPS" > "$WORK/ours2.csv"
+
+sed -e "s#@DATA@#$WORK/packing.data#" -e "s#@STEPS@#$STEPS#" "$HERE/in.reference.template" > "$WORK/in.reference"
+MPIRUN=(mpirun --oversubscribe)
+[ "$(id -u)" = 0 ] && MPIRUN+=(--allow-run-as-root)
+for np in 1 2; do
+  # each rank's peak RSS (kB) is appended to rss.$np by /usr/bin/time
+  (cd "$WORK" && OMP_NUM_THREADS=1 "${MPIRUN[@]}" -np "$np" /usr/bin/time -a -o "rss.$np" -f "%M" \
+      liggghts -in in.reference -log "log.$np" > "out.$np" 2>&1) || {
+    echo "LIGGGHTS failed on $np ranks:" >&2; tail -20 "$WORK/out.$np" >&2; exit 1; }
+done
+
+python3 - "$WORK" "$STEPS" <<'PY'
+import csv, re, sys
+work, steps = sys.argv[1], int(sys.argv[2])
+rows = []
+for t in (1, 2):
+    with open(f"{work}/ours{t}.csv") as f:
+        r = list(csv.DictReader(f))[0]
+    rows.append(("grainflow", t, int(r["particles"]), float(r["particle_steps_per_s"]),
+                 float(r["peak_rss_bytes_per_particle"])))
+for np in (1, 2):
+    log = open(f"{work}/log.{np}").read()
+    loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", log)
+    t, p, s, n = loops[-1]
+    rss_kb = sum(int(x) for x in open(f"{work}/rss.{np}").read().split())  # all ranks
+    rows.append(("liggghts", np, int(n), int(n) * int(s) / float(t), rss_kb * 1024.0 / int(n)))
+print("code,cores,particles,particle_steps_per_s,bytes_per_particle")
+for r in rows:
+    print(f"{r[0]},{r[1]},{r[2]},{r[3]:.6g},{r[4]:.1f}")
+ours = max(r[3] for r in rows if r[0] == "grainflow")
+theirs = max(r[3] for r in rows if r[0] == "liggghts")
+print(f"ratio (grainflow best / LIGGGHTS best) = {ours / theirs:.2f}  (goal >= 3)")
+ours_mem = min(r[4] for r in rows if r[0] == "grainflow")
+theirs_mem = min(r[4] for r in rows if r[0] == "liggghts")
+print(f"memory per particle (grainflow best / LIGGGHTS best) = {ours_mem / theirs_mem:.2f}  (goal <= 0.5)")
+print("memory = peak RSS of the whole process (grainflow) / summed over MPI ranks (LIGGGHTS), divided by N")
+PY

@@ -1,0 +1,148 @@
+#include "run_command.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+
+#include "grainflow/api/presets.hpp"
+#include "grainflow/api/spec_io.hpp"
+#include "grainflow/solver/run/job_runner.hpp"
+#include "spec_commands.hpp"
+
+namespace grainflow::cli {
+namespace {
+
+std::atomic<bool> interrupted{false};
+
+extern "C" void on_interrupt(int) {
+  interrupted.store(true);
+}
+
+struct RunOptionsCli {
+  std::string preset, resolution = "paper", spec_file, out, packing_cache;
+  std::vector<std::string> sets;
+  int threads = 0;
+  bool progress_json = false, no_cache = false;
+};
+
+std::string default_cache_dir() {
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg)
+    return std::string(xdg) + "/grainflow/packings";
+  if (const char* home = std::getenv("HOME"); home && *home)
+    return std::string(home) + "/.cache/grainflow/packings";
+  return ".grainflow-cache/packings";
+}
+
+void print_progress(const run::Progress& p, bool json, bool tty) {
+  if (json) {
+    std::cout << p.to_json().dump() << std::endl;
+    return;
+  }
+  std::ostringstream line;
+  line << std::fixed << std::setprecision(1) << p.phase << " " << std::setw(5) << 100.0 * p.fraction
+       << "%  T " << std::setprecision(2) << p.T << "  wall " << std::setprecision(0) << p.wall_s
+       << " s  ETA " << p.eta_s << " s  " << std::setprecision(2) << std::scientific << p.particle_steps_per_s
+       << " particle-steps/s";
+  if (tty) {
+    const int width = 30;
+    const int filled = static_cast<int>(p.fraction * width);
+    std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, '.') << "] " << line.str()
+              << "   " << std::flush;
+  } else {
+    std::cerr << line.str() << "\n";
+  }
+}
+
+int run_local(const RunOptionsCli& o) {
+  api::SpecRequest request;
+  request.preset = o.preset;
+  request.resolution = o.resolution;
+  request.assignments = o.sets;
+  if (!o.spec_file.empty()) {
+    std::ifstream in(o.spec_file);
+    if (!in) {
+      std::cerr << "error: cannot read " << o.spec_file << "\n";
+      return exit_failure;
+    }
+    try {
+      request.document = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::parse_error& e) {
+      std::cerr << "error: " << o.spec_file << ": not valid JSON: " << e.what() << "\n";
+      return exit_failure;
+    }
+  }
+  api::JobSpec spec;
+  const auto report = api::build_spec(request, spec);
+  for (const auto& e : report.errors) std::cerr << "error: " << e.message << "\n";
+  for (const auto& w : report.warnings) std::cerr << "warning: " << w.message << "\n";
+  if (!report.ok()) return exit_invalid_spec;
+
+  const bool tty = ::isatty(STDERR_FILENO) != 0;
+  run::RunOptions options;
+  options.output = o.out;
+  options.threads = o.threads;
+  if (!o.no_cache)
+    options.packing_cache_dir = o.packing_cache.empty() ? default_cache_dir() : o.packing_cache;
+  options.cancel = &interrupted;
+  options.on_progress = [&](const run::Progress& p) { print_progress(p, o.progress_json, tty); };
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+  run::RunSummary summary;
+  try {
+    summary = run::run_job(spec, options);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return exit_invalid_spec;
+  } catch (const std::exception& e) {
+    std::cerr << (tty ? "\n" : "") << "error: the run failed: " << e.what() << "\n";
+    return exit_failure;
+  }
+  if (tty && !o.progress_json) std::cerr << "\n";
+  if (o.progress_json) {
+    std::cout << nlohmann::json{{"summary", summary.to_json()}}.dump() << std::endl;
+  } else {
+    for (const auto& w : summary.warnings) std::cerr << "warning: " << w << "\n";
+    std::cout << std::setprecision(4) << "status            " << summary.status << "\n"
+              << "grains            " << summary.grains << " (phi0 " << summary.phi0_achieved
+              << (summary.packing_from_cache ? ", cached packing" : "") << ")\n"
+              << "final T           " << summary.final_T << "\n"
+              << "runout (L-L0)/L0  " << summary.final_runout_over_l0 << "   (L-L0)/h0 "
+              << summary.final_runout_over_h0 << "\n"
+              << "final height      " << summary.final_max_height << " m\n"
+              << "T at rest         "
+              << (summary.T_at_rest < 0 ? std::string("not at rest") : std::to_string(summary.T_at_rest))
+              << "\n"
+              << "wall time         " << summary.wall_time_s << " s (packing " << summary.packing_wall_s
+              << " s, collapse " << summary.collapse_wall_s << " s)\n"
+              << "result            " << o.out << "\n";
+  }
+  return summary.status == "succeeded" ? exit_ok : exit_cancelled;
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  auto o = std::make_shared<RunOptionsCli>();
+  auto* run = app.add_subcommand("run", "Run one job locally (no daemon) and write its HDF5 result");
+  run->add_option("--preset", o->preset, "D1, D2, S1, S2, settling or dam_break");
+  run->add_option("--resolution", o->resolution, "paper, coarse or tiny")->capture_default_str();
+  run->add_option("--set", o->sets,
+                  "Override one parameter: path=value (repeatable; see `grainflow params`)");
+  run->add_option("--spec", o->spec_file, "JSON spec file overlaid on the preset");
+  run->add_option("--out", o->out, "Result file (HDF5)")->required();
+  run->add_option("--threads", o->threads, "OpenMP threads (0 = numerics.threads, whose 0 = all cores)")
+      ->check(CLI::Range(0, 1024));
+  run->add_flag("--progress-json", o->progress_json,
+                "One JSON progress object per line on stdout (for executors)");
+  run->add_option("--packing-cache", o->packing_cache,
+                  "Directory of cached packings (default ~/.cache/grainflow)");
+  run->add_flag("--no-packing-cache", o->no_cache, "Always pack anew");
+  run->callback([o] { throw CLI::RuntimeError(run_local(*o)); });
+}
+
+}  // namespace grainflow::cli

@@ -1,0 +1,207 @@
+#include "routes/job_routes.hpp"
+
+#include <charconv>
+#include <fstream>
+#include <sstream>
+
+#include "grainflow/api/estimate.hpp"
+#include "grainflow/api/presets.hpp"
+#include "grainflow/api/spec_io.hpp"
+#include "grainflow/solver/io/result_file.hpp"
+#include "grainflow/solver/run/job_runner.hpp"
+
+namespace grainflow::server {
+namespace {
+
+using nlohmann::json;
+
+bool is_json_content(const Request& request) {
+  const auto type = request[http::field::content_type];
+  const std::string_view value(type.data(), type.size());
+  return value.substr(0, value.find(';')) == "application/json";
+}
+
+// Parses and validates a job request body: {preset, resolution, set, spec} or a plain spec.
+std::optional<Response> read_job_request(const Request& request, const api::ValidationLimits& limits,
+                                         api::JobSpec& spec, api::SpecReport& report) {
+  if (!is_json_content(request))
+    return error_response(request, http::status::unsupported_media_type,
+                          "the request body must be JSON (Content-Type: application/json)");
+  json body;
+  try {
+    body = json::parse(request.body());
+  } catch (const json::parse_error& e) {
+    return error_response(request, http::status::bad_request,
+                          std::string("the request body is not valid JSON: ") + e.what());
+  }
+  api::SpecRequest spec_request;
+  report = api::request_from_json(body, spec_request);
+  if (report.ok()) report.merge(api::build_spec(spec_request, spec, limits));
+  if (!report.ok())
+    return error_response(request, http::status::bad_request, "the job spec is invalid", report.to_json());
+  return std::nullopt;
+}
+
+json job_summary_json(const JobRecord& r) {
+  json j = r.to_json();
+  j.erase("spec");  // lists stay small; GET /jobs/{id} has the spec
+  return j;
+}
+
+// A number from the query string, or an error naming the parameter.
+std::optional<double> number_query(const Request& request, const std::string& name, std::string& error) {
+  const std::string text = query_parameter(request, name);
+  if (text.empty()) return std::nullopt;
+  double value = 0.0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || ptr != text.data() + text.size())
+    error = name + ": \"" + text + "\" is not a number";
+  return value;
+}
+
+std::optional<Response> job_or_error(const Request& request, JobStore& store, const std::string& id,
+                                     JobRecord& job) {
+  if (!is_valid_job_id(id))
+    return error_response(request, http::status::bad_request,
+                          "\"" + id + "\" is not a job id (the form is j000123-0a1b2c3d)");
+  auto found = store.get(id);
+  if (!found) return error_response(request, http::status::not_found, "no job " + id);
+  job = std::move(*found);
+  return std::nullopt;
+}
+
+}  // namespace
+
+void add_job_routes(Router& router, JobServices s) {
+  router.add(http::verb::post, "/api/v1/jobs", [s](const Request& request, const PathParams&) {
+    api::JobSpec spec;
+    api::SpecReport report;
+    if (auto failure = read_job_request(request, s.config.limits, spec, report)) return *failure;
+    const json preflight = run::preflight(spec);
+    const std::string hash = api::spec_hash(spec);
+    if (query_parameter(request, "dry_run") == "1")
+      return json_response(request, http::status::ok,
+                           {{"valid", true},
+                            {"spec", api::to_json(spec)},
+                            {"spec_hash", hash},
+                            {"estimate", preflight},
+                            {"warnings", report.to_json()["warnings"]}});
+    if (!preflight["runnable"].get<bool>())
+      return error_response(request, http::status::unprocessable_entity,
+                            preflight["unsupported"].front().get<std::string>());
+    if (query_parameter(request, "force") != "1") {
+      if (auto existing = s.store.find_succeeded(hash)) {
+        json body = job_summary_json(*existing);
+        body["reused"] = true;
+        return json_response(request, http::status::ok, body);
+      }
+    }
+    if (s.store.count(JobStatus::queued) >= s.config.max_queued)
+      return error_response(
+          request, http::status::too_many_requests,
+          "the queue is full (" + std::to_string(s.config.max_queued) + " jobs); retry later");
+    const auto e = api::estimate(spec);
+    NewJob job{api::to_json(spec),     hash, spec.scenario.preset, spec.scenario.resolution, e.aspect_ratio,
+               spec.fluid.depth > 0.0, ""};
+    const auto created = s.store.create(job);
+    if (s.pool) s.pool->wake();
+    Response r = json_response(request, http::status::created,
+                               {{"id", created.id},
+                                {"status", to_string(created.status)},
+                                {"spec_hash", hash},
+                                {"warnings", report.to_json()["warnings"]}});
+    r.set(http::field::location, "/api/v1/jobs/" + created.id);
+    return r;
+  });
+
+  router.add(http::verb::get, "/api/v1/jobs", [s](const Request& request, const PathParams&) {
+    JobFilter f;
+    std::string error;
+    if (const auto status = query_parameter(request, "status"); !status.empty()) {
+      f.status = parse_job_status(status);
+      if (!f.status)
+        error = "status: \"" + status + "\" is not one of queued, running, succeeded, failed, cancelled";
+    }
+    f.preset = query_parameter(request, "preset");
+    f.sweep_id = query_parameter(request, "sweep");
+    f.min_aspect_ratio = number_query(request, "min_aspect_ratio", error);
+    f.max_aspect_ratio = number_query(request, "max_aspect_ratio", error);
+    f.created_after = number_query(request, "created_after", error);
+    f.created_before = number_query(request, "created_before", error);
+    if (const auto sub = query_parameter(request, "submerged"); !sub.empty()) {
+      if (sub != "true" && sub != "false") error = "submerged: \"" + sub + "\" is not true or false";
+      f.submerged = sub == "true";
+    }
+    const auto limit = number_query(request, "limit", error);
+    const auto offset = number_query(request, "offset", error);
+    if (limit && (*limit < 1 || *limit > 500)) error = "limit: must be in [1, 500]";
+    if (offset && *offset < 0) error = "offset: must be >= 0";
+    if (!error.empty()) return error_response(request, http::status::bad_request, error);
+    if (limit) f.limit = static_cast<std::int64_t>(*limit);
+    if (offset) f.offset = static_cast<std::int64_t>(*offset);
+    const auto page = s.store.list(f);
+    json jobs = json::array();
+    for (const auto& j : page.jobs) jobs.push_back(job_summary_json(j));
+    return json_response(request, http::status::ok,
+                         {{"jobs", jobs}, {"total", page.total}, {"limit", f.limit}, {"offset", f.offset}});
+  });
+
+  router.add(http::verb::get, "/api/v1/jobs/{id}", [s](const Request& request, const PathParams& p) {
+    JobRecord job;
+    if (auto failure = job_or_error(request, s.store, p.at("id"), job)) return *failure;
+    json body = job.to_json();
+    api::JobSpec spec;
+    if (api::apply_json(job.spec, spec).ok()) body["preflight"] = run::preflight(spec);
+    return json_response(request, http::status::ok, body);
+  });
+
+  router.add(http::verb::post, "/api/v1/jobs/{id}/cancel", [s](const Request& request, const PathParams& p) {
+    JobRecord job;
+    if (auto failure = job_or_error(request, s.store, p.at("id"), job)) return *failure;
+    if (is_finished(job.status))
+      return error_response(request, http::status::conflict,
+                            "job " + job.id + " already " + to_string(job.status));
+    s.store.request_cancel(job.id);
+    if (s.pool) s.pool->cancel(job.id);
+    return json_response(request, http::status::accepted, s.store.get(job.id)->to_json());
+  });
+
+  router.add(http::verb::get, "/api/v1/jobs/{id}/series", [s](const Request& request, const PathParams& p) {
+    JobRecord job;
+    if (auto failure = job_or_error(request, s.store, p.at("id"), job)) return *failure;
+    if (job.result_path.empty())
+      return error_response(request, http::status::conflict,
+                            "job " + job.id + " has no result yet (" + to_string(job.status) + ")");
+    io::ResultReader reader(s.layout.result_file(job.id));
+    json series = json::object(), units = json::object();
+    for (const auto& name : reader.series_names()) {
+      series[name] = reader.series(name);
+      units[name] = reader.series_units(name);
+    }
+    return json_response(request, http::status::ok, {{"id", job.id}, {"series", series}, {"units", units}});
+  });
+
+  router.add(
+      http::verb::get, "/api/v1/jobs/{id}/result.h5", [s](const Request& request, const PathParams& p) {
+        JobRecord job;
+        if (auto failure = job_or_error(request, s.store, p.at("id"), job)) return *failure;
+        if (job.result_path.empty())
+          return error_response(request, http::status::conflict,
+                                "job " + job.id + " has no result yet (" + to_string(job.status) + ")");
+        std::ifstream in(s.layout.result_file(job.id), std::ios::binary);
+        if (!in)
+          return error_response(request, http::status::internal_server_error, "the result file is missing");
+        std::ostringstream content;
+        content << in.rdbuf();
+        Response r{http::status::ok, request.version()};
+        r.set(http::field::server, "grainflowd");
+        r.set(http::field::content_type, "application/x-hdf5");
+        r.set(http::field::content_disposition, "attachment; filename=\"" + job.id + ".h5\"");
+        r.keep_alive(request.keep_alive());
+        r.body() = content.str();
+        r.prepare_payload();
+        return r;
+      });
+}
+
+}  // namespace grainflow::server

@@ -1,0 +1,207 @@
+#include "routes/sweep_routes.hpp"
+
+#include <cmath>
+
+#include "grainflow/api/estimate.hpp"
+#include "grainflow/api/parameter.hpp"
+#include "grainflow/api/presets.hpp"
+#include "grainflow/api/spec_io.hpp"
+#include "grainflow/solver/run/job_runner.hpp"
+
+namespace grainflow::server {
+namespace {
+
+using nlohmann::json;
+
+constexpr std::size_t max_sweep_jobs = 200;
+
+struct SweepPlan {
+  json request;  // normalised
+  std::vector<api::JobSpec> specs;
+  std::vector<double> ratios;
+  std::vector<std::int64_t> seeds;
+};
+
+// Reads {preset, resolution, set, aspect_ratios | {from, to, count}, keep, seeds} and builds every spec.
+api::SpecReport plan_sweep(const json& body, const api::ValidationLimits& limits, SweepPlan& plan) {
+  api::SpecReport report;
+  if (!body.is_object()) {
+    report.error("", "the sweep must be a JSON object {preset, resolution, set, aspect_ratios, keep, seeds}");
+    return report;
+  }
+  for (const auto& [key, value] : body.items())
+    if (key != "preset" && key != "resolution" && key != "set" && key != "aspect_ratios" && key != "keep" &&
+        key != "seeds")
+      report.error(
+          key,
+          key + ": unknown field of a sweep (allowed: preset, resolution, set, aspect_ratios, keep, seeds)");
+  api::SpecRequest base;
+  base.preset = body.value("preset", "");
+  if (base.preset.empty()) report.error("preset", "preset: a sweep needs a base preset (D1, D2, S1 or S2)");
+  base.resolution = body.value("resolution", "paper");
+  base.set_values = body.contains("set") ? body["set"] : json();
+  const std::string keep = body.value("keep", "volume");
+  if (keep != "volume" && keep != "l0")
+    report.error("keep", "keep: \"" + keep + "\" is not one of volume, l0");
+  const std::int64_t seeds = body.value("seeds", std::int64_t{1});
+  if (seeds < 1 || seeds > 20)
+    report.error("seeds", "seeds: " + std::to_string(seeds) + " is outside [1, 20]");
+
+  std::vector<double> ratios;
+  const json& a = body.contains("aspect_ratios") ? body["aspect_ratios"] : json();
+  if (a.is_array()) {
+    for (const auto& v : a) {
+      if (!v.is_number() || !(v.get<double>() > 0.0) || v.get<double>() > 50.0)
+        report.error("aspect_ratios", "aspect_ratios: " + v.dump() + " is not a ratio in (0, 50]");
+      else
+        ratios.push_back(v.get<double>());
+    }
+  } else if (a.is_object()) {
+    const double from = a.value("from", 0.0), to = a.value("to", 0.0);
+    const std::int64_t count = a.value("count", std::int64_t{0});
+    if (!(from > 0.0) || !(to >= from) || to > 50.0 || count < 1 || count > 100)
+      report.error("aspect_ratios",
+                   "aspect_ratios: a range needs 0 < from <= to <= 50 and 1 <= count <= 100");
+    else
+      for (std::int64_t i = 0; i < count; ++i)
+        ratios.push_back(
+            count == 1 ? from : from + (to - from) * static_cast<double>(i) / static_cast<double>(count - 1));
+  } else {
+    report.error("aspect_ratios", "aspect_ratios: give a list [0.5, 1, 2] or a range {from, to, count}");
+  }
+  if (ratios.empty() && report.ok()) report.error("aspect_ratios", "aspect_ratios: the sweep has no ratio");
+  if (ratios.size() * static_cast<std::size_t>(std::max<std::int64_t>(seeds, 1)) > max_sweep_jobs)
+    report.error("aspect_ratios", "aspect_ratios: the sweep would create more than " +
+                                      std::to_string(max_sweep_jobs) + " jobs");
+  if (!report.ok()) return report;
+
+  api::JobSpec base_spec;
+  report.merge(api::build_spec(base, base_spec, limits));
+  if (!report.ok()) return report;
+  if (base_spec.scenario.kind != "collapse") {
+    report.error("preset",
+                 "preset: a sweep varies the column's aspect ratio; " + base.preset + " has no column");
+    return report;
+  }
+  const double area = base_spec.column.l0 * base_spec.column.h0;
+  for (std::size_t i = 0; i < ratios.size(); ++i) {
+    const double ratio = ratios[i];
+    for (std::int64_t seed = 1; seed <= seeds; ++seed) {
+      api::JobSpec spec = base_spec;
+      // keep volume: l0 h0 = A (the paper's cases differ by ~1%); keep l0: h0 = a l0.
+      spec.column.l0 = keep == "volume" ? std::sqrt(area / ratio) : base_spec.column.l0;
+      spec.column.h0 = keep == "volume" ? std::sqrt(area * ratio) : ratio * base_spec.column.l0;
+      spec.numerics.seed = base_spec.numerics.seed + seed - 1;
+      spec.scenario.preset = base_spec.scenario.preset;
+      auto r = api::validate(spec, limits);
+      const std::string where =
+          "aspect_ratios[" + std::to_string(i) + "] (a = " + api::format_value(ratio, "") + ")";
+      for (auto& e : r.errors) report.error(e.field, where + ": " + e.message);
+      for (auto& w : r.warnings) report.warn(w.field, where + ": " + w.message);
+      plan.specs.push_back(spec);
+      plan.ratios.push_back(ratio);
+      plan.seeds.push_back(spec.numerics.seed);
+    }
+  }
+  plan.request = {{"preset", base.preset},  {"resolution", base.resolution},
+                  {"set", base.set_values}, {"aspect_ratios", ratios},
+                  {"keep", keep},           {"seeds", seeds}};
+  return report;
+}
+
+}  // namespace
+
+void add_sweep_routes(Router& router, JobServices s) {
+  router.add(http::verb::post, "/api/v1/sweeps", [s](const Request& request, const PathParams&) {
+    json body;
+    try {
+      body = json::parse(request.body());
+    } catch (const json::parse_error& e) {
+      return error_response(request, http::status::bad_request,
+                            std::string("the request body is not valid JSON: ") + e.what());
+    }
+    SweepPlan plan;
+    const auto report = plan_sweep(body, s.config.limits, plan);
+    if (!report.ok())
+      return error_response(request, http::status::bad_request, "the sweep is invalid", report.to_json());
+    json jobs = json::array();
+    for (std::size_t i = 0; i < plan.specs.size(); ++i) {
+      const auto pre = run::preflight(plan.specs[i]);
+      jobs.push_back({{"aspect_ratio", plan.ratios[i]},
+                      {"seed", plan.seeds[i]},
+                      {"l0", plan.specs[i].column.l0},
+                      {"h0", plan.specs[i].column.h0},
+                      {"spec_hash", api::spec_hash(plan.specs[i])},
+                      {"estimate", pre}});
+      if (!pre["runnable"].get<bool>() && query_parameter(request, "dry_run") != "1")
+        return error_response(request, http::status::unprocessable_entity,
+                              pre["unsupported"].front().get<std::string>());
+    }
+    if (query_parameter(request, "dry_run") == "1")
+      return json_response(request, http::status::ok,
+                           {{"valid", true},
+                            {"request", plan.request},
+                            {"jobs", jobs},
+                            {"warnings", report.to_json()["warnings"]}});
+    if (s.store.count(JobStatus::queued) + static_cast<std::int64_t>(plan.specs.size()) > s.config.max_queued)
+      return error_response(request, http::status::too_many_requests,
+                            "the queue cannot take " + std::to_string(plan.specs.size()) +
+                                " more jobs (limit " + std::to_string(s.config.max_queued) + ")");
+    std::vector<NewJob> new_jobs;
+    for (std::size_t i = 0; i < plan.specs.size(); ++i) {
+      const auto& spec = plan.specs[i];
+      // The requested ratio, not h0/l0 recomputed (which differs in the last bits).
+      new_jobs.push_back(NewJob{api::to_json(spec), api::spec_hash(spec), spec.scenario.preset,
+                                spec.scenario.resolution, plan.ratios[i], spec.fluid.depth > 0.0, ""});
+    }
+    std::vector<JobRecord> created;
+    const auto sweep = s.store.create_sweep(plan.request, std::move(new_jobs), created);
+    if (s.pool) s.pool->wake();
+    json ids = json::array();
+    for (const auto& j : created) ids.push_back(j.id);
+    Response r = json_response(request, http::status::created, {{"id", sweep.id}, {"jobs", ids}});
+    r.set(http::field::location, "/api/v1/sweeps/" + sweep.id);
+    return r;
+  });
+
+  router.add(http::verb::get, "/api/v1/sweeps/{id}", [s](const Request& request, const PathParams& p) {
+    const std::string& id = p.at("id");
+    if (!is_valid_sweep_id(id))
+      return error_response(request, http::status::bad_request,
+                            "\"" + id + "\" is not a sweep id (s000123-0a1b2c3d)");
+    const auto sweep = s.store.get_sweep(id);
+    if (!sweep) return error_response(request, http::status::not_found, "no sweep " + id);
+    JobFilter f;
+    f.sweep_id = id;
+    f.limit = 500;
+    auto page = s.store.list(f);
+    std::sort(page.jobs.begin(), page.jobs.end(),
+              [](const JobRecord& a, const JobRecord& b) { return a.seq < b.seq; });
+    json table = json::array(), jobs = json::array();
+    std::size_t done = 0;
+    for (const auto& j : page.jobs) {
+      json row = {{"job", j.id},
+                  {"status", to_string(j.status)},
+                  {"aspect_ratio", j.aspect_ratio},
+                  {"seed", j.spec["numerics"]["seed"]}};
+      for (const char* key :
+           {"final_runout_over_l0", "final_runout_over_h0", "final_max_height", "T_at_rest"})
+        row[key] = j.summary.is_object() && j.summary.contains(key) ? j.summary[key] : json();
+      table.push_back(row);
+      json brief = j.to_json();
+      brief.erase("spec");
+      jobs.push_back(brief);
+      if (is_finished(j.status)) ++done;
+    }
+    return json_response(request, http::status::ok,
+                         {{"id", sweep->id},
+                          {"created_at", sweep->created_at},
+                          {"request", sweep->request},
+                          {"finished", done},
+                          {"total", page.jobs.size()},
+                          {"table", table},
+                          {"jobs", jobs}});
+  });
+}
+
+}  // namespace grainflow::server

@@ -1,0 +1,417 @@
+#include "grainflow/solver/dem/engine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include <omp.h>
+
+#include "grainflow/solver/dem/hertz_mindlin.hpp"
+#include "grainflow/solver/dem/integrator.hpp"
+
+namespace grainflow::dem {
+
+std::string LostParticleEvent::message() const {
+  std::ostringstream s;
+  s << "particle " << id << " left the domain at t = " << time << " s, position (" << position.x << ", "
+    << position.y << ", " << position.z << ") m: " << cause;
+  return s.str();
+}
+
+double rayleigh_time(double radius, const Material& m) {
+  // T_R = pi r sqrt(rho/G) / (0.1631 nu + 0.8766),  G = Y / (2 (1 + nu))
+  const double g = m.youngs_modulus / (2.0 * (1.0 + m.poisson_ratio));
+  return std::numbers::pi * radius * std::sqrt(m.density / g) / (0.1631 * m.poisson_ratio + 0.8766);
+}
+
+Preflight preflight(const EngineConfig& cfg, const MaterialSet& mats, const ParticleStore& p) {
+  Preflight pf;
+  auto err = [&pf](const std::string& s) { pf.errors.push_back(s); };
+  try {
+    mats.validate();
+  } catch (const std::exception& e) {
+    err(e.what());
+  }
+  if (!(cfg.dt > 0.0)) err("dt must be > 0 s");
+  if (!(cfg.skin >= 0.0)) err("skin must be >= 0 m");
+  if (!(cfg.tank.length > 0.0 && cfg.tank.width > 0.0 && cfg.tank.height > 0.0))
+    err("tank length, width and height must be > 0 m");
+  if (cfg.reorder_every < 0) err("reorder_every must be >= 0");
+  if (cfg.gate.mode != GateMode::absent) {
+    if (!(cfg.gate.thickness > 0.0)) err("gate thickness must be > 0 m");
+    if (cfg.gate.mode == GateMode::lifting && !(cfg.gate.lift_speed > 0.0))
+      err("gate lift speed must be > 0 m/s");
+  }
+  double rmin = INFINITY, rmax = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    rmin = std::min(rmin, p.radius[i]);
+    rmax = std::max(rmax, p.radius[i]);
+    if (p.type[i] >= mats.grains.size()) {
+      err("particle " + std::to_string(p.id[i]) + " has material type " + std::to_string(p.type[i]) +
+          " but only " + std::to_string(mats.grains.size()) + " grain materials are defined");
+      break;
+    }
+  }
+  if (p.size() > 0 && cfg.tank.periodic_y && 2.0 * rmax + cfg.skin >= 0.5 * cfg.tank.width)
+    err("periodic width " + std::to_string(cfg.tank.width) +
+        " m must exceed twice the cutoff (d_max + skin = " + std::to_string(2.0 * rmax + cfg.skin) + " m)");
+  if (p.size() > 0 && pf.errors.empty()) {
+    double tr = INFINITY;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      tr = std::min(tr, rayleigh_time(p.radius[i], mats.grains[p.type[i]]));
+    pf.rayleigh_time = tr;
+    pf.dt_fraction = cfg.dt / tr;
+    std::ostringstream s;
+    s << "dt = " << cfg.dt << " s is " << 100.0 * pf.dt_fraction << "% of the Rayleigh time " << tr << " s";
+    if (pf.dt_fraction > 1.0)
+      err(s.str() + " (must be < 100%; keep it below 20%)");
+    else if (pf.dt_fraction > 0.2)
+      pf.warnings.push_back(s.str() + " (> 20%)");
+  }
+  return pf;
+}
+
+EngineConfig resolve_time_step(EngineConfig cfg, const MaterialSet& mats, const ParticleStore& p) {
+  if (cfg.dt_rayleigh_fraction <= 0.0) return cfg;
+  if (p.size() == 0) throw std::invalid_argument("dt_rayleigh_fraction needs at least one grain");
+  mats.validate();
+  double tr = INFINITY;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.type[i] >= mats.grains.size())
+      throw std::invalid_argument("particle with an undefined material type");
+    tr = std::min(tr, rayleigh_time(p.radius[i], mats.grains[p.type[i]]));
+  }
+  cfg.dt = cfg.dt_rayleigh_fraction * tr;
+  return cfg;
+}
+
+Engine::Engine(const EngineConfig& cfg, const MaterialSet& mats, ParticleStore particles)
+    : cfg_(resolve_time_step(cfg, mats, particles)), mats_(mats), p_(std::move(particles)), gate_(cfg.gate) {
+  preflight_ = preflight(cfg_, mats_, p_);
+  if (!preflight_.errors.empty()) {
+    std::string all = "DEM engine: invalid settings:";
+    for (const auto& e : preflight_.errors) all += "\n  - " + e;
+    throw std::invalid_argument(all);
+  }
+  table_ = PairTable(mats_);
+  rolling_ = table_.any_rolling_friction();
+  planes_ = tank_planes(cfg_.tank);
+  wall_slots_ = planes_.size() + 1;
+  wall_hist_.assign(p_.size() * wall_slots_, ContactHistory{});
+  double rmax = 0.0;
+  for (double r : p_.radius) rmax = std::max(rmax, r);
+  grid_ = CellGrid(cfg_.tank, std::max(2.0 * rmax + cfg_.skin, 1e-12));
+  check_domain();
+  rebuild(cfg_.reorder_every > 0);
+  compute_forces_setup_ = true;
+  compute_forces();
+  compute_forces_setup_ = false;
+}
+
+int Engine::threads() const {
+  return cfg_.threads > 0 ? cfg_.threads : omp_get_max_threads();
+}
+
+void Engine::set_materials(const MaterialSet& mats) {
+  table_ = PairTable(mats);
+  mats_ = mats;
+  rolling_ = table_.any_rolling_friction();
+}
+
+void Engine::set_gate(const GateConfig& gate) {
+  cfg_.gate = gate;
+  gate_ = Gate(gate);
+}
+
+const ContactHistory& Engine::wall_history(std::uint32_t pid, std::size_t plane) const {
+  return wall_hist_[p_.slot_of(pid) * wall_slots_ + plane];
+}
+
+std::vector<std::string> Engine::warnings() const {
+  std::vector<std::string> w = preflight_.warnings;
+  if (stats_.max_overlap_ratio > 0.01) {
+    std::ostringstream s;
+    s << "max overlap reached " << 100.0 * stats_.max_overlap_ratio << "% of the grain diameter (> 1%)";
+    w.push_back(s.str());
+  }
+  return w;
+}
+
+void Engine::check_domain() {
+  const TankConfig& t = cfg_.tank;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const double x = p_.x[i], y = p_.y[i], z = p_.z[i];
+    std::string cause;
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || !std::isfinite(p_.vx[i]) ||
+        !std::isfinite(p_.vy[i]) || !std::isfinite(p_.vz[i]))
+      cause = "non-finite position or velocity (time step too large?)";
+    else if (z < 0.0)
+      cause = "below the floor (z < 0)";
+    else if (z > t.height)
+      cause = "above the tracked height (z > " + std::to_string(t.height) + " m)";
+    else if (x < 0.0 || x > t.length)
+      cause = "outside the tank in x (0 <= x <= " + std::to_string(t.length) + " m)";
+    else if (!t.periodic_y && (y < 0.0 || y > t.width))
+      cause = "outside the side walls (0 <= y <= " + std::to_string(t.width) + " m)";
+    if (!cause.empty()) throw ParticleLostError(LostParticleEvent{p_.id[i], {x, y, z}, time_, cause});
+  }
+}
+
+void Engine::rebuild(bool reorder) {
+  std::vector<std::uint32_t> order;
+  if (reorder) {
+    order = grid_.sorted_order(p_);
+    p_.permute(order);
+    std::vector<ContactHistory> wh(wall_hist_.size());
+    for (std::size_t k = 0; k < order.size(); ++k)
+      for (std::size_t s = 0; s < wall_slots_; ++s)
+        wh[k * wall_slots_ + s] = wall_hist_[order[k] * wall_slots_ + s];
+    wall_hist_.swap(wh);
+    ++stats_.reorders;
+    builds_since_reorder_ = 0;
+  }
+  nl_.build(p_, cfg_.tank, grid_, cfg_.skin, threads(), order);
+  x0_ = p_.x;
+  y0_ = p_.y;
+  z0_ = p_.z;
+  ++stats_.rebuilds;
+  ++builds_since_reorder_;
+  force_rebuild_ = false;
+}
+
+void Engine::step() {
+  const double dt = cfg_.dt;
+  const double half = 0.5 * dt;
+  const std::size_t n = p_.size();
+  const TankConfig& t = cfg_.tank;
+  const bool periodic = t.periodic_y;
+  const double w = t.width;
+  double max_d2 = 0.0;
+  bool lost = false;
+#pragma omp parallel for schedule(static) num_threads(threads()) reduction(max : max_d2) reduction(|| : lost)
+  for (std::size_t i = 0; i < n; ++i) {
+    kick(p_, i, half);
+    drift(p_, i, dt);
+    if (periodic) {
+      if (p_.y[i] < 0.0)
+        p_.y[i] += w;
+      else if (p_.y[i] >= w)
+        p_.y[i] -= w;
+    }
+    const double dx = p_.x[i] - x0_[i];
+    const double dy = periodic ? minimum_image(p_.y[i] - y0_[i], w) : p_.y[i] - y0_[i];
+    const double dz = p_.z[i] - z0_[i];
+    max_d2 = std::max(max_d2, dx * dx + dy * dy + dz * dz);
+    const double x = p_.x[i], z = p_.z[i];
+    // Negated tests so that NaN counts as lost.
+    if (!(z >= 0.0 && z <= t.height && x >= 0.0 && x <= t.length)) lost = true;
+    if (!periodic && !(p_.y[i] >= 0.0 && p_.y[i] <= w)) lost = true;
+  }
+  time_ += dt;
+  if (lost) check_domain();  // throws ParticleLostError naming the first lost grain
+  const double half_skin = 0.5 * cfg_.skin;
+  if (force_rebuild_ || max_d2 > half_skin * half_skin) {
+    const bool reorder =
+        force_rebuild_ ||
+        (cfg_.reorder_every > 0 && builds_since_reorder_ >= static_cast<std::uint64_t>(cfg_.reorder_every));
+    rebuild(reorder);
+  }
+  compute_forces();
+#pragma omp parallel for schedule(static) num_threads(threads())
+  for (std::size_t i = 0; i < n; ++i) kick(p_, i, half);
+  ++stats_.steps;
+}
+
+void Engine::run(std::uint64_t steps) {
+  for (std::uint64_t s = 0; s < steps; ++s) step();
+}
+
+void Engine::compute_forces() {
+  if (rolling_) {
+    if (cfg_.tank.periodic_y)
+      compute_forces_impl<true, true>();
+    else
+      compute_forces_impl<true, false>();
+  } else {
+    if (cfg_.tank.periodic_y)
+      compute_forces_impl<false, true>();
+    else
+      compute_forces_impl<false, false>();
+  }
+}
+
+template <bool kRolling, bool kPeriodic>
+void Engine::compute_forces_impl() {
+  const std::size_t n = p_.size();
+  const double dt = cfg_.dt;
+  const bool limit = cfg_.limit_normal_force;
+  const bool update = !compute_forces_setup_;
+  const Vec3 g = cfg_.gravity;
+  const double period = cfg_.tank.width;
+  const bool gate_on = gate_.present(time_);
+  const Vec3 gate_v = gate_.velocity(time_);
+  const double gate_x0 = cfg_.gate.face_x, gate_x1 = cfg_.gate.face_x + cfg_.gate.thickness;
+  const std::size_t slots = wall_slots_;
+  const std::size_t nplanes = planes_.size();
+  const std::size_t ntypes = table_.types();
+  const PlaneWall* planes = planes_.data();
+  double max_ratio = stats_.max_overlap_ratio;
+
+  const double* px = p_.x.data();
+  const double* py = p_.y.data();
+  const double* pz = p_.z.data();
+  const double* pvx = p_.vx.data();
+  const double* pvy = p_.vy.data();
+  const double* pvz = p_.vz.data();
+  const double* pwx = p_.wx.data();
+  const double* pwy = p_.wy.data();
+  const double* pwz = p_.wz.data();
+  const double* rad = p_.radius.data();
+  const double* mass = p_.mass.data();
+  const std::uint16_t* type = p_.type.data();
+
+#pragma omp parallel for schedule(static) num_threads(threads()) reduction(max : max_ratio)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double ri = rad[i], mi = mass[i];
+    const Vec3 vi{pvx[i], pvy[i], pvz[i]};
+    const Vec3 wi{pwx[i], pwy[i], pwz[i]};
+    Vec3 f{mi * g.x + p_.ex[i], mi * g.y + p_.ey[i], mi * g.z + p_.ez[i]};
+    Vec3 tq{};
+    const std::size_t ti = type[i];
+    for (std::uint32_t k = nl_.begin(i), ke = nl_.end(i); k < ke; ++k) {
+      const std::uint32_t j = nl_.neighbor(k);
+      const double dx = px[i] - px[j];
+      const double dy = kPeriodic ? minimum_image(py[i] - py[j], period) : py[i] - py[j];
+      const double dz = pz[i] - pz[j];
+      const double rsq = dx * dx + dy * dy + dz * dz;
+      const double rj = rad[j];
+      const double radsum = ri + rj;
+      if (rsq >= radsum * radsum) {
+        if (nl_.touching(k)) {  // LIGGGHTS surfacesClose: history reset when apart
+          nl_.history(k).clear();
+          nl_.touching(k) = 0;
+        }
+        continue;
+      }
+      nl_.touching(k) = 1;
+      ContactHistory& h = nl_.history(k);
+      const double r = std::sqrt(rsq);
+      const double rinv = 1.0 / r;
+      ContactGeometry geo;
+      geo.en = {dx * rinv, dy * rinv, dz * rinv};
+      geo.deltan = radsum - r;
+      geo.reff = ri * rj / radsum;
+      const double mj = mass[j];
+      geo.meff = mi * mj / (mi + mj);
+      geo.cri = ri - 0.5 * geo.deltan;
+      const double crj = rj - 0.5 * geo.deltan;
+      const Vec3 wj{pwx[j], pwy[j], pwz[j]};
+      geo.vr = vi - Vec3{pvx[j], pvy[j], pvz[j]};
+      geo.w_lever = geo.cri * wi + crj * wj;
+      geo.w_roll = wi - wj;
+      const ContactForce cf =
+          hertz_history<kRolling>(table_.grain(ti, ntypes == 1 ? 0 : type[j]), geo, dt, limit, update, h);
+      f += cf.force;
+      tq += cf.torque;
+      max_ratio = std::max(max_ratio, geo.deltan / radsum);
+    }
+    // Walls and gate: same law, R* = r_i, m* = m_i. LIGGGHTS surface model for walls:
+    // wr = cr w_i / r_c (r_c = centre-to-wall distance), vtr = vt + en x (cr w_i).
+    const Vec3 xi{px[i], py[i], pz[i]};
+    const PairConstants& wpc = table_.wall(ti);
+    ContactHistory* wh = &wall_hist_[i * slots];
+    auto wall_contact = [&](Vec3 en, double dist, Vec3 vwall, ContactHistory& h) {
+      ContactGeometry geo;
+      geo.en = en;
+      geo.deltan = ri - dist;
+      geo.reff = ri;
+      geo.meff = mi;
+      geo.cri = ri - 0.5 * geo.deltan;
+      geo.vr = vi - vwall;
+      geo.w_lever = geo.cri * wi;
+      geo.w_roll = (dist > 0.0 ? geo.cri / dist : 1.0) * wi;
+      const ContactForce cf = hertz_history<kRolling>(wpc, geo, dt, limit, update, h);
+      f += cf.force;
+      tq += cf.torque;
+      max_ratio = std::max(max_ratio, 0.5 * geo.deltan / ri);
+    };
+    for (std::size_t s = 0; s < nplanes; ++s) {
+      const double dist = dot(xi - planes[s].point, planes[s].normal);
+      if (dist < ri)
+        wall_contact(planes[s].normal, dist, Vec3{}, wh[s]);
+      else if (!wh[s].empty())
+        wh[s].clear();
+    }
+    bool touching_gate = false;
+    if (gate_on && xi.x + ri > gate_x0 && xi.x - ri < gate_x1) {
+      if (const auto c = gate_.contact(xi, ri, time_)) {
+        wall_contact(c->normal, c->distance, gate_v, wh[nplanes]);
+        touching_gate = true;
+      }
+    }
+    if (!touching_gate && !wh[nplanes].empty()) wh[nplanes].clear();
+    p_.fx[i] = f.x;
+    p_.fy[i] = f.y;
+    p_.fz[i] = f.z;
+    p_.tx[i] = tq.x;
+    p_.ty[i] = tq.y;
+    p_.tz[i] = tq.z;
+  }
+  stats_.max_overlap_ratio = max_ratio;
+}
+
+namespace {
+constexpr std::size_t kBlock = 1024;
+template <class F>
+double block_sum(std::size_t n, int threads, F term) {
+  const std::size_t nb = (n + kBlock - 1) / kBlock;
+  std::vector<double> part(nb, 0.0);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t b = 0; b < nb; ++b) {
+    double s = 0.0;
+    const std::size_t e = std::min(n, (b + 1) * kBlock);
+    for (std::size_t i = b * kBlock; i < e; ++i) s += term(i);
+    part[b] = s;
+  }
+  double total = 0.0;
+  for (double s : part) total += s;  // fixed order: identical for any thread count
+  return total;
+}
+}  // namespace
+
+double Engine::kinetic_energy() const {
+  return block_sum(p_.size(), threads(), [this](std::size_t i) {
+    const double v2 = p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i];
+    const double w2 = p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i];
+    return 0.5 * p_.mass[i] * v2 + 0.5 * w2 / p_.inv_inertia[i];
+  });
+}
+
+double Engine::max_speed() const {
+  double m = 0.0;
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    m = std::max(m, p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
+  return std::sqrt(m);
+}
+
+Vec3 Engine::momentum() const {
+  const int nt = threads();
+  return {block_sum(p_.size(), nt, [this](std::size_t i) { return p_.mass[i] * p_.vx[i]; }),
+          block_sum(p_.size(), nt, [this](std::size_t i) { return p_.mass[i] * p_.vy[i]; }),
+          block_sum(p_.size(), nt, [this](std::size_t i) { return p_.mass[i] * p_.vz[i]; })};
+}
+
+std::size_t Engine::memory_bytes() const {
+  std::size_t b = 0;
+  for (const auto* v :
+       {&p_.x,      &p_.y,    &p_.z,        &p_.vx,          &p_.vy, &p_.vz, &p_.wx, &p_.wy, &p_.wz,
+        &p_.fx,     &p_.fy,   &p_.fz,       &p_.tx,          &p_.ty, &p_.tz, &p_.ex, &p_.ey, &p_.ez,
+        &p_.radius, &p_.mass, &p_.inv_mass, &p_.inv_inertia, &x0_,   &y0_,   &z0_})
+    b += v->capacity() * sizeof(double);
+  b += p_.id.capacity() * 4 + p_.type.capacity() * 2 + p_.color.capacity() * 4;
+  b += wall_hist_.capacity() * sizeof(ContactHistory) + nl_.bytes();
+  return b;
+}
+
+}  // namespace grainflow::dem

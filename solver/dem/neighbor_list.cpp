@@ -1,0 +1,177 @@
+#include "grainflow/solver/dem/neighbor_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <omp.h>
+
+namespace grainflow::dem {
+
+CellGrid::CellGrid(const TankConfig& tank, double cutoff) {
+  if (!(cutoff > 0.0)) throw std::invalid_argument("CellGrid: cutoff must be > 0");
+  auto count = [cutoff](double extent) { return std::max(1, static_cast<int>(std::floor(extent / cutoff))); };
+  nx_ = count(tank.length);
+  ny_ = count(tank.width);
+  nz_ = count(tank.height);
+  // Guard against huge grids (e.g. a tall, empty domain): cap the cell count, enlarging cells.
+  while (static_cast<double>(nx_) * ny_ * nz_ > 6.4e7) {
+    nx_ = std::max(1, nx_ / 2);
+    nz_ = std::max(1, nz_ / 2);
+  }
+  hx_ = tank.length / nx_;
+  hy_ = tank.width / ny_;
+  hz_ = tank.height / nz_;
+  periodic_y_ = tank.periodic_y;
+  period_y_ = tank.width;
+}
+
+std::uint32_t CellGrid::cell_of(double x, double y, double z) const {
+  const int ix = std::clamp(static_cast<int>(std::floor(x / hx_)), 0, nx_ - 1);
+  const int iy = std::clamp(static_cast<int>(std::floor(y / hy_)), 0, ny_ - 1);
+  const int iz = std::clamp(static_cast<int>(std::floor(z / hz_)), 0, nz_ - 1);
+  return static_cast<std::uint32_t>((iz * ny_ + iy) * nx_ + ix);
+}
+
+std::vector<std::uint32_t> CellGrid::sorted_order(const ParticleStore& p) const {
+  const std::size_t n = p.size();
+  std::vector<std::uint32_t> cell(n);
+  std::vector<std::uint32_t> start(cells() + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    cell[i] = cell_of(p.x[i], p.y[i], p.z[i]);
+    ++start[cell[i] + 1];
+  }
+  for (std::size_t c = 0; c < cells(); ++c) start[c + 1] += start[c];
+  std::vector<std::uint32_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[start[cell[i]]++] = static_cast<std::uint32_t>(i);
+  return order;
+}
+
+std::size_t NeighborList::bytes() const {
+  return offsets_.capacity() * sizeof(std::uint32_t) + j_.capacity() * sizeof(std::uint32_t) +
+         hist_.capacity() * sizeof(ContactHistory) + id_.capacity() * sizeof(std::uint32_t) +
+         touch_.capacity();
+}
+
+void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid, double skin,
+                         int threads, const std::vector<std::uint32_t>& old_slot_of_new) {
+  const std::size_t n = p.size();
+  const int nx = grid.nx_, ny = grid.ny_, nz = grid.nz_;
+  const bool periodic = tank.periodic_y;
+  const double period = tank.width;
+
+  // Bin particles: cell_start / cell_items (counting sort, deterministic).
+  std::vector<std::uint32_t> cell(n);
+  std::vector<std::uint32_t> cell_start(grid.cells() + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    cell[i] = grid.cell_of(p.x[i], p.y[i], p.z[i]);
+    ++cell_start[cell[i] + 1];
+  }
+  for (std::size_t c = 0; c < grid.cells(); ++c) cell_start[c + 1] += cell_start[c];
+  std::vector<std::uint32_t> cell_items(n);
+  {
+    std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) cell_items[fill[cell[i]]++] = static_cast<std::uint32_t>(i);
+  }
+
+  // Distinct y-neighbour offsets (fewer than 3 cells in a periodic y would visit a cell twice).
+  std::vector<int> dys;
+  if (periodic && ny < 3) {
+    for (int d = 0; d < ny; ++d) dys.push_back(d);
+  } else {
+    dys = {-1, 0, 1};
+  }
+
+  std::vector<std::uint32_t> new_offsets(n + 1, 0);
+  std::vector<std::uint32_t> counts(n, 0);
+  const int nt = std::max(1, threads);
+  // Static contiguous ranges per thread: each thread's buffer holds its rows in order.
+  std::vector<std::vector<std::uint32_t>> buf(static_cast<std::size_t>(nt));
+
+#pragma omp parallel num_threads(nt)
+  {
+    const int t = omp_get_thread_num();
+    const int tn = omp_get_num_threads();
+    const std::size_t b = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(tn);
+    const std::size_t e = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(tn);
+    auto& out = buf[static_cast<std::size_t>(t)];
+    out.clear();
+    out.reserve((e - b) * 16);
+    for (std::size_t i = b; i < e; ++i) {
+      const std::uint32_t c = cell[i];
+      const int ix = static_cast<int>(c % static_cast<std::uint32_t>(nx));
+      const int iy = static_cast<int>((c / static_cast<std::uint32_t>(nx)) % static_cast<std::uint32_t>(ny));
+      const int iz = static_cast<int>(c / static_cast<std::uint32_t>(nx * ny));
+      const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = p.radius[i];
+      const std::size_t before = out.size();
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int jz = iz + dz;
+        if (jz < 0 || jz >= nz) continue;
+        for (int dyo : dys) {
+          int jy = iy + dyo;
+          if (periodic) {
+            jy = ((jy % ny) + ny) % ny;
+          } else if (jy < 0 || jy >= ny) {
+            continue;
+          }
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int jx = ix + dx;
+            if (jx < 0 || jx >= nx) continue;
+            const std::size_t cc = (static_cast<std::size_t>(jz) * ny + jy) * nx + jx;
+            for (std::uint32_t k = cell_start[cc]; k < cell_start[cc + 1]; ++k) {
+              const std::uint32_t j = cell_items[k];
+              if (j == i) continue;
+              const double ddx = xi - p.x[j];
+              double ddy = yi - p.y[j];
+              if (periodic) ddy = minimum_image(ddy, period);
+              const double ddz = zi - p.z[j];
+              const double cut = ri + p.radius[j] + skin;
+              if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) out.push_back(j);
+            }
+          }
+        }
+      }
+      counts[i] = static_cast<std::uint32_t>(out.size() - before);
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) new_offsets[i + 1] = new_offsets[i] + counts[i];
+
+  std::vector<std::uint32_t> new_j(new_offsets[n]);
+  {
+    std::size_t pos = 0;
+    for (const auto& v : buf) {
+      std::copy(v.begin(), v.end(), new_j.begin() + static_cast<std::ptrdiff_t>(pos));
+      pos += v.size();
+    }
+  }
+  std::vector<ContactHistory> new_hist(new_j.size());
+
+  // Carry the history over: row of new slot i was row old_slot_of_new[i]; match partners by permanent id.
+  const bool have_old = !offsets_.empty() && rows() == n;
+  if (have_old) {
+#pragma omp parallel for schedule(static) num_threads(nt)
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t oi = old_slot_of_new.empty() ? i : old_slot_of_new[i];
+      const std::uint32_t ob = offsets_[oi], oe = offsets_[oi + 1];
+      for (std::uint32_t ok = ob; ok < oe; ++ok) {
+        if (hist_[ok].empty()) continue;
+        const std::uint32_t partner = id_[j_[ok]];
+        for (std::uint32_t k = new_offsets[i]; k < new_offsets[i + 1]; ++k) {
+          if (p.id[new_j[k]] == partner) {
+            new_hist[k] = hist_[ok];
+            break;
+          }
+        }
+        // A pair no longer in the list was at least skin apart minus motion: it is not touching.
+      }
+    }
+  }
+  touch_.assign(new_j.size(), 0);
+  for (std::size_t k = 0; k < new_hist.size(); ++k) touch_[k] = new_hist[k].empty() ? 0 : 1;
+  offsets_.swap(new_offsets);
+  j_.swap(new_j);
+  hist_.swap(new_hist);
+  id_ = p.id;
+}
+
+}  // namespace grainflow::dem

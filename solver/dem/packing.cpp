@@ -1,0 +1,208 @@
+#include "grainflow/solver/dem/packing.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+
+namespace grainflow::dem {
+
+EngineConfig packing_engine_config(const PackingConfig& cfg) {
+  EngineConfig e;
+  e.dt = cfg.dt;
+  e.skin = cfg.skin;
+  e.threads = cfg.threads;
+  e.tank.length = cfg.column_length + cfg.gate_thickness + 10.0 * cfg.diameter;
+  e.tank.width = cfg.width;
+  const double lattice_phi = std::numbers::pi / 6.0 / std::pow(cfg.lattice_spacing, 3);
+  e.tank.height = cfg.column_height * (cfg.phi_target / lattice_phi) * 1.1 + 20.0 * cfg.diameter;
+  e.tank.periodic_y = true;
+  e.gate = GateConfig{GateMode::closed, cfg.column_length, cfg.gate_thickness, 1.0, 0.0};
+  return e;
+}
+
+MaterialSet packing_materials(const PackingConfig& cfg, bool filling) {
+  Interaction gg = cfg.grain_grain, gw = cfg.grain_wall;
+  if (filling) {
+    gg = Interaction{cfg.fill_restitution, cfg.fill_friction, 0.0};
+    gw = Interaction{cfg.fill_restitution, cfg.fill_friction, 0.0};
+  }
+  return MaterialSet::single(cfg.grain, gg, cfg.wall, gw);
+}
+
+namespace {
+
+// Volume fraction of a sphere (centre c, radius r) lying in a < s < b along one axis.
+double slab_fraction(double c, double r, double a, double b) {
+  auto below = [r](double t) {  // fraction of the sphere below the plane at signed offset t from the centre
+    if (t <= -r) return 0.0;
+    if (t >= r) return 1.0;
+    const double h = r + t;  // cap height: V = pi h^2 (3r - h) / 3
+    return h * h * (3.0 * r - h) / (4.0 * r * r * r);
+  };
+  return std::max(0.0, below(b - c) - below(a - c));
+}
+
+}  // namespace
+
+double solid_fraction(const ParticleStore& p, double x0, double x1, double z0, double z1, double width) {
+  double v = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double r = p.radius[i];
+    if (p.x[i] + r <= x0 || p.x[i] - r >= x1 || p.z[i] + r <= z0 || p.z[i] - r >= z1) continue;
+    v += 4.0 / 3.0 * std::numbers::pi * r * r * r * slab_fraction(p.x[i], r, x0, x1) *
+         slab_fraction(p.z[i], r, z0, z1);
+  }
+  return v / ((x1 - x0) * (z1 - z0) * width);
+}
+
+double surface_height(const ParticleStore& p, double x0, double x1, double bin) {
+  const int nb = std::max(1, static_cast<int>(std::floor((x1 - x0) / bin)));
+  std::vector<double> top(static_cast<std::size_t>(nb), 0.0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const int b = static_cast<int>(std::floor((p.x[i] - x0) / (x1 - x0) * nb));
+    if (b < 0 || b >= nb) continue;
+    top[static_cast<std::size_t>(b)] = std::max(top[static_cast<std::size_t>(b)], p.z[i] + p.radius[i]);
+  }
+  double s = 0.0;
+  for (double t : top) s += t;
+  return s / nb;
+}
+
+PackingResult pack_column(const PackingConfig& cfg) {
+  const double d = cfg.diameter, r = 0.5 * d;
+  if (!(cfg.lattice_spacing > 1.0 + 2.0 * cfg.jitter))
+    throw std::invalid_argument("packing: lattice_spacing must exceed 1 + 2 jitter (no initial overlap)");
+  if (!(cfg.phi_target > 0.0 && cfg.phi_target < 0.74))
+    throw std::invalid_argument("packing: phi_target must be in (0, 0.74)");
+  const double vgrain = std::numbers::pi / 6.0 * d * d * d;
+  const auto n = static_cast<std::size_t>(
+      std::llround(cfg.phi_target * cfg.column_length * cfg.width * cfg.column_height / vgrain));
+  const double a = cfg.lattice_spacing * d;
+  const int nx = static_cast<int>(std::floor(cfg.column_length / a));
+  const int ny = static_cast<int>(std::floor(cfg.width / a));
+  if (nx < 1 || ny < 1) throw std::invalid_argument("packing: column narrower than one grain");
+  const double ax = cfg.column_length / nx, ay = cfg.width / ny;  // >= a
+  const std::size_t per_layer = static_cast<std::size_t>(nx) * ny;
+  const std::size_t layers = (n + per_layer - 1) / per_layer;
+
+  std::mt19937_64 rng(cfg.seed);
+  // uniform in [-1, 1) from raw 53-bit draws: identical on every standard library
+  auto uniform = [&rng]() { return static_cast<double>(rng() >> 11) * 0x1.0p-52 - 1.0; };
+  ParticleStore p;
+  std::uint32_t id = 0;
+  for (std::size_t k = 0; k < layers && id < n; ++k) {
+    std::vector<std::size_t> sites(per_layer);
+    for (std::size_t s = 0; s < per_layer; ++s) sites[s] = s;
+    if ((k + 1) * per_layer > n) {  // last, partial layer: random sites (Fisher-Yates with raw draws)
+      for (std::size_t s = per_layer - 1; s > 0; --s) std::swap(sites[s], sites[rng() % (s + 1)]);
+    }
+    for (std::size_t s = 0; s < per_layer && id < n; ++s) {
+      const int i = static_cast<int>(sites[s] % static_cast<std::size_t>(nx));
+      const int j = static_cast<int>(sites[s] / static_cast<std::size_t>(nx));
+      const double x = ax * (i + 0.5) + cfg.jitter * d * uniform();
+      const double y = ay * (j + 0.5) + cfg.jitter * d * uniform();
+      const double z = 0.5 * a + a * static_cast<double>(k) + cfg.jitter * d * uniform();
+      const int strip =
+          std::clamp(static_cast<int>(std::floor(x / cfg.column_length * cfg.strips)), 0, cfg.strips - 1);
+      p.add(id++, {x, y, std::max(z, r * 1.001)}, r, cfg.grain.density, 0, strip);
+    }
+  }
+
+  const EngineConfig ecfg = packing_engine_config(cfg);
+  Engine eng(ecfg, packing_materials(cfg, true), std::move(p));
+  const double m = eng.particles().mass[0];
+  const double g = 9.81;
+  const double ke_scale = static_cast<double>(n) * m * g * d;
+  PackingResult res;
+  auto settle = [&](std::uint64_t max_steps, std::uint64_t min_steps, bool check_speed) {
+    std::uint64_t done = 0;
+    while (done < max_steps) {
+      eng.run(cfg.check_every);
+      done += cfg.check_every;
+      const double ke = eng.kinetic_energy() / ke_scale;
+      if (cfg.verbose)
+        std::fprintf(stderr, "  packing: t = %.4f s, step %llu, KE/(N m g d) = %.3e\n", eng.time(),
+                     static_cast<unsigned long long>(done), ke);
+      if (done >= min_steps && ke < cfg.ke_tolerance &&
+          (!check_speed || eng.max_speed() < cfg.speed_tolerance))
+        return std::pair{done, true};
+    }
+    return std::pair{done, false};
+  };
+  // Filling: at least the free-fall time from the lattice top to the expected surface.
+  const double lattice_top = 0.5 * a + a * static_cast<double>(layers);
+  const double drop = std::max(lattice_top - cfg.column_height, d);
+  const auto min_fill = static_cast<std::uint64_t>(std::sqrt(2.0 * drop / g) / cfg.dt);
+  const auto [fill_steps, fill_ok] = settle(cfg.max_fill_steps, min_fill, false);
+  res.fill_steps = fill_steps;
+  eng.set_materials(packing_materials(cfg, false));  // restore mu and e
+  const auto [restore_steps, restore_ok] = settle(cfg.restore_steps, cfg.check_every, true);
+  res.restore_steps = restore_steps;
+  res.settled = fill_ok && restore_ok;
+  res.final_kinetic_ratio = eng.kinetic_energy() / ke_scale;
+  res.max_speed = eng.max_speed();
+  // The settled column behind the closed gate, run on with its contact histories: it must stay at rest.
+  eng.run(cfg.rest_check_steps);
+  res.rest_max_speed = eng.max_speed();
+
+  res.particles = eng.particles();
+  const ParticleStore& q = res.particles;
+  res.surface_height = surface_height(q, 0.0, cfg.column_length, 2.0 * d);
+  const double x0 = 3.0 * d, x1 = cfg.column_length - 3.0 * d;
+  const double z0 = 3.0 * d, z1 = res.surface_height - 3.0 * d;
+  res.phi = z1 > z0 && x1 > x0 ? solid_fraction(q, x0, x1, z0, z1, cfg.width) : 0.0;
+  for (double z = 0.0; z + d <= res.surface_height; z += d)
+    res.profile.push_back({z + 0.5 * d, solid_fraction(q, x0, x1, z, z + d, cfg.width)});
+  return res;
+}
+
+void save_packing(const std::string& path, const ParticleStore& p, double density) {
+  std::ofstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error("save_packing: cannot write " + path);
+  const char magic[8] = {'G', 'F', 'P', 'A', 'C', 'K', '1', '\0'};
+  f.write(magic, 8);
+  const std::uint64_t n = p.size();
+  f.write(reinterpret_cast<const char*>(&n), sizeof n);
+  f.write(reinterpret_cast<const char*>(&density), sizeof density);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double v[4] = {p.x[i], p.y[i], p.z[i], p.radius[i]};
+    f.write(reinterpret_cast<const char*>(v), sizeof v);
+    f.write(reinterpret_cast<const char*>(&p.id[i]), sizeof p.id[i]);
+    f.write(reinterpret_cast<const char*>(&p.type[i]), sizeof p.type[i]);
+    f.write(reinterpret_cast<const char*>(&p.color[i]), sizeof p.color[i]);
+  }
+  if (!f) throw std::runtime_error("save_packing: write failed for " + path);
+}
+
+ParticleStore load_packing(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error("load_packing: cannot read " + path);
+  char magic[8];
+  f.read(magic, 8);
+  if (!f || std::string(magic, 7) != "GFPACK1")
+    throw std::runtime_error("load_packing: not a packing file: " + path);
+  std::uint64_t n = 0;
+  double density = 0.0;
+  f.read(reinterpret_cast<char*>(&n), sizeof n);
+  f.read(reinterpret_cast<char*>(&density), sizeof density);
+  ParticleStore p;
+  for (std::uint64_t i = 0; i < n; ++i) {
+    double v[4];
+    std::uint32_t pid;
+    std::uint16_t type;
+    std::int32_t color;
+    f.read(reinterpret_cast<char*>(v), sizeof v);
+    f.read(reinterpret_cast<char*>(&pid), sizeof pid);
+    f.read(reinterpret_cast<char*>(&type), sizeof type);
+    f.read(reinterpret_cast<char*>(&color), sizeof color);
+    if (!f) throw std::runtime_error("load_packing: truncated file " + path);
+    p.add(pid, {v[0], v[1], v[2]}, v[3], density, type, color);
+  }
+  return p;
+}
+
+}  // namespace grainflow::dem

@@ -1,0 +1,68 @@
+#include "grainflow/solver/dem/particles.hpp"
+
+#include <numbers>
+#include <stdexcept>
+
+namespace grainflow::dem {
+
+std::size_t ParticleStore::add(std::uint32_t pid, Vec3 pos, double r, double density, std::uint16_t material,
+                               std::int32_t strip) {
+  if (!(r > 0.0)) throw std::invalid_argument("ParticleStore::add: radius must be > 0");
+  const double m = density * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  for (auto* v : {&vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &ex, &ey, &ez})
+    v->push_back(0.0);
+  x.push_back(pos.x);
+  y.push_back(pos.y);
+  z.push_back(pos.z);
+  radius.push_back(r);
+  mass.push_back(m);
+  inv_mass.push_back(1.0 / m);
+  inv_inertia.push_back(1.0 / (0.4 * m * r * r));  // I = 2/5 m r^2
+  id.push_back(pid);
+  type.push_back(material);
+  color.push_back(strip);
+  return x.size() - 1;
+}
+
+void ParticleStore::set_velocity(std::size_t i, Vec3 v) {
+  vx[i] = v.x;
+  vy[i] = v.y;
+  vz[i] = v.z;
+}
+
+void ParticleStore::set_angular_velocity(std::size_t i, Vec3 w) {
+  wx[i] = w.x;
+  wy[i] = w.y;
+  wz[i] = w.z;
+}
+
+namespace {
+template <class T>
+void apply(std::vector<T>& v, const std::vector<std::uint32_t>& order, std::vector<T>& tmp) {
+  tmp.resize(v.size());
+  for (std::size_t k = 0; k < order.size(); ++k) tmp[k] = v[order[k]];
+  v.swap(tmp);
+}
+}  // namespace
+
+void ParticleStore::permute(const std::vector<std::uint32_t>& order) {
+  if (order.size() != size()) throw std::invalid_argument("ParticleStore::permute: wrong size");
+  std::vector<double> tmp;
+  for (auto* v : {&x,  &y,  &z,  &vx, &vy, &vz, &wx, &wy,     &wz,   &fx,       &fy,
+                  &fz, &tx, &ty, &tz, &ex, &ey, &ez, &radius, &mass, &inv_mass, &inv_inertia})
+    apply(*v, order, tmp);
+  std::vector<std::uint32_t> t32;
+  apply(id, order, t32);
+  std::vector<std::uint16_t> t16;
+  apply(type, order, t16);
+  std::vector<std::int32_t> ti;
+  apply(color, order, ti);
+}
+
+std::size_t ParticleStore::slot_of(std::uint32_t pid) const {
+  for (std::size_t i = 0; i < id.size(); ++i)
+    if (id[i] == pid) return i;
+  throw std::out_of_range("ParticleStore::slot_of: no particle with id " + std::to_string(pid));
+}
+
+}  // namespace grainflow::dem

@@ -1,0 +1,131 @@
+#pragma once
+// The DEM step loop: kick, drift, (rebuild), forces, kick. Deterministic: every particle sums its own
+// contacts in neighbour-list order, and the only reductions are max / or (exact in any order), so results
+// are bitwise identical for the same input and build, whatever the thread count.
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "grainflow/solver/dem/gate.hpp"
+#include "grainflow/solver/dem/material.hpp"
+#include "grainflow/solver/dem/neighbor_list.hpp"
+#include "grainflow/solver/dem/particles.hpp"
+#include "grainflow/solver/dem/walls.hpp"
+
+namespace grainflow::dem {
+
+struct EngineConfig {
+  double dt = 2e-6;                   // s, > 0 (ignored when dt_rayleigh_fraction > 0)
+  double dt_rayleigh_fraction = 0.0;  // if > 0: dt = this x Rayleigh time of the smallest grain (e.g. 0.1)
+  Vec3 gravity{0.0, 0.0, -9.81};      // m/s^2
+  double skin = 2e-4;                 // Verlet skin (m), >= 0; rebuild when a grain moved > skin/2
+  int reorder_every = 20;             // spatial sort by cell every N rebuilds (0: never)
+  int threads = 0;                    // OpenMP threads (0: omp_get_max_threads())
+  bool limit_normal_force = false;    // LIGGGHTS limitForce: clamp tensile Fn to 0 (default off, as LIGGGHTS)
+  TankConfig tank;
+  GateConfig gate;
+};
+
+// A grain that left the domain (or whose state became non-finite).
+struct LostParticleEvent {
+  std::uint32_t id = 0;
+  Vec3 position;
+  double time = 0.0;
+  std::string cause;
+  std::string message() const;
+};
+
+class ParticleLostError : public std::runtime_error {
+ public:
+  explicit ParticleLostError(const LostParticleEvent& e) : std::runtime_error(e.message()), event_(e) {}
+  const LostParticleEvent& event() const { return event_; }
+
+ private:
+  LostParticleEvent event_;
+};
+
+// Pre-flight diagnostics: errors make the run impossible, warnings are risky settings.
+struct Preflight {
+  std::vector<std::string> errors;
+  std::vector<std::string> warnings;
+  double rayleigh_time = 0.0;  // of the smallest grain (s)
+  double dt_fraction = 0.0;    // dt / rayleigh_time
+};
+
+// Rayleigh time pi r sqrt(rho/G) / (0.1631 nu + 0.8766), G = Y / (2(1+nu))  (Li et al. 2005; issue 3)
+double rayleigh_time(double radius, const Material& m);
+Preflight preflight(const EngineConfig& cfg, const MaterialSet& mats, const ParticleStore& p);
+// The configuration with dt resolved from dt_rayleigh_fraction (if set); throws std::invalid_argument when
+// the fraction is set but no grain exists or materials are invalid.
+EngineConfig resolve_time_step(EngineConfig cfg, const MaterialSet& mats, const ParticleStore& p);
+
+struct EngineStats {
+  std::uint64_t steps = 0;
+  std::uint64_t rebuilds = 0;
+  std::uint64_t reorders = 0;
+  double max_overlap_ratio = 0.0;  // max dn / d seen so far (warning when > 1%)
+};
+
+class Engine {
+ public:
+  // Validates (throws std::invalid_argument with every error of preflight()) and builds the first list.
+  Engine(const EngineConfig& cfg, const MaterialSet& mats, ParticleStore particles);
+
+  void step();
+  void run(std::uint64_t steps);
+
+  double time() const { return time_; }
+  const ParticleStore& particles() const { return p_; }
+  ParticleStore& particles() { return p_; }  // e.g. external (fluid) force; positions only via set_state
+  const EngineConfig& config() const { return cfg_; }
+  const EngineStats& stats() const { return stats_; }
+  const Preflight& preflight_report() const { return preflight_; }
+  std::vector<std::string> warnings() const;
+  const NeighborList& neighbors() const { return nl_; }
+  // Contact history of grain `id` with the plane `plane` (tank_planes order) or the gate (plane = planes).
+  const ContactHistory& wall_history(std::uint32_t id, std::size_t plane) const;
+  std::size_t wall_slots() const { return wall_slots_; }
+
+  // Replace materials (e.g. reduced friction while filling, then restore mu). Histories are kept.
+  void set_materials(const MaterialSet& mats);
+  void set_gate(const GateConfig& gate);
+  void set_time(double t) { time_ = t; }
+  // Forces a rebuild (and reorder) on the next step, e.g. after editing positions.
+  void invalidate_neighbors() { force_rebuild_ = true; }
+
+  // Diagnostics (fixed-order block sums: identical for any thread count).
+  double kinetic_energy() const;  // translational + rotational (J)
+  double max_speed() const;
+  Vec3 momentum() const;
+  std::size_t memory_bytes() const;
+
+ private:
+  void rebuild(bool reorder);
+  void compute_forces();
+  template <bool kRolling, bool kPeriodic>
+  void compute_forces_impl();
+  void check_domain();
+  int threads() const;
+
+  EngineConfig cfg_;
+  MaterialSet mats_;
+  PairTable table_;
+  ParticleStore p_;
+  Gate gate_;
+  std::vector<PlaneWall> planes_;
+  CellGrid grid_;
+  NeighborList nl_;
+  std::vector<double> x0_, y0_, z0_;       // positions at the last build
+  std::vector<ContactHistory> wall_hist_;  // wall_slots_ per particle: planes..., gate
+  std::size_t wall_slots_ = 0;
+  double time_ = 0.0;
+  bool force_rebuild_ = false;
+  bool compute_forces_setup_ = false;  // setup evaluation: no shear update (LIGGGHTS setupflag)
+  bool rolling_ = false;
+  Preflight preflight_;
+  EngineStats stats_;
+  std::uint64_t builds_since_reorder_ = 0;
+};
+
+}  // namespace grainflow::dem

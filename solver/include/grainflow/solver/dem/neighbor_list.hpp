@@ -1,0 +1,64 @@
+#pragma once
+// Linked cells + Verlet list with a skin. The list is *full*: each pair appears in both particles' rows,
+// so the force loop writes only to particle i (race-free without atomics) and gives the same sums for any
+// thread count. Each entry carries its ContactHistory; on a rebuild the history of every surviving pair is
+// carried over by permanent id (also across spatial reordering).
+#include <cstdint>
+#include <vector>
+
+#include "grainflow/solver/dem/contact_history.hpp"
+#include "grainflow/solver/dem/particles.hpp"
+#include "grainflow/solver/dem/walls.hpp"
+
+namespace grainflow::dem {
+
+// Uniform cell grid over the tank, cell edge >= cutoff; periodic in y when the tank is.
+class CellGrid {
+ public:
+  CellGrid() = default;
+  CellGrid(const TankConfig& tank, double cutoff);
+  std::uint32_t cell_of(double x, double y, double z) const;
+  int nx() const { return nx_; }
+  int ny() const { return ny_; }
+  int nz() const { return nz_; }
+  std::size_t cells() const { return static_cast<std::size_t>(nx_) * ny_ * nz_; }
+  // Stable counting sort of slots by cell index (the order used for spatial reordering).
+  std::vector<std::uint32_t> sorted_order(const ParticleStore& p) const;
+
+ private:
+  friend class NeighborList;
+  int nx_ = 1, ny_ = 1, nz_ = 1;
+  double hx_ = 1, hy_ = 1, hz_ = 1;
+  bool periodic_y_ = false;
+  double period_y_ = 0.0;
+};
+
+class NeighborList {
+ public:
+  // Rebuilds the list for the current positions: pairs with |xi - xj| < ri + rj + skin.
+  // `old_slot_of_new[k]` is the slot particle k had when the previous list was built (identity if empty);
+  // histories of pairs present before are carried over.
+  void build(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid, double skin, int threads,
+             const std::vector<std::uint32_t>& old_slot_of_new = {});
+
+  std::size_t rows() const { return offsets_.empty() ? 0 : offsets_.size() - 1; }
+  std::uint32_t begin(std::size_t i) const { return offsets_[i]; }
+  std::uint32_t end(std::size_t i) const { return offsets_[i + 1]; }
+  std::uint32_t neighbor(std::uint32_t k) const { return j_[k]; }
+  ContactHistory& history(std::uint32_t k) { return hist_[k]; }
+  // 1 while the entry's pair touched at the last force evaluation (lets the force loop skip reading the
+  // 48-byte history of the many non-touching entries).
+  std::uint8_t& touching(std::uint32_t k) { return touch_[k]; }
+  const ContactHistory& history(std::uint32_t k) const { return hist_[k]; }
+  std::size_t entries() const { return j_.size(); }
+  std::size_t bytes() const;
+
+ private:
+  std::vector<std::uint32_t> offsets_;
+  std::vector<std::uint32_t> j_;
+  std::vector<ContactHistory> hist_;
+  std::vector<std::uint8_t> touch_;
+  std::vector<std::uint32_t> id_;  // permanent id of each row's particle (for the history carry-over)
+};
+
+}  // namespace grainflow::dem

@@ -1,0 +1,78 @@
+#pragma once
+// Filling the column behind the closed gate: grains inserted without overlap on a jittered lattice,
+// settled under gravity with reduced friction (dense packing), then the true friction restored and the
+// column settled again. Coloured vertical strips from the initial x. Deterministic for a seed.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "grainflow/solver/dem/engine.hpp"
+#include "grainflow/solver/dem/material.hpp"
+#include "grainflow/solver/dem/particles.hpp"
+
+namespace grainflow::dem {
+
+struct PackingConfig {
+  double column_length = 0.0975;  // l0 (m): from the end wall x = 0 to the gate face
+  double column_height = 0.049;   // h0 (m): with phi_target sets the number of grains
+  double width = 0.004;           // periodic slab width (m)
+  double diameter = 8e-4;         // grain diameter (m)
+  double phi_target = 0.61;       // solid fraction aimed at (paper 0.61)
+  Material grain;                 // grain material
+  Interaction grain_grain;        // true grain-grain interaction (restored after filling)
+  Material wall;
+  Interaction grain_wall;
+  double fill_friction = 0.1;     // mu (grain-grain and grain-wall) while filling: calibrated to phi ~ 0.61
+  double fill_restitution = 0.3;  // e while filling (faster settling)
+  double dt = 3e-6;               // s (19% of the Rayleigh time of 0.8 mm glass, Y = 50 MPa)
+  double skin = 2e-4;             // m
+  double gate_thickness = 0.002;  // m
+  std::uint64_t seed = 1;
+  int strips = 6;                 // number of vertical colour strips over l0
+  double lattice_spacing = 1.05;  // insertion lattice spacing / d (> 1 + 2 jitter)
+  double jitter = 0.02;           // insertion jitter amplitude / d
+  double ke_tolerance = 1e-5;     // settled when KE / (N m g d) below this
+  double speed_tolerance = 5e-4;  // ... and, once mu is restored, every grain slower than this (m/s)
+  std::uint64_t rest_check_steps =
+      3000;  // after settling: steps run on, gate closed, to check the column stays at rest
+  std::uint64_t check_every = 1000;
+  std::uint64_t max_fill_steps = 400000;
+  std::uint64_t restore_steps = 20000;  // max steps with the true friction restored
+  int threads = 0;
+  bool verbose = false;  // progress lines (step, KE ratio) on stderr
+};
+
+struct PhiSample {
+  double z = 0.0;    // slab centre height (m)
+  double phi = 0.0;  // solid fraction of the slab (column interior in x)
+};
+
+struct PackingResult {
+  ParticleStore particles;
+  double phi = 0.0;             // solid fraction of the column interior (3 d from walls, floor and surface)
+  double surface_height = 0.0;  // mean of the highest grain top per 2d-wide x bin (m)
+  std::vector<PhiSample> profile;  // phi per slab of thickness d in the interior
+  std::uint64_t fill_steps = 0, restore_steps = 0;
+  bool settled = false;
+  double final_kinetic_ratio = 0.0;  // KE / (N m g d) at the end
+  double max_speed = 0.0;            // m/s at the end
+  double rest_max_speed =
+      0.0;  // max grain speed after rest_check_steps more steps (same engine, gate closed)
+};
+
+// Engine configuration of the filled tank (gate closed at x = l0); also used to continue from a packing.
+EngineConfig packing_engine_config(const PackingConfig& cfg);
+MaterialSet packing_materials(const PackingConfig& cfg, bool filling);
+
+PackingResult pack_column(const PackingConfig& cfg);
+
+// Solid fraction of [x0, x1] x [0, width] x [z0, z1] (exact slab fractions per axis; a sphere cut by both
+// an x and a z face is counted with the product of its two fractions).
+double solid_fraction(const ParticleStore& p, double x0, double x1, double z0, double z1, double width);
+double surface_height(const ParticleStore& p, double x0, double x1, double bin);
+
+// Binary packing file (positions, radii, ids, types, colours) for caching and for the LIGGGHTS writer.
+void save_packing(const std::string& path, const ParticleStore& p, double density);
+ParticleStore load_packing(const std::string& path);
+
+}  // namespace grainflow::dem

@@ -1,0 +1,39 @@
+#pragma once
+// Structure-of-arrays particle store: one contiguous array per component, indexed by local slot.
+// Slots are permuted by spatial reordering; `id` is the particle's permanent identity.
+#include <cstdint>
+#include <vector>
+
+#include "grainflow/solver/dem/vec3.hpp"
+
+namespace grainflow::dem {
+
+struct ParticleStore {
+  std::vector<double> x, y, z;       // position (m)
+  std::vector<double> vx, vy, vz;    // velocity (m/s)
+  std::vector<double> wx, wy, wz;    // angular velocity (rad/s)
+  std::vector<double> fx, fy, fz;    // total force of the last evaluation (N)
+  std::vector<double> tx, ty, tz;    // total torque of the last evaluation (N m)
+  std::vector<double> ex, ey, ez;    // external force added every step, e.g. fluid (N); zero by default
+  std::vector<double> radius, mass;  // m, kg
+  std::vector<double> inv_mass, inv_inertia;  // 1/m, 1/I with I = 2/5 m r^2 (solid sphere)
+  std::vector<std::uint32_t> id;              // permanent identity
+  std::vector<std::uint16_t> type;            // material index into MaterialSet::grains
+  std::vector<std::int32_t> color;            // strip colour (assigned from initial x by packing)
+
+  std::size_t size() const { return x.size(); }
+  // Appends a solid sphere at rest; returns its slot.
+  std::size_t add(std::uint32_t pid, Vec3 pos, double r, double density, std::uint16_t material = 0,
+                  std::int32_t strip = 0);
+  Vec3 position(std::size_t i) const { return {x[i], y[i], z[i]}; }
+  Vec3 velocity(std::size_t i) const { return {vx[i], vy[i], vz[i]}; }
+  Vec3 angular_velocity(std::size_t i) const { return {wx[i], wy[i], wz[i]}; }
+  void set_velocity(std::size_t i, Vec3 v);
+  void set_angular_velocity(std::size_t i, Vec3 w);
+  // new slot k takes old slot order[k].
+  void permute(const std::vector<std::uint32_t>& order);
+  // Slot of a given id (linear search; for tests and diagnostics, not the hot path).
+  std::size_t slot_of(std::uint32_t pid) const;
+};
+
+}  // namespace grainflow::dem

@@ -1,0 +1,60 @@
+#pragma once
+// Running one job spec end to end: build the case, pack the column (or load the cached packing), run the
+// collapse to the end time or until the grains are at rest, measure, and write the HDF5 result.
+// This is the solver's entry point for the CLI's `grainflow run` and the daemon's workers.
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "grainflow/api/job_spec.hpp"
+
+namespace grainflow::run {
+
+struct Progress {
+  std::string phase;      // "packing", "collapse", "writing"
+  double fraction = 0.0;  // of the whole job, 0..1
+  double t = 0.0;         // simulated time of the collapse, s
+  double T = 0.0;         // t / sqrt(h0/g)
+  double wall_s = 0.0;
+  double eta_s = 0.0;  // estimated wall time left (0 when unknown)
+  double particle_steps_per_s = 0.0;
+  nlohmann::json to_json() const;
+};
+
+struct RunOptions {
+  std::filesystem::path output;             // result file (written as <output>.partial, then renamed)
+  std::filesystem::path packing_cache_dir;  // "" = pack every time
+  int threads = 0;                          // 0 = the spec's numerics.threads (0 there = all cores)
+  double progress_interval_s = 1.0;         // wall time between progress reports
+  std::function<void(const Progress&)> on_progress;
+  const std::atomic<bool>* cancel = nullptr;  // checked between engine chunks (<< 1 s of wall time)
+};
+
+struct RunSummary {
+  std::string status;  // succeeded, cancelled
+  std::int64_t grains = 0;
+  double phi0_achieved = 0.0;  // packing's interior solid fraction
+  double final_t = 0.0, final_T = 0.0;
+  double final_front_x = 0.0;
+  double final_runout_over_l0 = 0.0, final_runout_over_h0 = 0.0;
+  double final_max_height = 0.0;
+  double T_at_rest = -1.0;  // start of the rest window; -1 when the run ended moving
+  double wall_time_s = 0.0, packing_wall_s = 0.0, collapse_wall_s = 0.0;
+  bool packing_from_cache = false;
+  std::vector<std::string> warnings;
+  nlohmann::json to_json() const;
+};
+
+// Pre-flight diagnostics of a spec without running it (grains, Rayleigh fraction, memory, warnings).
+nlohmann::json preflight(const api::JobSpec& spec);
+
+// Throws std::invalid_argument for a spec this build cannot run (naming what is missing) and
+// std::runtime_error for failures during the run (a lost grain names its id, position, time and cause).
+RunSummary run_job(const api::JobSpec& spec, const RunOptions& options);
+
+}  // namespace grainflow::run

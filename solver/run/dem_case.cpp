@@ -1,0 +1,67 @@
+#include "dem_case.hpp"
+
+#include <stdexcept>
+
+namespace grainflow::run {
+
+double dem_time_step(const api::JobSpec& s) {
+  if (s.numerics.dem_dt) return *s.numerics.dem_dt;
+  dem::Material grain{"grain", s.grains.density, s.grains.youngs_modulus, s.grains.poisson_ratio};
+  const double smallest_radius = 0.5 * s.grains.diameter * (1.0 - s.grains.size_spread);
+  return s.numerics.dem_dt_rayleigh_fraction * dem::rayleigh_time(smallest_radius, grain);
+}
+
+void check_supported(const api::JobSpec& s) {
+  std::string missing;
+  auto add = [&missing](const std::string& what) { missing += (missing.empty() ? "" : "; ") + what; };
+  if (s.scenario.kind != "collapse")
+    add("scenario.kind: \"" + s.scenario.kind + "\" needs the CFD-DEM coupling, not in this build yet");
+  if (s.scenario.kind == "collapse" && s.fluid.depth > 0.0)
+    add("fluid.depth: submerged collapses need the CFD-DEM coupling, not in this build yet (use 0 for dry)");
+  if (s.fluid.air_in_dry_runs) add("fluid.air_in_dry_runs: air in dry runs needs the CFD-DEM coupling");
+  if (s.tank.sides != "periodic") add("tank.sides: only the periodic slab is packed by this build");
+  if (s.grains.size_spread > 0.0) add("grains.size_spread: only equal grains are packed by this build");
+  if (!missing.empty()) throw std::invalid_argument("cannot run this spec yet: " + missing);
+}
+
+dem::PackingConfig packing_config(const api::JobSpec& s, int threads) {
+  dem::PackingConfig p;
+  p.column_length = s.column.l0;
+  p.column_height = s.column.h0;
+  p.width = s.tank.width;
+  p.diameter = s.grains.diameter;
+  p.phi_target = s.column.phi0;
+  p.grain = dem::Material{"grain", s.grains.density, s.grains.youngs_modulus, s.grains.poisson_ratio};
+  // The tank walls and the gate are of the same glass as the beads; their friction is grains.wall_friction.
+  p.wall = p.grain;
+  p.wall.name = "wall";
+  p.grain_grain = dem::Interaction{s.grains.restitution, s.grains.friction, s.grains.rolling_friction};
+  p.grain_wall = dem::Interaction{s.grains.restitution, s.grains.wall_friction, s.grains.rolling_friction};
+  if (s.column.fill_friction) p.fill_friction = *s.column.fill_friction;
+  p.dt = dem_time_step(s);
+  p.skin = s.numerics.neighbor_skin * s.grains.diameter;
+  p.gate_thickness = s.gate.thickness;
+  p.seed = static_cast<std::uint64_t>(s.numerics.seed);
+  p.strips = static_cast<int>(s.grains.strips);
+  p.threads = threads;
+  return p;
+}
+
+dem::EngineConfig collapse_config(const api::JobSpec& s, const dem::PackingConfig& packing, int threads) {
+  dem::EngineConfig e = dem::packing_engine_config(packing);
+  e.dt = dem_time_step(s);
+  e.skin = s.numerics.neighbor_skin * s.grains.diameter;
+  e.threads = threads;
+  e.tank.length = s.tank.length;
+  e.tank.width = s.tank.width;
+  e.tank.height = s.tank.height;
+  e.tank.periodic_y = true;
+  e.gate.mode = s.gate.release == "instantaneous" ? dem::GateMode::instant : dem::GateMode::lifting;
+  e.gate.face_x = s.column.l0;
+  e.gate.thickness = s.gate.thickness;
+  e.gate.lift_speed = s.gate.speed;
+  e.gate.lift_start = 0.0;
+  return e;
+}
+
+}  // namespace grainflow::run

@@ -1,0 +1,20 @@
+#pragma once
+// Mapping of a job spec onto the DEM engine's configuration (packing and collapse).
+#include "grainflow/api/job_spec.hpp"
+#include "grainflow/solver/dem/engine.hpp"
+#include "grainflow/solver/dem/packing.hpp"
+
+namespace grainflow::run {
+
+// The effective DEM time step: numerics.dem_dt, or dem_dt_rayleigh_fraction x the Rayleigh time.
+double dem_time_step(const api::JobSpec& spec);
+
+dem::PackingConfig packing_config(const api::JobSpec& spec, int threads);
+
+// The collapse: the packed column in the full tank, the gate lifted (or removed) from t = 0.
+dem::EngineConfig collapse_config(const api::JobSpec& spec, const dem::PackingConfig& packing, int threads);
+
+// Throws std::invalid_argument naming every spec feature this engine build cannot run yet.
+void check_supported(const api::JobSpec& spec);
+
+}  // namespace grainflow::run

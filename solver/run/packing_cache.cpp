@@ -1,0 +1,69 @@
+#include "packing_cache.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "grainflow/api/sha256.hpp"
+#include "grainflow/api/spec_io.hpp"
+
+namespace grainflow::run {
+
+std::string packing_key(const api::JobSpec& s) {
+  const nlohmann::json full = api::to_json(s);
+  nlohmann::json key;
+  key["format"] = 1;  // bump when the packer changes what it produces
+  key["grains"] = full["grains"];
+  key["column"] = full["column"];
+  key["tank"] = {{"width", s.tank.width}, {"sides", s.tank.sides}};
+  key["gate"] = {{"thickness", s.gate.thickness}};
+  key["numerics"] = {{"dem_dt", full["numerics"]["dem_dt"]},
+                     {"dem_dt_rayleigh_fraction", s.numerics.dem_dt_rayleigh_fraction},
+                     {"neighbor_skin", s.numerics.neighbor_skin},
+                     {"seed", s.numerics.seed}};
+  return api::sha256_hex(key.dump());
+}
+
+std::optional<CachedPacking> load_cached_packing(const std::filesystem::path& dir, const std::string& key) {
+  const auto data = dir / (key + ".packing");
+  const auto meta = dir / (key + ".json");
+  if (!std::filesystem::exists(data) || !std::filesystem::exists(meta)) return std::nullopt;
+  try {
+    std::ifstream in(meta);
+    const auto m = nlohmann::json::parse(in);
+    CachedPacking c;
+    c.phi = m.at("phi").get<double>();
+    c.particles = dem::load_packing(data.string());
+    if (static_cast<std::int64_t>(c.particles.size()) != m.at("grains").get<std::int64_t>())
+      return std::nullopt;
+    return c;
+  } catch (const std::exception&) {
+    return std::nullopt;  // unreadable or stale: pack again
+  }
+}
+
+void store_cached_packing(const std::filesystem::path& dir, const std::string& key,
+                          const dem::PackingResult& result, double density) {
+  std::filesystem::create_directories(dir);
+  static std::atomic<int> counter{0};
+  const std::string unique = ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+  const auto data = dir / (key + ".packing"), meta = dir / (key + ".json");
+  const auto data_tmp = dir / (key + ".packing" + unique), meta_tmp = dir / (key + ".json" + unique);
+  dem::save_packing(data_tmp.string(), result.particles, density);
+  {
+    std::ofstream out(meta_tmp);
+    out << nlohmann::json{{"phi", result.phi},
+                          {"grains", result.particles.size()},
+                          {"surface_height", result.surface_height},
+                          {"settled", result.settled}}
+               .dump();
+  }
+  // Data first, metadata second: a reader that finds the metadata finds the data it describes.
+  std::filesystem::rename(data_tmp, data);
+  std::filesystem::rename(meta_tmp, meta);
+}
+
+}  // namespace grainflow::run

@@ -1,0 +1,26 @@
+#pragma once
+// Packings cached by the hash of what determines them (grains, column, slab, gate, time step, seed), so a
+// sweep or a rerun does not pack again. Safe against concurrent jobs: each writer writes a unique temporary
+// file and renames it into place (atomic on POSIX); a reader sees a whole packing or none.
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "grainflow/api/job_spec.hpp"
+#include "grainflow/solver/dem/packing.hpp"
+
+namespace grainflow::run {
+
+struct CachedPacking {
+  dem::ParticleStore particles;
+  double phi = 0.0;
+};
+
+// SHA-256 of the packing-determining part of the spec.
+std::string packing_key(const api::JobSpec& spec);
+
+std::optional<CachedPacking> load_cached_packing(const std::filesystem::path& dir, const std::string& key);
+void store_cached_packing(const std::filesystem::path& dir, const std::string& key,
+                          const dem::PackingResult& result, double density);
+
+}  // namespace grainflow::run

@@ -1,0 +1,145 @@
+// grainflowd running real tiny jobs: results identical to a local run, cancel, dedupe, kill -9 recovery.
+#include "daemon_process.hpp"
+#include "grainflow/api/presets.hpp"
+#include "grainflow/api/spec_io.hpp"
+#include "grainflow/solver/io/result_file.hpp"
+#include "grainflow/solver/run/job_runner.hpp"
+
+namespace {
+
+using namespace grainflow_test;
+using nlohmann::json;
+namespace http = boost::beast::http;
+
+const std::string cache = GRAINFLOW_TEST_CACHE;  // packings shared with the other tiny-run tests
+
+std::vector<std::string> daemon_args() {
+  return {"--workers", "1", "--threads-per-job", "2", "--packing-cache", cache};
+}
+
+std::string submit(unsigned short port, const std::string& body, unsigned expected = 201) {
+  const Reply r = request_once(port, http::verb::post, "/api/v1/jobs", body);
+  EXPECT_EQ(r.status, expected) << r.body;
+  return json::parse(r.body).value("id", "");
+}
+
+json get_job(unsigned short port, const std::string& id) {
+  return json::parse(request_once(port, http::verb::get, "/api/v1/jobs/" + id).body);
+}
+
+// Polls until the job's status satisfies `done`, or the timeout passes.
+json wait_for(unsigned short port, const std::string& id, const std::function<bool(const json&)>& done,
+              double timeout_s = 600) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  json job;
+  while (std::chrono::steady_clock::now() < deadline) {
+    job = get_job(port, id);
+    if (done(job)) return job;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  ADD_FAILURE() << "timed out waiting for job " << id << ": " << job.dump();
+  return job;
+}
+
+bool finished(const json& job) {
+  const auto s = job["status"].get<std::string>();
+  return s == "succeeded" || s == "failed" || s == "cancelled";
+}
+
+// The same spec run locally by the library, as `grainflow run` does, with the daemon's thread count.
+std::map<std::string, std::vector<double>> local_series(const json& spec_json, const std::string& name) {
+  grainflow::api::JobSpec spec;
+  EXPECT_TRUE(grainflow::api::apply_json(spec_json, spec).ok());
+  const auto out =
+      std::filesystem::temp_directory_path() / ("grainflow-local-" + std::to_string(::getpid()) + name);
+  grainflow::run::RunOptions options;
+  options.output = out;
+  options.threads = 2;
+  options.packing_cache_dir = cache;
+  grainflow::run::run_job(spec, options);
+  grainflow::io::ResultReader reader(out);
+  std::map<std::string, std::vector<double>> series;
+  for (const auto& n : reader.series_names()) series[n] = reader.series(n);
+  std::filesystem::remove(out);
+  return series;
+}
+
+std::map<std::string, std::vector<double>> daemon_series(unsigned short port, const std::string& id) {
+  const Reply r = request_once(port, http::verb::get, "/api/v1/jobs/" + id + "/series");
+  EXPECT_EQ(r.status, 200u) << r.body;
+  std::map<std::string, std::vector<double>> series;
+  const json body = json::parse(r.body);
+  for (const auto& [name, values] : body["series"].items()) series[name] = values.get<std::vector<double>>();
+  return series;
+}
+
+TEST(DaemonJobs, TinyRunMatchesALocalRunAndIsReused) {
+  Daemon d(daemon_args());
+  ASSERT_NE(d.port(), 0) << d.output();
+  const std::string body = R"({"preset": "D1", "resolution": "tiny", "set": {"numerics.end_T": 1.0}})";
+  const std::string id = submit(d.port(), body);
+  const json job = wait_for(d.port(), id, finished);
+  ASSERT_EQ(job["status"], "succeeded") << job.dump();
+  EXPECT_GT(job["summary"]["grains"].get<int>(), 1000);
+  // JSON numbers round-trip doubles exactly, so the comparison is bitwise.
+  EXPECT_EQ(daemon_series(d.port(), id), local_series(job["spec"], "a.h5"));
+
+  const Reply file = request_once(d.port(), http::verb::get, "/api/v1/jobs/" + id + "/result.h5");
+  EXPECT_EQ(file.status, 200u);
+  EXPECT_EQ(file.body.substr(1, 3), "HDF");
+
+  // Same physics again: the finished job is returned, not run twice.
+  const Reply again = request_once(d.port(), http::verb::post, "/api/v1/jobs", body);
+  EXPECT_EQ(again.status, 200u);
+  EXPECT_EQ(json::parse(again.body)["id"], id);
+  const json list =
+      json::parse(request_once(d.port(), http::verb::get, "/api/v1/jobs?status=succeeded").body);
+  EXPECT_EQ(list["total"], 1);
+}
+
+TEST(DaemonJobs, CancelStopsARunningJobAndKeepsItsPartialResult) {
+  Daemon d(daemon_args());
+  ASSERT_NE(d.port(), 0) << d.output();
+  const std::string id =
+      submit(d.port(), R"({"preset": "D2", "resolution": "tiny", "set": {"numerics.end_T": 4.0}})");
+  wait_for(d.port(), id, [](const json& j) {
+    return j["status"] == "running" && j["progress"].is_object() && j["progress"]["phase"] == "collapse";
+  });
+  const auto asked = std::chrono::steady_clock::now();
+  EXPECT_EQ(request_once(d.port(), http::verb::post, "/api/v1/jobs/" + id + "/cancel").status, 202u);
+  const json job = wait_for(d.port(), id, finished, 30);
+  const double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - asked).count();
+  EXPECT_EQ(job["status"], "cancelled");
+  EXPECT_LT(latency, 3.0) << "stops within a second, plus the 0.2 s polling of this test and the file write";
+  EXPECT_LT(job["summary"]["final_T"].get<double>(), 4.0);
+  EXPECT_EQ(request_once(d.port(), http::verb::get, "/api/v1/jobs/" + id + "/series").status, 200u);
+}
+
+TEST(DaemonJobs, KillMinus9WhileRunningThenRestartCompletesTheJob) {
+  const auto data_dir =
+      std::filesystem::temp_directory_path() / ("grainflowd-restart-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(data_dir);
+  std::string id;
+  {
+    Daemon d(daemon_args(), data_dir);
+    ASSERT_NE(d.port(), 0) << d.output();
+    // Same packing as the first test (cached), another end time: a new job that is killed mid-collapse.
+    id = submit(d.port(), R"({"preset": "D1", "resolution": "tiny", "set": {"numerics.end_T": 1.2}})");
+    wait_for(d.port(), id, [](const json& j) {
+      return j["status"] == "running" && j["progress"].is_object() && j["progress"]["phase"] == "collapse";
+    });
+    d.stop(SIGKILL);
+  }
+  Daemon restarted(daemon_args(), data_dir);
+  ASSERT_NE(restarted.port(), 0) << restarted.output();
+  EXPECT_NE(restarted.output().find("queued again"), std::string::npos) << restarted.output();
+  const json job = wait_for(restarted.port(), id, finished);
+  ASSERT_EQ(job["status"], "succeeded") << job.dump();
+  EXPECT_EQ(daemon_series(restarted.port(), id), local_series(job["spec"], "b.h5"))
+      << "the rerun after the crash equals an uninterrupted run";
+  EXPECT_FALSE(std::filesystem::exists(data_dir / "jobs" / id / "result.h5.partial"));
+  EXPECT_EQ(restarted.stop(), 0);
+  std::filesystem::remove_all(data_dir);
+}
+
+}  // namespace

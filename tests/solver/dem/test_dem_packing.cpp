@@ -1,0 +1,126 @@
+// Verification: the column fill reaches phi0 = 0.61 +- 0.01 in its interior, stays at rest behind the closed
+// gate, carries vertical colour strips, and is deterministic for a seed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "dem_test_util.hpp"
+#include "grainflow/solver/dem/packing.hpp"
+
+using namespace grainflow::dem;
+using namespace grainflow::dem::test;
+
+namespace {
+
+PackingConfig small_column(double l0, double h0) {
+  PackingConfig c;
+  c.column_length = l0;
+  c.column_height = h0;
+  c.width = 0.004;
+  c.diameter = 8e-4;
+  c.phi_target = 0.61;
+  c.grain = glass();
+  c.wall = glass();
+  c.grain_grain = Interaction{0.9, 0.4, 0.0};
+  c.grain_wall = Interaction{0.9, 0.4, 0.0};
+  c.strips = 4;
+  c.threads = 2;
+  return c;
+}
+
+}  // namespace
+
+// Column size: the CI (verification) build packs l0 x h0 = 12 x 8 mm (~790 grains); the `slow` build packs
+// 16 x 12 mm (~1750 grains, interior further from the walls).
+// The suite names differ so that CTest sees distinct tests (and labels) for the two executables.
+#ifdef GRAINFLOW_DEM_SLOW
+constexpr double kL0 = 0.016, kH0 = 0.012;
+#define DEM_PACKING_SUITE DemPackingSlow
+#else
+constexpr double kL0 = 0.012, kH0 = 0.008;
+#define DEM_PACKING_SUITE DemPacking
+#endif
+
+TEST(DEM_PACKING_SUITE, ReachesTargetSolidFractionAndStaysAtRest) {
+  const PackingConfig cfg = small_column(kL0, kH0);
+  const PackingResult r = pack_column(cfg);
+  std::printf("packing: %zu grains, %llu fill + %llu restore steps, surface %.4f m (h0 %.4f m), settled %d\n",
+              r.particles.size(), static_cast<unsigned long long>(r.fill_steps),
+              static_cast<unsigned long long>(r.restore_steps), r.surface_height, cfg.column_height,
+              r.settled);
+  std::printf("phi(z) profile (column interior, slabs of d):\n");
+  for (const auto& s : r.profile) std::printf("  z = %.4f m  phi = %.3f\n", s.z, s.phi);
+  EXPECT_TRUE(r.settled);
+  // tolerance 0.01: issue 3 (paper: 0.61 +- 0.005)
+  EXPECT_NEAR(r.phi, 0.61, 0.01) << "interior phi0";
+  std::printf("interior phi0: target 0.610, achieved %.4f (tol 0.01: issue 3)\n", r.phi);
+
+  // Closed gate, true friction, same engine (contact histories kept): the settled column stays at rest
+  // (issue 3: max speed < 1e-3 m/s).
+  std::printf("closed gate, %llu more steps: max speed %.3e m/s (tol 1e-3: issue 3)\n",
+              static_cast<unsigned long long>(cfg.rest_check_steps), r.rest_max_speed);
+  EXPECT_LT(r.rest_max_speed, 1e-3);
+
+  // Strips: colour from the initial x, so the mean x of each colour increases with the colour.
+  double prev = -1.0;
+  for (int c = 0; c < cfg.strips; ++c) {
+    double sx = 0.0;
+    int n = 0;
+    for (std::size_t i = 0; i < r.particles.size(); ++i)
+      if (r.particles.color[i] == c) {
+        sx += r.particles.x[i];
+        ++n;
+      }
+    ASSERT_GT(n, 0);
+    EXPECT_GT(sx / n, prev);
+    prev = sx / n;
+  }
+}
+
+#ifndef GRAINFLOW_DEM_SLOW
+TEST(DemPacking, DeterministicForASeedAndThreadCount) {
+  PackingConfig cfg = small_column(0.006, 0.004);
+  cfg.max_fill_steps = 2000;
+  cfg.restore_steps = 1000;
+  cfg.check_every = 1000;
+  const PackingResult a = pack_column(cfg);
+  cfg.threads = 1;
+  const PackingResult b = pack_column(cfg);
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  EXPECT_EQ(a.particles.id, b.particles.id);
+  EXPECT_EQ(0, std::memcmp(a.particles.z.data(), b.particles.z.data(), a.particles.size() * sizeof(double)));
+  EXPECT_EQ(0, std::memcmp(a.particles.x.data(), b.particles.x.data(), a.particles.size() * sizeof(double)));
+  cfg.seed = 2;
+  const PackingResult c = pack_column(cfg);
+  EXPECT_NE(0, std::memcmp(a.particles.z.data(), c.particles.z.data(), a.particles.size() * sizeof(double)));
+}
+
+TEST(DemPacking, SaveLoadRoundTrip) {
+  ParticleStore p;
+  p.add(7, {0.001, 0.002, 0.003}, 4e-4, 2500.0, 0, 3);
+  p.add(9, {0.004, 0.001, 0.0005}, 4e-4, 2500.0, 0, 1);
+  const std::string path = testing::TempDir() + "/dem_pack_roundtrip.bin";
+  save_packing(path, p, 2500.0);
+  const ParticleStore q = load_packing(path);
+  ASSERT_EQ(q.size(), 2u);
+  EXPECT_EQ(q.id, p.id);
+  EXPECT_EQ(q.color, p.color);
+  EXPECT_EQ(q.x, p.x);
+  EXPECT_EQ(q.mass, p.mass);
+}
+
+TEST(DemPacking, SolidFractionOfAKnownLattice) {
+  // simple cubic lattice of spacing d: phi = pi/6 exactly in any whole number of cells
+  ParticleStore p;
+  const double d = 1e-3;
+  std::uint32_t id = 0;
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 4; ++j)
+      for (int k = 0; k < 10; ++k)
+        p.add(id++, {d * (i + 0.5), d * (j + 0.5), d * (k + 0.5)}, 0.5 * d, 2500.0);
+  EXPECT_NEAR(solid_fraction(p, 2 * d, 8 * d, 2 * d, 8 * d, 4 * d), M_PI / 6.0, 1e-12);
+  // cut through the middle of the spheres: slab fractions must still integrate exactly
+  EXPECT_NEAR(solid_fraction(p, 2.5 * d, 7.5 * d, 2.5 * d, 7.5 * d, 4 * d), M_PI / 6.0, 1e-12);
+}
+#endif  // GRAINFLOW_DEM_SLOW

@@ -1,0 +1,76 @@
+// Verification: the same collapse on 1 and 2 threads agrees (runout within 1e-6 m; by design the full state
+// is bitwise identical), and two 2-thread runs are bitwise identical.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+#include <random>
+
+#include "dem_test_util.hpp"
+
+using namespace grainflow::dem;
+using namespace grainflow::dem::test;
+
+namespace {
+
+// A small jittered lattice column (1296 grains, l0 = 15.1 mm), gate released at t = 0, thrown towards +x at
+// ~0.3 m/s under gravity: a dense, collisional, rebuilding run. Returns the engine after `steps`.
+Engine column_run(int threads, int steps) {
+  EngineConfig cfg;
+  cfg.dt = 2e-6;
+  cfg.skin = 2e-4;
+  cfg.threads = threads;
+  cfg.reorder_every = 5;
+  cfg.tank = TankConfig{0.06, 0.004, 0.05, true, true, true};
+  cfg.gate = GateConfig{GateMode::instant, 0.0152, 0.002, 1.0, 0.0};
+  ParticleStore p;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> j(-1.5e-5, 1.5e-5);
+  std::uint32_t id = 0;
+  const double a = 8.4e-4;
+  for (int k = 0; k < 18; ++k)
+    for (int jy = 0; jy < 4; ++jy)
+      for (int i = 0; i < 18; ++i) {
+        const std::size_t s =
+            p.add(id++, {a * (i + 0.5) + j(rng), 0.001 * (jy + 0.5) + j(rng), a * (k + 0.5) + j(rng)}, 4e-4,
+                  2500.0);
+        p.set_velocity(s, {0.3 + 1e4 * j(rng), 1e4 * j(rng), 1e4 * j(rng)});
+      }
+  Engine eng(cfg, glass_set(0.9, 0.4, 0.4, 0.05), std::move(p));
+  eng.run(static_cast<std::uint64_t>(steps));
+  return eng;
+}
+
+double runout(const Engine& e) {
+  const auto& x = e.particles().x;
+  return *std::max_element(x.begin(), x.end());
+}
+
+bool bitwise_equal(const Engine& a, const Engine& b) {
+  const ParticleStore& p = a.particles();
+  const ParticleStore& q = b.particles();
+  if (p.size() != q.size() || p.id != q.id) return false;
+  for (const auto& [u, v] :
+       {std::pair{&p.x, &q.x}, {&p.y, &q.y}, {&p.z, &q.z}, {&p.vx, &q.vx}, {&p.vz, &q.vz}, {&p.wy, &q.wy}})
+    if (std::memcmp(u->data(), v->data(), u->size() * sizeof(double)) != 0) return false;
+  return true;
+}
+
+}  // namespace
+
+TEST(DemThreads, OneAndTwoThreadsAgreeAndTwoThreadRunsAreBitwiseIdentical) {
+  const int steps = 3000;  // 6 ms: the front moves ~2 mm
+  const Engine one = column_run(1, steps);
+  const Engine two_a = column_run(2, steps);
+  const Engine two_b = column_run(2, steps);
+  const double r1 = runout(one), r2 = runout(two_a);
+  std::printf(
+      "runout after %d steps: 1 thread %.9f m, 2 threads %.9f m, |diff| %.3e m (tol 1e-6 m: issue 3)\n",
+      steps, r1, r2, std::fabs(r1 - r2));
+  EXPECT_GT(r1, 0.0155) << "the front should have moved";
+  EXPECT_LT(std::fabs(r1 - r2), 1e-6);
+  EXPECT_TRUE(bitwise_equal(two_a, two_b)) << "two 2-thread runs differ";
+  // Full neighbour list, per-particle sums in list order, only max/or reductions: thread-count independent.
+  EXPECT_TRUE(bitwise_equal(one, two_a)) << "1 and 2 threads differ bitwise";
+  EXPECT_GT(one.stats().rebuilds, 5u);
+}

@@ -1,0 +1,136 @@
+// The job runner on `tiny` dry collapses (<= 2000 grains): result layout, determinism, cancellation,
+// and clear refusals of what this build cannot run.
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "grainflow/api/presets.hpp"
+#include "grainflow/api/spec_io.hpp"
+#include "grainflow/solver/io/result_file.hpp"
+#include "grainflow/solver/run/job_runner.hpp"
+
+namespace grainflow::run {
+namespace {
+
+std::filesystem::path temp_file(const std::string& name) {
+  return std::filesystem::temp_directory_path() /
+         ("grainflow-run-" + std::to_string(::getpid()) + "-" + name);
+}
+
+api::JobSpec tiny(const char* preset, double end_T) {
+  api::SpecRequest request{preset, "tiny", nullptr, {"numerics.end_T=" + std::to_string(end_T)}, nullptr};
+  api::JobSpec spec;
+  EXPECT_TRUE(api::build_spec(request, spec).ok());
+  return spec;
+}
+
+RunOptions options_for(const std::filesystem::path& out) {
+  RunOptions o;
+  o.output = out;
+  o.threads = 2;
+  o.packing_cache_dir = GRAINFLOW_TEST_CACHE;  // shared by the tests: the packing is made once
+  return o;
+}
+
+TEST(JobRunner, TinyDryCollapseWritesACompleteResult) {
+  const auto spec = tiny("D1", 1.5);
+  const auto out = temp_file("d1.h5");
+  std::vector<Progress> progress;
+  auto options = options_for(out);
+  options.progress_interval_s = 0.0;
+  options.on_progress = [&](const Progress& p) { progress.push_back(p); };
+  const RunSummary summary = run_job(spec, options);
+  EXPECT_EQ(summary.status, "succeeded");
+  EXPECT_GT(summary.grains, 1000);
+  EXPECT_LE(summary.grains, 2000);
+  // DEM issue: the packing reaches phi0 within +-0.01.
+  EXPECT_NEAR(summary.phi0_achieved, spec.column.phi0, 0.01);
+  EXPECT_NEAR(summary.final_T, 1.5, 1e-3);
+  ASSERT_FALSE(progress.empty());
+  EXPECT_EQ(progress.front().phase, "packing");
+  EXPECT_EQ(progress.back().phase, "writing");
+
+  ASSERT_TRUE(std::filesystem::exists(out));
+  io::ResultReader r(out);
+  EXPECT_EQ(api::spec_hash(spec), r.string_attribute("spec_hash"));
+  EXPECT_EQ(r.string_attribute("status"), "succeeded");
+  EXPECT_EQ(nlohmann::json::parse(r.string_attribute("spec")), api::to_json(spec));
+  const auto names = r.series_names();
+  const auto T = r.series("T");
+  ASSERT_GE(T.size(), 15u);  // every 0.1 T to 1.5
+  for (const auto& name : names) {
+    EXPECT_EQ(r.series(name).size(), T.size()) << name;
+    EXPECT_FALSE(r.series_units(name).empty()) << name;
+  }
+  for (std::size_t i = 1; i < T.size(); ++i) EXPECT_GT(T[i], T[i - 1]);
+  // At T = 0 the column is intact: runout 0 within the front's resolution of one bin (2 d = 8 mm = 0.08 l0),
+  // height h0 within one slice (d/2), mean volume fraction ~ phi0 (wall layers are looser: within 5%).
+  const auto runout = r.series("runout_over_l0");
+  EXPECT_NEAR(runout.front(), 0.0, 0.08);
+  EXPECT_NEAR(r.series("max_height").front(), spec.column.h0, 0.5 * spec.grains.diameter);
+  EXPECT_NEAR(r.series("phi_mean_over_phi0").front(), 1.0, 0.05);
+  // By T = 1.5 the front has moved (a = 0.5 collapses at once when the gate opens).
+  EXPECT_GT(runout.back(), 0.1);
+  EXPECT_GT(r.snapshot_count(), 1u);
+  std::filesystem::remove(out);
+}
+
+TEST(JobRunner, SameSpecAndThreadsGiveBitwiseIdenticalSeries) {
+  auto spec = tiny("D2", 0.6);
+  spec.output.snapshot_interval_T = 0.25;
+  const auto a = temp_file("a.h5"), b = temp_file("b.h5");
+  run_job(spec, options_for(a));
+  run_job(spec, options_for(b));
+  io::ResultReader ra(a), rb(b);
+  for (const auto& name : ra.series_names()) EXPECT_EQ(ra.series(name), rb.series(name)) << name;
+  ASSERT_EQ(ra.snapshot_count(), rb.snapshot_count());
+  const std::string last = "snapshots/" + std::to_string(ra.snapshot_count() - 1) + "/particles/position";
+  EXPECT_EQ(ra.dataset(last), rb.dataset(last));
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
+}
+
+TEST(JobRunner, CancellationStopsWithinASecondAndKeepsThePartialResult) {
+  const auto spec = tiny("D1", 4.0);
+  const auto out = temp_file("cancel.h5");
+  std::atomic<bool> cancel{false};
+  auto options = options_for(out);
+  options.cancel = &cancel;
+  options.progress_interval_s = 0.2;
+  std::chrono::steady_clock::time_point requested;
+  options.on_progress = [&](const Progress& p) {
+    if (p.phase == "collapse" && p.T > 0.3 && !cancel) {
+      requested = std::chrono::steady_clock::now();
+      cancel = true;
+    }
+  };
+  const auto summary = run_job(spec, options);
+  const double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - requested).count();
+  EXPECT_EQ(summary.status, "cancelled");
+  EXPECT_LT(latency, 1.0) << "the runner must honour cancellation within one second (collapse-run issue)";
+  EXPECT_LT(summary.final_T, 4.0);
+  io::ResultReader r(out);
+  EXPECT_EQ(r.string_attribute("status"), "cancelled");
+  EXPECT_GE(r.series("T").size(), 1u);
+  std::filesystem::remove(out);
+}
+
+TEST(JobRunner, RefusesWhatThisBuildCannotRunWithTheFieldNames) {
+  auto spec = tiny("S1", 1.0);
+  try {
+    run_job(spec, options_for(temp_file("s1.h5")));
+    FAIL() << "submerged runs need the coupling";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("fluid.depth"), std::string::npos) << e.what();
+  }
+  const auto pre = preflight(spec);
+  EXPECT_FALSE(pre["runnable"].get<bool>());
+  EXPECT_TRUE(preflight(tiny("D1", 1.0))["runnable"].get<bool>());
+}
+
+}  // namespace
+}  // namespace grainflow::run
