@@ -59,27 +59,11 @@ void print_progress(const run::Progress& p, bool json, bool tty) {
 }
 
 int run_local(const RunOptionsCli& o) {
-  api::SpecRequest request;
-  request.preset = o.preset;
-  request.resolution = o.resolution;
-  request.assignments = o.sets;
-  if (!o.spec_file.empty()) {
-    std::ifstream in(o.spec_file);
-    if (!in) {
-      std::cerr << "error: cannot read " << o.spec_file << "\n";
-      return exit_failure;
-    }
-    try {
-      request.document = nlohmann::json::parse(in);
-    } catch (const nlohmann::json::parse_error& e) {
-      std::cerr << "error: " << o.spec_file << ": not valid JSON: " << e.what() << "\n";
-      return exit_failure;
-    }
-  }
   api::JobSpec spec;
-  const auto report = api::build_spec(request, spec);
-  for (const auto& e : report.errors) std::cerr << "error: " << e.message << "\n";
-  for (const auto& w : report.warnings) std::cerr << "warning: " << w.message << "\n";
+  api::SpecReport report;
+  if (auto code = spec_from_command_line(o.preset, o.resolution, o.spec_file, o.sets, spec, report))
+    return *code;
+  print_report(report);
   if (!report.ok()) return exit_invalid_spec;
 
   const bool tty = ::isatty(STDERR_FILENO) != 0;

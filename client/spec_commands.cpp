@@ -53,25 +53,11 @@ bool read_json_file(const std::string& path, json& out, std::string& error) {
   return true;
 }
 
-void print_report(const api::SpecReport& report) {
-  for (const auto& e : report.errors) std::cerr << "error: " << e.message << "\n";
-  for (const auto& w : report.warnings) std::cerr << "warning: " << w.message << "\n";
-}
-
 int run_spec(const SpecOptions& o) {
-  api::SpecRequest request;
-  request.preset = o.preset;
-  request.resolution = o.resolution;
-  request.assignments = o.sets;
-  if (!o.spec_file.empty()) {
-    std::string error;
-    if (!read_json_file(o.spec_file, request.document, error)) {
-      std::cerr << "error: " << error << "\n";
-      return exit_failure;
-    }
-  }
   api::JobSpec spec;
-  const api::SpecReport report = api::build_spec(request, spec);
+  api::SpecReport report;
+  if (auto code = spec_from_command_line(o.preset, o.resolution, o.spec_file, o.sets, spec, report))
+    return *code;
   if (o.as_json) {
     json out = report.to_json();
     out["valid"] = report.ok();
@@ -92,6 +78,29 @@ int run_spec(const SpecOptions& o) {
 }
 
 }  // namespace
+
+void print_report(const api::SpecReport& report) {
+  for (const auto& e : report.errors) std::cerr << "error: " << e.message << "\n";
+  for (const auto& w : report.warnings) std::cerr << "warning: " << w.message << "\n";
+}
+
+std::optional<int> spec_from_command_line(const std::string& preset, const std::string& resolution,
+                                          const std::string& spec_file, const std::vector<std::string>& sets,
+                                          api::JobSpec& spec, api::SpecReport& report) {
+  api::SpecRequest request;
+  request.preset = preset;
+  request.resolution = resolution;
+  request.assignments = sets;
+  if (!spec_file.empty()) {
+    std::string error;
+    if (!read_json_file(spec_file, request.document, error)) {
+      std::cerr << "error: " << error << "\n";
+      return exit_failure;
+    }
+  }
+  report = api::build_spec(request, spec);
+  return std::nullopt;
+}
 
 void add_spec_commands(CLI::App& app) {
   auto* schema = app.add_subcommand("schema", "Print the JSON Schema of the job specification");

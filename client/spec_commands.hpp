@@ -1,6 +1,13 @@
 #pragma once
 // The CLI's job-spec subcommands (schema, presets, params, spec, validate): they work without a daemon.
+#include <optional>
+#include <string>
+#include <vector>
+
 #include <CLI/CLI.hpp>
+
+#include "grainflow/api/issues.hpp"
+#include "grainflow/api/job_spec.hpp"
 
 namespace grainflow::cli {
 
@@ -14,5 +21,15 @@ enum ExitCode : int {
 };
 
 void add_spec_commands(CLI::App& app);
+
+// The spec a command line asks for: preset -> resolution -> --spec file -> --set overrides, validated.
+// Returns std::nullopt on success (spec and report filled), else the exit code after printing why
+// (an unreadable or malformed file).
+std::optional<int> spec_from_command_line(const std::string& preset, const std::string& resolution,
+                                          const std::string& spec_file, const std::vector<std::string>& sets,
+                                          api::JobSpec& spec, api::SpecReport& report);
+
+// Field errors and warnings on stderr, one per line ("error: <field>: <reason>").
+void print_report(const api::SpecReport& report);
 
 }  // namespace grainflow::cli

@@ -20,6 +20,21 @@ Response error_response(const Request& request, http::status status, std::string
   return json_response(request, status, body);
 }
 
+std::optional<Response> parse_json_body(const Request& request, nlohmann::json& body) {
+  const auto type = request[http::field::content_type];
+  const std::string_view value(type.data(), type.size());
+  if (value.substr(0, value.find(';')) != "application/json")
+    return error_response(request, http::status::unsupported_media_type,
+                          "the request body must be JSON (Content-Type: application/json)");
+  try {
+    body = nlohmann::json::parse(request.body());
+  } catch (const nlohmann::json::parse_error& e) {
+    return error_response(request, http::status::bad_request,
+                          std::string("the request body is not valid JSON: ") + e.what());
+  }
+  return std::nullopt;
+}
+
 std::string_view request_path(const Request& request) {
   const std::string_view target(request.target().data(), request.target().size());
   return target.substr(0, target.find('?'));

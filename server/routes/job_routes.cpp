@@ -15,25 +15,11 @@ namespace {
 
 using nlohmann::json;
 
-bool is_json_content(const Request& request) {
-  const auto type = request[http::field::content_type];
-  const std::string_view value(type.data(), type.size());
-  return value.substr(0, value.find(';')) == "application/json";
-}
-
 // Parses and validates a job request body: {preset, resolution, set, spec} or a plain spec.
 std::optional<Response> read_job_request(const Request& request, const api::ValidationLimits& limits,
                                          api::JobSpec& spec, api::SpecReport& report) {
-  if (!is_json_content(request))
-    return error_response(request, http::status::unsupported_media_type,
-                          "the request body must be JSON (Content-Type: application/json)");
   json body;
-  try {
-    body = json::parse(request.body());
-  } catch (const json::parse_error& e) {
-    return error_response(request, http::status::bad_request,
-                          std::string("the request body is not valid JSON: ") + e.what());
-  }
+  if (auto failure = parse_json_body(request, body)) return failure;
   api::SpecRequest spec_request;
   report = api::request_from_json(body, spec_request);
   if (report.ok()) report.merge(api::build_spec(spec_request, spec, limits));

@@ -114,12 +114,7 @@ api::SpecReport plan_sweep(const json& body, const api::ValidationLimits& limits
 void add_sweep_routes(Router& router, JobServices s) {
   router.add(http::verb::post, "/api/v1/sweeps", [s](const Request& request, const PathParams&) {
     json body;
-    try {
-      body = json::parse(request.body());
-    } catch (const json::parse_error& e) {
-      return error_response(request, http::status::bad_request,
-                            std::string("the request body is not valid JSON: ") + e.what());
-    }
+    if (auto failure = parse_json_body(request, body)) return *failure;
     SweepPlan plan;
     const auto report = plan_sweep(body, s.config.limits, plan);
     if (!report.ok())

@@ -149,7 +149,8 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
     dem::PackingResult packed = dem::pack_column(packing);
     if (!packed.settled)
       summary.warnings.push_back("the packing did not settle fully (kinetic energy ratio " +
-                                 std::to_string(packed.final_kinetic_ratio) + ")");
+                                 std::to_string(packed.final_kinetic_ratio) + ", fastest grain " +
+                                 std::to_string(packed.max_speed) + " m/s)");
     // The collapse always starts from the packing as the cache holds it (positions, radii, ids, strips; at
     // rest, no contact history), so a run from a fresh packing and one from the cache are bitwise identical.
     const auto cache_dir = options.packing_cache_dir.empty()
