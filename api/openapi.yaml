@@ -11,6 +11,11 @@ paths:
       summary: Liveness probe (no authentication)
       responses:
         "200": {description: '{"status": "ok"}'}
+  /metrics:
+    get:
+      summary: Prometheus metrics (jobs by status, busy workers, particle-steps/s, HTTP counts and latencies)
+      responses:
+        "200": {description: text/plain; version=0.0.4}
   /api/v1/schema:
     get:
       summary: The JSON Schema of a job spec (api/job.schema.json)

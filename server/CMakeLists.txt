@@ -1,6 +1,7 @@
 # grainflowd: the job service. grainflow_server holds everything but main() so tests can link it.
 add_library(grainflow_server STATIC
   config.cpp
+  metrics.cpp
   service_api.cpp
   http/message.cpp
   http/router.cpp

@@ -1,5 +1,8 @@
 #include "service_api.hpp"
 
+#include <chrono>
+#include <sstream>
+
 #include "routes/spec_routes.hpp"
 #include "routes/sweep_routes.hpp"
 
@@ -25,6 +28,35 @@ ServiceApi::ServiceApi(const ServerConfig& config, std::optional<JobServices> jo
     add_job_routes(router_, *jobs);
     add_sweep_routes(router_, *jobs);
   }
+  // Prometheus text format: jobs by status from the index, busy workers, live throughput, HTTP counters.
+  router_.add(http::verb::get, "/metrics", [this, jobs](const Request& request, const PathParams&) {
+    std::ostringstream out;
+    if (jobs) {
+      out << "# HELP grainflow_jobs Jobs in the index, by status.\n# TYPE grainflow_jobs gauge\n";
+      for (JobStatus s : {JobStatus::queued, JobStatus::running, JobStatus::succeeded, JobStatus::failed,
+                          JobStatus::cancelled})
+        out << "grainflow_jobs{status=\"" << to_string(s) << "\"} " << jobs->store.count(s) << "\n";
+      JobFilter running;
+      running.status = JobStatus::running;
+      running.limit = 500;
+      double throughput = 0.0;
+      for (const auto& j : jobs->store.list(running).jobs)
+        if (j.progress.is_object()) throughput += j.progress.value("particle_steps_per_s", 0.0);
+      out << "# HELP grainflow_particle_steps_per_second Sum over running jobs.\n"
+          << "# TYPE grainflow_particle_steps_per_second gauge\ngrainflow_particle_steps_per_second "
+          << throughput << "\n";
+      out << "# HELP grainflow_workers_busy Workers running a job.\n# TYPE grainflow_workers_busy gauge\n"
+          << "grainflow_workers_busy " << (jobs->pool ? jobs->pool->running() : 0) << "\n";
+    }
+    out << metrics_.exposition();
+    Response r{http::status::ok, request.version()};
+    r.set(http::field::server, "grainflowd");
+    r.set(http::field::content_type, "text/plain; version=0.0.4");
+    r.keep_alive(request.keep_alive());
+    r.body() = out.str();
+    r.prepare_payload();
+    return r;
+  });
 }
 
 bool ServiceApi::authorized(const Request& request) const {
@@ -41,9 +73,14 @@ Response ServiceApi::handle(const Request& request) const {
     Response r = error_response(request, http::status::unauthorized,
                                 "missing or wrong bearer token (send Authorization: Bearer <token>)");
     r.set(http::field::www_authenticate, "Bearer");
+    metrics_.record(r.result_int(), 0.0);
     return r;
   }
-  return router_.handle(request);
+  const auto start = std::chrono::steady_clock::now();
+  Response response = router_.handle(request);
+  metrics_.record(response.result_int(),
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  return response;
 }
 
 }  // namespace grainflow::server

@@ -286,3 +286,24 @@ TEST(ServiceApi, SweepErrorsNameTheRatio) {
 
 }  // namespace
 }  // namespace grainflow::server
+
+namespace grainflow::server {
+namespace {
+
+TEST(ServiceApi, MetricsCountJobsAndRequests) {
+  Fixture f;
+  f.api.handle(post_json("/api/v1/jobs", R"({"preset": "D1", "resolution": "tiny"})"));
+  f.api.handle(Request{http::verb::get, "/api/v1/nothing", 11});
+  const auto r = f.api.handle(Request{http::verb::get, "/metrics", 11});
+  ASSERT_EQ(r.result(), http::status::ok);
+  EXPECT_EQ(r[http::field::content_type], "text/plain; version=0.0.4");
+  const std::string& text = r.body();
+  EXPECT_NE(text.find("grainflow_jobs{status=\"queued\"} 1\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("grainflow_http_requests_total{code=\"2xx\"} 1\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("grainflow_http_requests_total{code=\"4xx\"} 1\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("grainflow_http_request_duration_seconds_count 2\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("grainflow_workers_busy 0\n"), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace grainflow::server
