@@ -46,10 +46,10 @@ class Session : public std::enable_shared_from_this<Session> {
   void on_read(beast::error_code ec, std::size_t) {
     first_request_ = false;
     if (ec == http::error::body_limit) {
-      Request stub;
-      stub.version(11);
-      stub.keep_alive(false);
-      return send(error_response(stub, http::status::payload_too_large,
+      Request unparsed;  // no request was parsed: answer as HTTP/1.1 and close
+      unparsed.version(11);
+      unparsed.keep_alive(false);
+      return send(error_response(unparsed, http::status::payload_too_large,
                                  "the request body is larger than the limit of " +
                                      std::to_string(limits_.body_limit_bytes) + " bytes"));
     }
@@ -57,11 +57,11 @@ class Session : public std::enable_shared_from_this<Session> {
     if (ec) {
       if (ec != beast::error::timeout &&
           ec.category() == http::make_error_code(http::error::bad_target).category()) {
-        Request stub;
-        stub.version(11);
-        stub.keep_alive(false);
+        Request unparsed;  // no request was parsed: answer as HTTP/1.1 and close
+        unparsed.version(11);
+        unparsed.keep_alive(false);
         return send(
-            error_response(stub, http::status::bad_request, "malformed HTTP request: " + ec.message()));
+            error_response(unparsed, http::status::bad_request, "malformed HTTP request: " + ec.message()));
       }
       fail(ec, "read");
       return close();
