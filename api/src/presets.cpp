@@ -44,6 +44,11 @@ JobSpec paper_collapse(double l0, double h0, double water_depth) {
   s.grains.restitution = 0.9;
   s.grains.friction = 0.4;
   s.grains.wall_friction = 0.4;
+  // Rolling resistance calibrated, not fitted to runout: the repose test (test_dem_repose_slow, docs/dem.md
+  // "Angle of repose") gives 19.7 deg at mu_r = 0.10 and 25.0 deg at 0.20 with mu = 0.4; the paper's measured
+  // friction angle of its beads, 22 deg, lies at mu_r = 0.14 (linear between the two). Spheres without it
+  // roll much further than the beads of the experiments (collapse-run issue).
+  s.grains.rolling_friction = 0.14;
   s.fluid.depth = water_depth;
   s.fluid.water_density = 1000.0;
   s.fluid.water_viscosity = 1e-3;

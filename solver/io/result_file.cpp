@@ -147,7 +147,7 @@ struct ResultWriter::Impl {
   };
   std::vector<SnapshotInfo> snapshots;
   double grid_origin[3] = {0.0, 0.0, 0.0};
-  double grid_cell = 0.0;
+  double grid_spacing[3] = {0.0, 0.0, 0.0};
 
   ~Impl() { close(); }
   void close() {
@@ -254,9 +254,9 @@ void ResultWriter::write_snapshot(std::size_t k, double t, double T, const Snaps
   }
 }
 
-void ResultWriter::set_grid(const double origin[3], double cell_size) {
+void ResultWriter::set_grid(const double origin[3], const double spacing[3]) {
   for (int i = 0; i < 3; ++i) impl_->grid_origin[i] = origin[i];
-  impl_->grid_cell = cell_size;
+  for (int i = 0; i < 3; ++i) impl_->grid_spacing[i] = spacing[i];
 }
 
 // The XDMF sidecar (XDMF 3, xdmf.org): a temporal collection with, per snapshot, a Polyvertex grid of the
@@ -295,7 +295,7 @@ void ResultWriter::finish() {
       x << "   </Grid>\n";
     }
     x << "  </Grid>\n";
-    if (impl_->grid_cell > 0.0 && !impl_->snapshots.front().fields.empty()) {
+    if (impl_->grid_spacing[0] > 0.0 && !impl_->snapshots.front().fields.empty()) {
       x << "  <Grid Name=\"fields\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
       for (const auto& s : impl_->snapshots) {
         const auto& dims = s.fields.front().second;  // {nz, ny, nx}
@@ -306,8 +306,8 @@ void ResultWriter::finish() {
           << "    <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n"
           << "     <DataItem Dimensions=\"3\" Format=\"XML\">" << impl_->grid_origin[2] << " "
           << impl_->grid_origin[1] << " " << impl_->grid_origin[0] << "</DataItem>\n"
-          << "     <DataItem Dimensions=\"3\" Format=\"XML\">" << impl_->grid_cell << " " << impl_->grid_cell
-          << " " << impl_->grid_cell << "</DataItem>\n    </Geometry>\n";
+          << "     <DataItem Dimensions=\"3\" Format=\"XML\">" << impl_->grid_spacing[2] << " "
+          << impl_->grid_spacing[1] << " " << impl_->grid_spacing[0] << "</DataItem>\n    </Geometry>\n";
         for (const auto& [name, fdims] : s.fields) {
           std::string d;
           for (std::size_t v : fdims) d += (d.empty() ? "" : " ") + std::to_string(v);

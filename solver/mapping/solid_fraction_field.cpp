@@ -17,9 +17,9 @@ SolidFractionResult solid_fraction_field(const GrainPositions& g, const UniformG
     const double r = g.radius[p];
     const double volume = 4.0 / 3.0 * std::numbers::pi * r * r * r;
     long i0 = 0, j0 = 0, k0 = 0;
-    const int nx = sphere_axis_split(g.x[p], r, grid.origin[0], grid.cell_size, i0, fx, capacity);
-    const int ny = sphere_axis_split(g.y[p], r, grid.origin[1], grid.cell_size, j0, fy, capacity);
-    const int nz = sphere_axis_split(g.z[p], r, grid.origin[2], grid.cell_size, k0, fz, capacity);
+    const int nx = sphere_axis_split(g.x[p], r, grid.origin[0], grid.spacing[0], i0, fx, capacity);
+    const int ny = sphere_axis_split(g.y[p], r, grid.origin[1], grid.spacing[1], j0, fy, capacity);
+    const int nz = sphere_axis_split(g.z[p], r, grid.origin[2], grid.spacing[2], k0, fz, capacity);
     for (int c = 0; c < nz; ++c) {
       const long k = k0 + c;
       for (int b = 0; b < ny; ++b) {

@@ -223,7 +223,8 @@ RunSummary run_settling(const api::JobSpec& spec, const RunOptions& options) {
     writer.declare_series(name, units);
   const fluid::Grid& grid = fluid.grid();
   const double origin[3] = {grid.origin[0], grid.origin[1], grid.origin[2]};
-  writer.set_grid(origin, grid.h[0]);
+  const double spacing[3] = {grid.h[0], grid.h[1], grid.h[2]};
+  writer.set_grid(origin, spacing);
 
   auto write_snapshot = [&](std::size_t k) {
     const dem::ParticleStore& p = engine.particles();

@@ -54,9 +54,10 @@ const std::vector<std::pair<std::string, std::string>> collapse_series = {
 };
 
 // Snapshot k: the grains, and the grid fields (`fluid_fields` from the water of a submerged run; otherwise
-// the solid fraction of the grains on `grid`).
+// the solid fraction of the grains on `grid`), plus the local solid fraction over the packing's phi0, the
+// quantity of the paper's Fig. 14 (derived here from solid_fraction, so a resumed run rewrites it bitwise).
 void write_snapshot(io::ResultWriter& writer, std::size_t k, double t, double T, const dem::ParticleStore& p,
-                    const mapping::UniformGrid& grid,
+                    const mapping::UniformGrid& grid, double phi0,
                     const std::vector<io::SnapshotField>* fluid_fields = nullptr) {
   const std::size_t n = p.size();
   std::vector<double> position(3 * n), velocity(3 * n);
@@ -68,16 +69,26 @@ void write_snapshot(io::ResultWriter& writer, std::size_t k, double t, double T,
     velocity[3 * i + 1] = p.vy[i];
     velocity[3 * i + 2] = p.vz[i];
   }
+  std::vector<io::SnapshotField> fields;
+  mapping::SolidFractionResult dry_solid;
   if (fluid_fields) {
-    writer.write_snapshot(k, t, T, {p.id, position, velocity, p.radius, p.color}, *fluid_fields);
-    return;
+    fields = *fluid_fields;
+  } else {
+    dry_solid = mapping::solid_fraction_field({p.x, p.y, p.z, p.radius}, grid);
+    const std::vector<std::size_t> dims = {static_cast<std::size_t>(grid.cells[2]),
+                                           static_cast<std::size_t>(grid.cells[1]),
+                                           static_cast<std::size_t>(grid.cells[0])};
+    fields.push_back({"solid_fraction", "1", dims, dry_solid.solid_fraction});
   }
-  const auto solid = mapping::solid_fraction_field({p.x, p.y, p.z, p.radius}, grid);
-  const std::vector<std::size_t> dims = {static_cast<std::size_t>(grid.cells[2]),
-                                         static_cast<std::size_t>(grid.cells[1]),
-                                         static_cast<std::size_t>(grid.cells[0])};
-  writer.write_snapshot(k, t, T, {p.id, position, velocity, p.radius, p.color},
-                        {{"solid_fraction", "1", dims, solid.solid_fraction}});
+  std::vector<double> over_phi0;
+  for (const auto& f : fields) {
+    if (f.name != "solid_fraction" || !(phi0 > 0.0)) continue;
+    over_phi0.resize(f.values.size());
+    for (std::size_t c = 0; c < over_phi0.size(); ++c) over_phi0[c] = f.values[c] / phi0;
+    fields.push_back({"solid_fraction_over_phi0", "1", f.dims, over_phi0});
+    break;
+  }
+  writer.write_snapshot(k, t, T, {p.id, position, velocity, p.radius, p.color}, fields);
 }
 
 // --- checkpoint hooks (checkpoint.hpp) -------------------------------------------------------------------
@@ -161,13 +172,13 @@ void replay_output(io::ResultWriter& writer, const CollapseRunState& rows, const
   for (std::uint64_t k = 0; k < rows.snapshot_index; ++k) {
     const SnapshotRecord r = store.read_snapshot(k);
     if (r.fields.empty()) {
-      write_snapshot(writer, k, r.t, r.T, r.particles, grid);
+      write_snapshot(writer, k, r.t, r.T, r.particles, grid, rows.phi0_achieved);
       continue;
     }
     std::vector<io::SnapshotField> fields;
     for (const auto& f : r.fields)
       fields.push_back({f.name, f.units, std::vector<std::size_t>(f.dims.begin(), f.dims.end()), f.values});
-    write_snapshot(writer, k, r.t, r.T, r.particles, grid, &fields);
+    write_snapshot(writer, k, r.t, r.T, r.particles, grid, rows.phi0_achieved, &fields);
   }
 }
 
@@ -357,17 +368,22 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
   profile_settings.grain_diameter = spec.grains.diameter;
   profile_settings.phi0 = summary.phi0_achieved;
 
+  // The CFD grid of the tank for the dry runs' solid fraction, cell for cell the fluid grid of a submerged
+  // run (tank_fluid_config): cells of about numerics.cell_size tiling each extent exactly, and a periodic
+  // slab narrower than two cells one cell across (its y spacing is then the slab width).
   mapping::UniformGrid grid;
-  grid.cell_size = spec.numerics.cell_size;
-  grid.cells[0] = std::max(1L, std::lround(spec.tank.length / grid.cell_size));
-  grid.cells[1] = std::max(1L, std::lround(spec.tank.width / grid.cell_size));
-  grid.cells[2] = std::max(1L, std::lround(spec.tank.height / grid.cell_size));
+  const double extent[3] = {spec.tank.length, spec.tank.width, spec.tank.height};
+  for (int a = 0; a < 3; ++a) {
+    const double n = extent[a] / spec.numerics.cell_size;
+    const bool thin_slab = a == 1 && spec.tank.sides == "periodic" && n < 2.0;
+    grid.cells[a] = thin_slab ? 1L : std::max(1L, std::lround(n));
+    grid.spacing[a] = extent[a] / static_cast<double>(grid.cells[a]);
+  }
   grid.periodic_y = spec.tank.sides == "periodic";
-  grid.cell_size = spec.tank.length / static_cast<double>(grid.cells[0]);  // cubic cells tiling x exactly
 
   io::ResultWriter writer(options.output);
   const double grid_origin[3] = {0.0, 0.0, 0.0};
-  writer.set_grid(grid_origin, grid.cell_size);
+  writer.set_grid(grid_origin, grid.spacing);
   for (const auto& [name, units] : collapse_series) writer.declare_series(name, units);
   if (water) {
     writer.declare_series("water_surface_max", "m");
@@ -495,11 +511,13 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
         if (store)
           store->write_snapshot(snapshot_index,
                                 snapshot_record(t, t / time_scale, engine.particles(), &fields));
-        write_snapshot(writer, snapshot_index++, t, t / time_scale, engine.particles(), grid, &fields);
+        write_snapshot(writer, snapshot_index++, t, t / time_scale, engine.particles(), grid,
+                       summary.phi0_achieved, &fields);
       } else {
         if (store)
           store->write_snapshot(snapshot_index, snapshot_record(t, t / time_scale, engine.particles()));
-        write_snapshot(writer, snapshot_index++, t, t / time_scale, engine.particles(), grid);
+        write_snapshot(writer, snapshot_index++, t, t / time_scale, engine.particles(), grid,
+                       summary.phi0_achieved);
       }
       next_snapshot += snapshot_dt;
     }

@@ -24,8 +24,9 @@ TEST(Hash, IsAStableSha256HexString) {
 TEST(Hash, PinnedValueOfTheD1Preset) {
   // Pinned so that an accidental change of the canonical form (formatting, key order, a renamed field) is
   // caught: result reuse across versions depends on it. Update it only with an intended physics change to
-  // the table or the D1 preset, and say so in the commit. (Changed for numerics.min_void_fraction, issue 5.)
-  EXPECT_EQ(spec_hash(d1()), "90486c51e19b7c2ddff5ca2941d114e1e96740340df24e04933620a7f783cf07");
+  // the table or the D1 preset, and say so in the commit. (Changed for numerics.min_void_fraction, issue 5,
+  // and for the calibrated grains.rolling_friction = 0.14 of the collapse presets, issue 6.)
+  EXPECT_EQ(spec_hash(d1()), "b27ea35b14d27d6ea57f583646a03f40cbe5794fad6de45836d334a7b35c9967");
 }
 
 TEST(Hash, ThreadsOutputAndLabelsDoNotChangeIt) {

@@ -36,7 +36,8 @@ TEST(ResultFile, WritesAndReadsBackEveryPart) {
     const std::vector<std::int32_t> strip{0, 3};
     const std::vector<double> solid(2 * 1 * 3, 0.25);
     const double origin[3] = {0.0, 0.0, 0.0};
-    w.set_grid(origin, 0.01);
+    const double spacing[3] = {0.01, 0.01, 0.01};
+    w.set_grid(origin, spacing);
     w.write_snapshot(0, 0.1, 1.4, {id, position, velocity, radius, strip},
                      {{"solid_fraction", "1", {2, 1, 3}, solid}});
     EXPECT_FALSE(std::filesystem::exists(path)) << "the final name appears only on finish()";

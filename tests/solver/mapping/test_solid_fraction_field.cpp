@@ -47,7 +47,7 @@ TEST(SphereVolumeSplit, AxisSplitTelescopesToOne) {
 
 UniformGrid box_grid(long nx, long ny, long nz, double h, bool periodic_y) {
   UniformGrid g;
-  g.cell_size = h;
+  g.spacing[0] = g.spacing[1] = g.spacing[2] = h;
   g.cells[0] = nx;
   g.cells[1] = ny;
   g.cells[2] = nz;

@@ -78,6 +78,39 @@ TEST(JobRunner, TinyDryCollapseWritesACompleteResult) {
   // By T = 1.5 the front has moved (a = 0.5 collapses at once when the gate opens).
   EXPECT_GT(runout.back(), 0.1);
   EXPECT_GT(r.snapshot_count(), 1u);
+
+  // The local solid fraction over phi0 (paper Fig. 14) on the CFD grid, dry runs too: it is solid_fraction
+  // over the packing's phi0, and inside the intact column at T = 0 it is 1 on average. Cells touching the
+  // floor, the end wall, the gate or the surface are left out (wall layers are looser); the 5% tolerance is
+  // the one of the mean volume fraction above.
+  std::vector<std::size_t> dims;
+  const auto local = r.dataset("snapshots/0/fields/solid_fraction_over_phi0", &dims);
+  const auto solid = r.dataset("snapshots/0/fields/solid_fraction");
+  ASSERT_EQ(dims.size(), 3u);
+  ASSERT_EQ(local.size(), solid.size());
+  for (std::size_t c = 0; c < local.size(); ++c)
+    ASSERT_DOUBLE_EQ(local[c], solid[c] / summary.phi0_achieved) << "cell " << c;
+  const std::size_t nz = dims[0], ny = dims[1], nx = dims[2];
+  const double dx = spec.tank.length / static_cast<double>(nx),
+               dz = spec.tank.height / static_cast<double>(nz);
+  double inside = 0.0, outside_max = 0.0;
+  std::size_t inside_cells = 0;
+  for (std::size_t k = 0; k < nz; ++k)
+    for (std::size_t j = 0; j < ny; ++j)
+      for (std::size_t i = 0; i < nx; ++i) {
+        const double x0 = static_cast<double>(i) * dx, z0 = static_cast<double>(k) * dz;
+        const double v = local[(k * ny + j) * nx + i];
+        if (x0 >= dx && x0 + dx <= spec.column.l0 - dx && z0 >= dz && z0 + dz <= spec.column.h0 - 0.5 * dz) {
+          inside += v;
+          ++inside_cells;
+        }
+        if (x0 >= spec.column.l0 + 2.0 * spec.grains.diameter) outside_max = std::max(outside_max, v);
+      }
+  ASSERT_GT(inside_cells, 0u);
+  std::printf("T = 0: solid fraction over phi0 in %zu column cells %.4f\n", inside_cells,
+              inside / static_cast<double>(inside_cells));
+  EXPECT_NEAR(inside / static_cast<double>(inside_cells), 1.0, 0.05);
+  EXPECT_EQ(outside_max, 0.0) << "grains ahead of the gate at T = 0";
   std::filesystem::remove(out);
 }
 

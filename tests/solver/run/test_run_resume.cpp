@@ -62,7 +62,7 @@ std::map<std::string, std::vector<double>> datasets(const std::filesystem::path&
   for (std::size_t k = 0; k < r.snapshot_count(); ++k) {
     const std::string s = "snapshots/" + std::to_string(k) + "/";
     for (const char* p : {"particles/id", "particles/position", "particles/velocity", "particles/radius",
-                          "particles/strip", "fields/solid_fraction"})
+                          "particles/strip", "fields/solid_fraction", "fields/solid_fraction_over_phi0"})
       all[s + p] = r.dataset(s + p);
     if (submerged)
       for (const char* p : {"fields/alpha_water", "fields/velocity", "fields/pressure_dynamic"})

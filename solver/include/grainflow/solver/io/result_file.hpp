@@ -58,7 +58,7 @@ class ResultWriter {
                       const std::vector<SnapshotField>& fields);
 
   // Geometry of the grid fields (cell-centred, x fastest), for the XDMF sidecar.
-  void set_grid(const double origin[3], double cell_size);
+  void set_grid(const double origin[3], const double spacing[3]);
 
   // Flushes, closes and renames to the final path; writes `<path without .h5>.xmf` beside it so ParaView
   // opens the snapshots (grains as points with their fields, grid fields as cells) without a script.

@@ -15,7 +15,7 @@ namespace grainflow::mapping {
 
 struct UniformGrid {
   double origin[3] = {0.0, 0.0, 0.0};
-  double cell_size = 1.0;  // cubic cells
+  double spacing[3] = {1.0, 1.0, 1.0};  // cell size along x, y, z (box cells; the slab's y may differ)
   long cells[3] = {1, 1, 1};
   bool periodic_y = false;
 
@@ -24,7 +24,7 @@ struct UniformGrid {
   std::size_t index(long i, long j, long k) const {
     return static_cast<std::size_t>((k * cells[1] + j) * cells[0] + i);
   }
-  double cell_volume() const { return cell_size * cell_size * cell_size; }
+  double cell_volume() const { return spacing[0] * spacing[1] * spacing[2]; }
 };
 
 struct GrainPositions {
