@@ -49,8 +49,9 @@ void print_progress(const run::Progress& p, bool json, bool tty) {
   std::ostringstream line;
   line << std::fixed << std::setprecision(1) << p.phase << " " << std::setw(5) << 100.0 * p.fraction
        << "%  T " << std::setprecision(2) << p.T << "  wall " << std::setprecision(0) << p.wall_s
-       << " s  ETA " << p.eta_s << " s  " << std::setprecision(2) << std::scientific << p.particle_steps_per_s
-       << " particle-steps/s";
+       << " s  ETA " << p.eta_s << " s";
+  if (p.particle_steps_per_s > 0.0)
+    line << "  " << std::setprecision(2) << std::scientific << p.particle_steps_per_s << " particle-steps/s";
   if (tty) {
     const int width = 30;
     const int filled = static_cast<int>(p.fraction * width);
@@ -102,6 +103,16 @@ int run_local(const RunOptionsCli& o) {
     std::cout << nlohmann::json{{"summary", summary.to_json()}}.dump() << std::endl;
   } else {
     for (const auto& w : summary.warnings) std::cerr << "warning: " << w << "\n";
+    if (spec.scenario.kind != "collapse") {  // the dam break and the settling grain: no runout, no packing
+      std::cout << std::setprecision(4) << "status            " << summary.status << "\n"
+                << "final T           " << summary.final_T << " (t = " << summary.final_t << " s)\n";
+      if (spec.scenario.kind == "dam_break")
+        std::cout << "water front       " << summary.final_front_x << " m (x/a "
+                  << summary.final_front_x / spec.dam_break.width << ")\n";
+      std::cout << "wall time         " << summary.wall_time_s << " s\n"
+                << "result            " << o.out << "\n";
+      return summary.status == "succeeded" ? exit_ok : exit_cancelled;
+    }
     std::cout << std::setprecision(4) << "status            " << summary.status << "\n"
               << "grains            " << summary.grains << " (phi0 " << summary.phi0_achieved
               << (summary.packing_from_cache ? ", cached packing" : "") << ")\n"

@@ -17,6 +17,7 @@
 #include "grainflow/solver/fluid/fluid_state.hpp"
 #include "grainflow/solver/io/result_file.hpp"
 #include "result_provenance.hpp"
+#include "scoped_omp_threads.hpp"
 
 namespace grainflow::run {
 
@@ -177,6 +178,7 @@ RunSummary run_settling(const api::JobSpec& spec, const RunOptions& options) {
   const std::string start_time = utc_now();
   const api::SpecEstimate est = api::estimate(spec);
   const int threads = options.threads > 0 ? options.threads : static_cast<int>(spec.numerics.threads);
+  const ScopedOmpThreads team(threads);  // the fluid's loops
   auto cancelled = [&options] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
 
   // The grain, released at rest above the middle of the box.

@@ -13,6 +13,7 @@
 
 #include "checkpoint.hpp"
 #include "coupled_case.hpp"
+#include "dam_break_case.hpp"
 #include "dem_case.hpp"
 #include "grainflow/api/estimate.hpp"
 #include "grainflow/api/spec_io.hpp"
@@ -23,6 +24,7 @@
 #include "grainflow/solver/mapping/solid_fraction_field.hpp"
 #include "packing_cache.hpp"
 #include "result_provenance.hpp"
+#include "scoped_omp_threads.hpp"
 
 namespace grainflow::run {
 namespace {
@@ -230,10 +232,12 @@ nlohmann::json preflight(const api::JobSpec& spec) {
 
 RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
   check_supported(spec);
-  if (spec.scenario.kind == "settling") return run_settling(spec, options);  // CFD-DEM (coupled_case.hpp)
+  if (spec.scenario.kind == "settling") return run_settling(spec, options);    // CFD-DEM (coupled_case.hpp)
+  if (spec.scenario.kind == "dam_break") return run_dam_break(spec, options);  // fluid only
   const auto start = Clock::now();
   const std::string started_at = utc_now();
   const int threads = options.threads > 0 ? options.threads : static_cast<int>(spec.numerics.threads);
+  const ScopedOmpThreads team(threads);  // the fluid's loops of a submerged run too
   RunSummary summary;
   auto cancelled = [&options] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
   auto report = [&options](const Progress& p) {

@@ -172,9 +172,14 @@ TEST(ServiceApi, FinishedResultsAreReusedUnlessForced) {
 
 TEST(ServiceApi, SpecsThisBuildCannotRunAre422) {
   Fixture f;
-  const auto r = f.api.handle(post_json("/api/v1/jobs", R"({"preset": "dam_break", "resolution": "tiny"})"));
+  const auto r = f.api.handle(post_json(
+      "/api/v1/jobs", R"({"preset": "D1", "resolution": "tiny", "set": {"fluid.air_in_dry_runs": true}})"));
   EXPECT_EQ(r.result(), http::status::unprocessable_entity);
-  EXPECT_NE(r.body().find("scenario.kind"), std::string::npos) << r.body();
+  EXPECT_NE(r.body().find("fluid.air_in_dry_runs"), std::string::npos) << r.body();
+  // The dam break (no grains) is run since the collapse-run issue.
+  EXPECT_EQ(
+      f.api.handle(post_json("/api/v1/jobs", R"({"preset": "dam_break", "resolution": "tiny"})")).result(),
+      http::status::created);
 }
 
 TEST(ServiceApi, TokenGuardsEverythingButHealthz) {

@@ -16,3 +16,7 @@ grainflow_add_gtest(NAME test_settling_run LABEL integration TIMEOUT 600 SOURCES
 grainflow_add_gtest(NAME test_submerged_run LABEL integration TIMEOUT 900 SOURCES test_submerged_run.cpp
                     LIBS grainflow_run)
 target_compile_definitions(test_submerged_run PRIVATE GRAINFLOW_TEST_CACHE="${CMAKE_BINARY_DIR}/test-packing-cache")
+# The dam-break preset (Martin & Moyce 1952, no grains) through the job runner.
+grainflow_add_gtest(NAME test_dam_break_run LABEL integration TIMEOUT 300 SOURCES test_dam_break_run.cpp
+                    LIBS grainflow_run)
+target_include_directories(test_dam_break_run PRIVATE ${PROJECT_SOURCE_DIR}/solver/run)
