@@ -16,7 +16,6 @@ void check_supported(const api::JobSpec& s) {
   auto add = [&missing](const std::string& what) { missing += (missing.empty() ? "" : "; ") + what; };
   if (s.scenario.kind != "collapse" && s.scenario.kind != "settling" && s.scenario.kind != "dam_break")
     add("scenario.kind: \"" + s.scenario.kind + "\" is not run by this build yet");
-  if (s.fluid.air_in_dry_runs) add("fluid.air_in_dry_runs: air in dry runs needs the CFD-DEM coupling");
   if (!missing.empty()) throw std::invalid_argument("cannot run this spec yet: " + missing);
 }
 

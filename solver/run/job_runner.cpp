@@ -124,7 +124,7 @@ struct Resume {
 };
 
 std::optional<Resume> find_resume(CheckpointStore& store, const CheckpointIdentity& identity,
-                                  const RunOptions& options, bool submerged) {
+                                  const RunOptions& options, bool coupled) {
   auto notice = [&options](const std::string& m) {
     if (options.on_notice) options.on_notice(m);
   };
@@ -140,11 +140,11 @@ std::optional<Resume> find_resume(CheckpointStore& store, const CheckpointIdenti
   const std::string* dem_bytes = c->section("dem");
   if (!run_bytes || !dem_bytes)
     throw dem::StateFormatError(what + " lacks its \"run\" or \"dem\" section (not a collapse run)");
-  if (submerged && (!c->section("fluid") || !c->section("coupling")))
+  if (coupled && (!c->section("fluid") || !c->section("coupling")))
     throw CheckpointMismatch(
-        what + " lacks the \"fluid\" or \"coupling\" section that a submerged run continues from");
-  if (!submerged && (c->section("fluid") || c->section("coupling")))
-    throw CheckpointMismatch(what + " holds the water of a submerged run, but this run is dry");
+        what + " lacks the \"fluid\" or \"coupling\" section that a run with water or air continues from");
+  if (!coupled && (c->section("fluid") || c->section("coupling")))
+    throw CheckpointMismatch(what + " holds the fluid of a run with water or air, but this run is DEM only");
   Resume r{std::move(*c), decode_run_state(*run_bytes, what), dem::decode_engine_state(*dem_bytes, what),
            what};
   for (std::uint64_t k = 0; k < r.run.snapshot_index; ++k) store.read_snapshot(k);  // all there and whole
@@ -252,11 +252,13 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
   std::optional<Resume> resume;
   double checkpoint_interval = 0.0;
   const bool submerged = spec.fluid.depth > 0.0;
+  // Water, or air over a dry collapse (fluid.air_in_dry_runs): the CFD-DEM coupling of coupled_case.hpp.
+  const bool coupled = submerged || spec.fluid.air_in_dry_runs;
   if (!options.checkpoint_dir.empty()) {
     checkpoint_interval =
         options.checkpoint_interval_s < 0.0 ? default_checkpoint_interval_s() : options.checkpoint_interval_s;
     store.emplace(options.checkpoint_dir);
-    if (options.resume) resume = find_resume(*store, identity, options, submerged);
+    if (options.resume) resume = find_resume(*store, identity, options, coupled);
   }
 
   // 1. The packing, from the cache when an identical one was made before (a resumed run has its grains).
@@ -334,9 +336,9 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
     engine.set_time(0.0);
     for (const auto& w : engine.warnings()) summary.warnings.push_back(w);
   }
-  // Submerged: still water over the tank, coupled to the grains (coupled_case.hpp).
+  // Coupled: still water over the tank (or only air, depth 0), coupled to the grains (coupled_case.hpp).
   std::optional<SubmergedTank> water;
-  if (submerged) {
+  if (coupled) {
     water.emplace(spec, engine);
     if (resume) {
       // The tank's constructor mapped the grains into still water and set their held fluid forces: put the
@@ -389,7 +391,7 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
   const double grid_origin[3] = {0.0, 0.0, 0.0};
   writer.set_grid(grid_origin, grid.spacing);
   for (const auto& [name, units] : collapse_series) writer.declare_series(name, units);
-  if (water) {
+  if (submerged) {
     writer.declare_series("water_surface_max", "m");
     writer.declare_series("basal_excess_pore_pressure", "Pa");
   }
@@ -419,7 +421,7 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
     skip_events = rows.events_done;
   } else {
     for (const auto& [name, units] : collapse_series) rows.series_names.push_back(name);
-    if (water)
+    if (submerged)
       for (const char* name : {"water_surface_max", "basal_excess_pore_pressure"})
         rows.series_names.push_back(name);
   }
@@ -463,7 +465,7 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
       if (store) rows.profile_x = profile.x;
     }
     std::vector<double> eta;
-    if (water) eta = water->water_surface(profile.x);
+    if (submerged) eta = water->water_surface(profile.x);
     writer.append_profile(t / time_scale, profile.h, eta);
     std::map<std::string, double> row = {{"t", t},
                                          {"T", t / time_scale},
@@ -476,7 +478,7 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
                                          {"kinetic_energy", last.kinetic_energy},
                                          {"max_speed", last.max_speed},
                                          {"moving_fraction", last.moving_fraction}};
-    if (water) {
+    if (submerged) {
       row["water_surface_max"] = eta.empty() ? 0.0 : *std::max_element(eta.begin(), eta.end());
       row["basal_excess_pore_pressure"] = water->basal_excess_pore_pressure();
     }

@@ -133,12 +133,12 @@ TEST(CliRun, TinyRunWritesAResultAndJsonProgress) {
   std::filesystem::remove(xmf.replace_extension(".xmf"));
 }
 
-TEST(CliRun, RefusesSpecsItCannotRunAndBadOverrides) {
+TEST(CliRun, RefusesBadOverrides) {
   std::filesystem::remove("/tmp/never.h5");  // a leftover of an earlier run would pass for a written result
-  const Result air =
-      run("run --preset D1 --resolution tiny --set fluid.air_in_dry_runs=true --out /tmp/never.h5");
-  EXPECT_EQ(air.status, 3) << air.out;
-  EXPECT_NE(air.out.find("fluid.air_in_dry_runs"), std::string::npos) << air.out;
+  const Result range =
+      run("run --preset D1 --resolution tiny --set grains.rolling_friction=2 --out /tmp/never.h5");
+  EXPECT_EQ(range.status, 3) << range.out;
+  EXPECT_NE(range.out.find("grains.rolling_friction"), std::string::npos) << range.out;
   const Result bad = run("run --preset D1 --set grains.friction=-1 --out /tmp/never.h5");
   EXPECT_EQ(bad.status, 3);
   EXPECT_NE(bad.out.find("error: grains.friction"), std::string::npos) << bad.out;

@@ -170,13 +170,16 @@ TEST(ServiceApi, FinishedResultsAreReusedUnlessForced) {
       http::status::created);
 }
 
-TEST(ServiceApi, SpecsThisBuildCannotRunAre422) {
+TEST(ServiceApi, EveryScenarioOfTheSchemaIsAccepted) {
+  // Since the collapse-run issue this build runs every scenario and option of the schema (dam break, air in
+  // dry runs); specs it could not run would be answered 422 naming the field (check_supported).
   Fixture f;
-  const auto r = f.api.handle(post_json(
-      "/api/v1/jobs", R"({"preset": "D1", "resolution": "tiny", "set": {"fluid.air_in_dry_runs": true}})"));
-  EXPECT_EQ(r.result(), http::status::unprocessable_entity);
-  EXPECT_NE(r.body().find("fluid.air_in_dry_runs"), std::string::npos) << r.body();
-  // The dam break (no grains) is run since the collapse-run issue.
+  EXPECT_EQ(f.api
+                .handle(post_json(
+                    "/api/v1/jobs",
+                    R"({"preset": "D1", "resolution": "tiny", "set": {"fluid.air_in_dry_runs": true}})"))
+                .result(),
+            http::status::created);
   EXPECT_EQ(
       f.api.handle(post_json("/api/v1/jobs", R"({"preset": "dam_break", "resolution": "tiny"})")).result(),
       http::status::created);

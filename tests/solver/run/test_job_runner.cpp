@@ -191,19 +191,38 @@ TEST(JobRunner, WalledSlabKeepsTheGrainsBetweenTheWalls) {
   std::filesystem::remove(out_periodic);
 }
 
-TEST(JobRunner, RefusesWhatThisBuildCannotRunWithTheFieldNames) {
-  auto spec = tiny("D1", 1.0);
-  spec.fluid.air_in_dry_runs = true;  // air over a dry collapse needs the coupling on a dry run
-  try {
-    run_job(spec, options_for(temp_file("air.h5")));
-    FAIL() << "air in dry runs is not run by this build";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("fluid.air_in_dry_runs"), std::string::npos) << e.what();
+TEST(JobRunner, AirOverADryCollapseBarelyChangesItsRunout) {
+  // The paper neglects the air in its dry runs (DEM only). With fluid.air_in_dry_runs the air is solved and
+  // coupled like water (drag, pressure gradient): the grain/air density ratio is 2500, so the runout at T
+  // = 1.5 should stay within the front's resolution of one profile bin (2 d) of the DEM-only run.
+  const auto dry_spec = tiny("D1", 1.5);
+  auto air_spec = dry_spec;
+  air_spec.fluid.air_in_dry_runs = true;
+  EXPECT_TRUE(preflight(air_spec)["runnable"].get<bool>());
+  const auto out_dry = temp_file("dry.h5"), out_air = temp_file("air.h5");
+  const RunSummary dry = run_job(dry_spec, options_for(out_dry));
+  const RunSummary air = run_job(air_spec, options_for(out_air));
+  ASSERT_EQ(air.status, "succeeded");
+  std::printf("T = 1.5: runout (L - L0)/L0 DEM only %.4f, with air %.4f\n", dry.final_runout_over_l0,
+              air.final_runout_over_l0);
+  EXPECT_NEAR(air.final_runout_over_l0, dry.final_runout_over_l0,
+              2.0 * dry_spec.grains.diameter / dry_spec.column.l0);
+  io::ResultReader r(out_air);
+  EXPECT_NE(r.string_attribute("coupling"), "");  // the CFD-DEM force model is recorded
+  const auto names = r.series_names();
+  EXPECT_EQ(std::count(names.begin(), names.end(), "water_surface_max"), 0) << "no water, no water series";
+  std::vector<std::size_t> dims;
+  const auto water = r.dataset("snapshots/1/fields/alpha_water", &dims);
+  EXPECT_EQ(*std::max_element(water.begin(), water.end()), 0.0) << "only air in the tank";
+  const auto speed = r.dataset("snapshots/" + std::to_string(r.snapshot_count() - 1) + "/fields/velocity");
+  double air_max = 0.0;
+  for (double v : speed) air_max = std::max(air_max, std::abs(v));
+  EXPECT_GT(air_max, 0.0) << "the collapsing grains set the air in motion";
+  for (const auto& out : {out_dry, out_air}) {
+    std::filesystem::remove(out);
+    auto xmf = out;
+    std::filesystem::remove(xmf.replace_extension(".xmf"));
   }
-  const auto pre = preflight(spec);
-  EXPECT_FALSE(pre["runnable"].get<bool>());
-  EXPECT_TRUE(preflight(tiny("D1", 1.0))["runnable"].get<bool>());
-  EXPECT_TRUE(preflight(tiny("S1", 1.0))["runnable"].get<bool>());  // submerged: CFD-DEM
 }
 
 }  // namespace
