@@ -166,8 +166,8 @@ def plot_local_phi(results, out):
     if not rows:
         return
     times = [0.0, 1.0, 2.0, 4.0]
-    fig, axes = plt.subplots(len(rows), len(times), figsize=(3.2 * len(times), 1.6 * len(rows) + 0.6),
-                             squeeze=False)
+    fig, axes = plt.subplots(len(rows), len(times), figsize=(3.3 * len(times), 2.2 * len(rows) + 0.8),
+                             squeeze=False, layout="constrained")
     for i, r in enumerate(rows):
         sp = r["spec"]
         L, H = sp["tank"]["length"], sp["tank"]["height"]
@@ -184,7 +184,7 @@ def plot_local_phi(results, out):
             ax.set_ylim(0, 1.3 * max(sp["column"]["h0"], sp["fluid"]["depth"]))
             ax.set_title("%s T = %.1f" % (case_name(r), T), fontsize=8)
             ax.tick_params(labelsize=6)
-    fig.colorbar(im, ax=axes, shrink=0.8, label="φ / φ0")
+    fig.colorbar(im, ax=axes, shrink=0.8, label="φ / φ0 (slab average)")
     fig.savefig(os.path.join(out, "local_phi.png"), dpi=110)
     plt.close(fig)
 

@@ -1,0 +1,81 @@
+#!/usr/bin/python3
+"""Front positions of the issue 3 peer check, measured the same way on both codes' grain dumps.
+
+    bench/liggghts/peer_fronts.py OURS_DIR LIGGGHTS_DIR [--h0 0.049] [--l0 0.0975] [--dt 2e-6]
+
+Each DIR holds dump.<step>.txt files (LIGGGHTS `dump custom ... id x y z radius` layout). The front is the
+furthest x where the deposit is at least one grain diameter thick: along x, bins of two mean diameters; in
+each bin the equivalent thickness is the grains' volume over (bin width x slab width x phi0); the front is the
+right edge of the furthest bin at least d thick (robust to isolated grains). Prints a CSV row per dump time
+and the relative difference of the runouts (x_f - l0), which issue 3 wants within 5 % at T = 1 and 2.
+"""
+import argparse
+import glob
+import math
+import os
+import re
+
+
+def read_dump(path):
+    with open(path) as f:
+        lines = f.read().split("\n")
+    start = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
+    cols = lines[start - 1].split()[2:]
+    ix, iz, ir = cols.index("x"), cols.index("z"), cols.index("radius")
+    grains = []
+    for l in lines[start:]:
+        v = l.split()
+        if len(v) == len(cols):
+            grains.append((float(v[ix]), float(v[iz]), float(v[ir])))
+    return grains
+
+
+def front(grains, width, phi0, length):
+    d = 2.0 * sum(g[2] for g in grains) / len(grains)
+    bin_w = 2.0 * d
+    nbins = int(math.ceil(length / bin_w))
+    vol = [0.0] * nbins
+    for x, _, r in grains:
+        k = min(nbins - 1, max(0, int(x / bin_w)))
+        vol[k] += 4.0 / 3.0 * math.pi * r ** 3
+    last = -1
+    for k in range(nbins):
+        if vol[k] / (bin_w * width * phi0) >= d:
+            last = k
+    return (last + 1) * bin_w, max(x + r for x, _, r in grains)
+
+
+def dumps(directory):
+    out = {}
+    for p in glob.glob(os.path.join(directory, "dump.*.txt")):
+        m = re.search(r"dump\.(\d+)\.txt$", p)
+        if m:
+            out[int(m.group(1))] = p
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("ours")
+    ap.add_argument("liggghts")
+    ap.add_argument("--h0", type=float, default=0.049)
+    ap.add_argument("--l0", type=float, default=0.0975)
+    ap.add_argument("--dt", type=float, default=2e-6)
+    ap.add_argument("--width", type=float, default=0.004)
+    ap.add_argument("--phi0", type=float, default=0.61)
+    ap.add_argument("--length", type=float, default=0.3)
+    a = ap.parse_args()
+    ours, theirs = dumps(a.ours), dumps(a.liggghts)
+    print("step,T,front_grainflow_m,front_liggghts_m,runout_grainflow_over_l0,runout_liggghts_over_l0,"
+          "runout_difference,furthest_grain_grainflow_m,furthest_grain_liggghts_m")
+    for step in sorted(set(ours) & set(theirs)):
+        fo, go = front(read_dump(ours[step]), a.width, a.phi0, a.length)
+        fl, gl = front(read_dump(theirs[step]), a.width, a.phi0, a.length)
+        T = step * a.dt / math.sqrt(a.h0 / 9.81)
+        ro, rl = (fo - a.l0) / a.l0, (fl - a.l0) / a.l0
+        diff = (ro / rl - 1.0) if rl > 0 else float("nan")
+        print(f"{step},{T:.3f},{fo:.5f},{fl:.5f},{ro:.4f},{rl:.4f},{diff:+.4f},{go:.5f},{gl:.5f}")
+
+
+if __name__ == "__main__":
+    main()
