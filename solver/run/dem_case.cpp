@@ -34,7 +34,10 @@ dem::PackingConfig packing_config(const api::JobSpec& s, int threads) {
   p.wall.name = "wall";
   p.grain_grain = dem::Interaction{s.grains.restitution, s.grains.friction, s.grains.rolling_friction};
   p.grain_wall = dem::Interaction{s.grains.restitution, s.grains.wall_friction, s.grains.rolling_friction};
-  if (s.column.fill_friction) p.fill_friction = *s.column.fill_friction;
+  // Fill friction: the explicit value, else the one calibrated to reach phi0 = 0.61 (docs/dem.md "Packing"):
+  // 0.1 for equal grains (phi0 0.610-0.613) and 0.15 for a spread of 0.2 (0.6179; 0.1 gives 0.6227), linear
+  // in between and beyond. Other phi0 targets need an explicit value (the run warns when phi0 is missed).
+  p.fill_friction = s.column.fill_friction ? *s.column.fill_friction : 0.1 + 0.25 * s.grains.size_spread;
   p.dt = dem_time_step(s);
   p.skin = s.numerics.neighbor_skin * s.grains.diameter;
   p.gate_thickness = s.gate.thickness;

@@ -15,7 +15,7 @@ namespace grainflow::run {
 std::string packing_key(const api::JobSpec& s) {
   const nlohmann::json full = api::to_json(s);
   nlohmann::json key;
-  key["format"] = 1;  // bump when the packer changes what it produces
+  key["format"] = 2;  // bump when the packer changes what it produces (2: fill friction by size spread)
   key["grains"] = full["grains"];
   key["column"] = full["column"];
   key["tank"] = {{"width", s.tank.width}, {"sides", s.tank.sides}};
