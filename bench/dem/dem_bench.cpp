@@ -6,13 +6,18 @@
 //   --threads T      : one row with T threads (default: rows for 1 and all threads)
 //   --steps N        : timed steps per row (default 2000 reference, scaled down for the big scaling rows)
 //   --export-liggghts FILE : also write the reference packing as a LIGGGHTS/LAMMPS data file (granular style)
+//   --checksum       : after each row, print to stderr an FNV-1a-64 hash of the final state's bits (ids,
+//                      positions, velocities, angular velocities in slot order): a bitwise fingerprint
+//   --rolling-friction MU_R : grain-grain and grain-wall epsd2 rolling friction (default 0, as LIGGGHTS)
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -110,10 +115,32 @@ EngineConfig collapse_config(double width, int threads) {
   return e;
 }
 
-MaterialSet reference_materials() {
+MaterialSet reference_materials(double rolling_friction) {
   const Material glass{"glass", 2500.0, 5e7, 0.45};
-  return MaterialSet::single(glass, Interaction{0.9, 0.4, 0.0}, glass, Interaction{0.9, 0.4, 0.0});
+  return MaterialSet::single(glass, Interaction{0.9, 0.4, rolling_friction}, glass,
+                             Interaction{0.9, 0.4, rolling_friction});
 }
+
+// FNV-1a-64 over the bytes of ids, positions, velocities and angular velocities (slot order).
+std::uint64_t state_checksum(const ParticleStore& p) {
+  std::uint64_t h = 1469598103934665603ull;  // FNV offset basis
+  auto mix = [&h](const void* data, std::size_t bytes) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (std::size_t k = 0; k < bytes; ++k) {
+      h ^= b[k];
+      h *= 1099511628211ull;  // FNV prime
+    }
+  };
+  mix(p.id.data(), p.id.size() * sizeof(std::uint32_t));
+  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz})
+    mix(v->data(), v->size() * sizeof(double));
+  return h;
+}
+
+struct RowOptions {
+  bool checksum = false;
+  double rolling_friction = 0.0;
+};
 
 std::size_t peak_rss_bytes() {
   std::ifstream f("/proc/self/status");
@@ -141,9 +168,10 @@ ParticleStore cut_x(const ParticleStore& base, double xmax) {
   return p;
 }
 
-void row(const std::string& name, ParticleStore p, double width, int threads, std::uint64_t steps) {
+void row(const std::string& name, ParticleStore p, double width, int threads, std::uint64_t steps,
+         const RowOptions& opt) {
   const std::size_t n = p.size();
-  Engine eng(collapse_config(width, threads), reference_materials(), std::move(p));
+  Engine eng(collapse_config(width, threads), reference_materials(opt.rolling_friction), std::move(p));
   eng.run(10);  // warm-up (first rebuild, page faults)
   const auto t0 = std::chrono::steady_clock::now();
   eng.run(steps);
@@ -152,6 +180,10 @@ void row(const std::string& name, ParticleStore p, double width, int threads, st
   std::printf("%s,%zu,%d,%llu,%.6g,%.1f\n", name.c_str(), n, threads, static_cast<unsigned long long>(steps),
               rate, static_cast<double>(peak_rss_bytes()) / static_cast<double>(n));
   std::fflush(stdout);
+  if (opt.checksum)
+    std::fprintf(stderr, "checksum %s threads %d steps %llu: %016llx\n", name.c_str(), threads,
+                 static_cast<unsigned long long>(steps + 10),
+                 static_cast<unsigned long long>(state_checksum(eng.particles())));
 }
 
 // LAMMPS/LIGGGHTS data file, atom_style granular: id type diameter density x y z.
@@ -171,6 +203,7 @@ int dem_bench(const std::vector<std::string>& args) {
   std::string which = "reference", liggghts_out;
   int threads = 0;
   std::uint64_t steps = 0;
+  RowOptions opt;
   for (std::size_t i = 0; i < args.size(); ++i) {
     auto next = [&]() -> std::string {
       if (i + 1 >= args.size()) throw std::invalid_argument(args[i] + " needs a value");
@@ -184,6 +217,10 @@ int dem_bench(const std::vector<std::string>& args) {
       steps = std::stoull(next());
     else if (args[i] == "--export-liggghts")
       liggghts_out = next();
+    else if (args[i] == "--checksum")
+      opt.checksum = true;
+    else if (args[i] == "--rolling-friction")
+      opt.rolling_friction = std::stod(next());
     else {
       std::cerr << "grainflow-bench dem: unknown option '" << args[i] << "'\n";
       return 2;
@@ -204,7 +241,7 @@ int dem_bench(const std::vector<std::string>& args) {
   if (!liggghts_out.empty()) export_liggghts(liggghts_out, base);
   std::printf("case,particles,threads,steps,particle_steps_per_s,peak_rss_bytes_per_particle\n");
   if (which == "reference") {
-    for (int t : thread_rows) row("reference", base, kWidth, t, steps ? steps : 2000);
+    for (int t : thread_rows) row("reference", base, kWidth, t, steps ? steps : 2000, opt);
   } else {
     // ~10k (x-cut), ~100k (2 tiles + ...), ~1M (23 tiles): cost per particle-step vs N
     struct S {
@@ -221,10 +258,10 @@ int dem_bench(const std::vector<std::string>& args) {
         const auto n0 = static_cast<std::uint32_t>(2 * base.size());
         for (std::size_t i = 0; i < extra.size(); ++i)
           p.add(n0 + extra.id[i], {extra.x[i], extra.y[i] + 2 * kWidth, extra.z[i]}, extra.radius[i], 2500.0);
-        for (int t : thread_rows) row(s.name, p, 3 * kWidth, t, steps ? steps : s.steps);
+        for (int t : thread_rows) row(s.name, p, 3 * kWidth, t, steps ? steps : s.steps, opt);
         continue;
       }
-      for (int t : thread_rows) row(s.name, p, s.tiles * kWidth, t, steps ? steps : s.steps);
+      for (int t : thread_rows) row(s.name, p, s.tiles * kWidth, t, steps ? steps : s.steps, opt);
     }
   }
   return 0;
@@ -232,7 +269,8 @@ int dem_bench(const std::vector<std::string>& args) {
 
 BenchRegistration reg{
     "dem", dem_bench,
-    "[--threads T] [--case reference|scaling] [--steps N] [--export-liggghts FILE]  DEM throughput CSV"};
+    "[--threads T] [--case reference|scaling] [--steps N] [--export-liggghts FILE] [--checksum] "
+    "[--rolling-friction MU_R]  DEM throughput CSV"};
 
 }  // namespace
 }  // namespace grainflow::bench
