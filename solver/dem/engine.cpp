@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <type_traits>
 
 #include <omp.h>
 
@@ -98,12 +99,13 @@ Engine::Engine(const EngineConfig& cfg, const MaterialSet& mats, ParticleStore p
   rolling_ = table_.any_rolling_friction();
   planes_ = tank_planes(cfg_.tank);
   wall_slots_ = planes_.size() + 1;
-  wall_hist_.assign(p_.size() * wall_slots_, ContactHistory{});
+  wall_shear_.assign(p_.size() * wall_slots_, ShearHistory{});
   double rmax = 0.0;
   for (double r : p_.radius) rmax = std::max(rmax, r);
   grid_ = CellGrid(cfg_.tank, std::max(2.0 * rmax + cfg_.skin, 1e-12));
   check_domain();
   rebuild(cfg_.reorder_every > 0);
+  if (rolling_) enable_rolling_history();
   compute_forces_setup_ = true;
   compute_forces();
   compute_forces_setup_ = false;
@@ -117,6 +119,12 @@ void Engine::set_materials(const MaterialSet& mats) {
   table_ = PairTable(mats);
   mats_ = mats;
   rolling_ = table_.any_rolling_friction();
+  if (rolling_) enable_rolling_history();
+}
+
+void Engine::enable_rolling_history() {
+  if (wall_roll_.size() != wall_shear_.size()) wall_roll_.assign(wall_shear_.size(), RollHistory{});
+  nl_.enable_rolling_history();
 }
 
 void Engine::set_gate(const GateConfig& gate) {
@@ -124,8 +132,9 @@ void Engine::set_gate(const GateConfig& gate) {
   gate_ = Gate(gate);
 }
 
-const ContactHistory& Engine::wall_history(std::uint32_t pid, std::size_t plane) const {
-  return wall_hist_[p_.slot_of(pid) * wall_slots_ + plane];
+ContactHistory Engine::wall_history(std::uint32_t pid, std::size_t plane) const {
+  const std::size_t k = p_.slot_of(pid) * wall_slots_ + plane;
+  return combine_history(wall_shear_[k], wall_roll_.empty() ? nullptr : &wall_roll_[k]);
 }
 
 std::vector<std::string> Engine::warnings() const {
@@ -163,11 +172,15 @@ void Engine::rebuild(bool reorder) {
   if (reorder) {
     order = grid_.sorted_order(p_);
     p_.permute(order);
-    std::vector<ContactHistory> wh(wall_hist_.size());
-    for (std::size_t k = 0; k < order.size(); ++k)
-      for (std::size_t s = 0; s < wall_slots_; ++s)
-        wh[k * wall_slots_ + s] = wall_hist_[order[k] * wall_slots_ + s];
-    wall_hist_.swap(wh);
+    auto permute_walls = [&](auto& hist) {
+      std::remove_reference_t<decltype(hist)> wh(hist.size());
+      for (std::size_t k = 0; k < order.size(); ++k)
+        for (std::size_t s = 0; s < wall_slots_; ++s)
+          wh[k * wall_slots_ + s] = hist[order[k] * wall_slots_ + s];
+      hist.swap(wh);
+    };
+    permute_walls(wall_shear_);
+    if (!wall_roll_.empty()) permute_walls(wall_roll_);
     ++stats_.reorders;
     builds_since_reorder_ = 0;
   }
@@ -292,13 +305,14 @@ void Engine::compute_forces_impl() {
       const double radsum = ri + rj;
       if (rsq >= radsum * radsum) {
         if (nl_.touching(k)) {  // LIGGGHTS surfacesClose: history reset when apart
-          nl_.history(k).clear();
+          nl_.clear_history(k);
           nl_.touching(k) = 0;
         }
         continue;
       }
       nl_.touching(k) = 1;
-      ContactHistory& h = nl_.history(k);
+      ShearHistory& h = nl_.shear(k);
+      RollHistory* hr = kRolling ? &nl_.roll(k) : nullptr;
       const double r = std::sqrt(rsq);
       const double rinv = 1.0 / r;
       ContactGeometry geo;
@@ -314,7 +328,7 @@ void Engine::compute_forces_impl() {
       geo.w_lever = geo.cri * wi + crj * wj;
       geo.w_roll = wi - wj;
       const ContactForce cf =
-          hertz_history<kRolling>(table_.grain(ti, ntypes == 1 ? 0 : type[j]), geo, dt, limit, update, h);
+          hertz_history<kRolling>(table_.grain(ti, ntypes == 1 ? 0 : type[j]), geo, dt, limit, update, h, hr);
       fx += cf.force.x;
       fy += cf.force.y;
       fz += cf.force.z;
@@ -329,8 +343,16 @@ void Engine::compute_forces_impl() {
     // wr = cr w_i / r_c (r_c = centre-to-wall distance), vtr = vt + en x (cr w_i).
     const Vec3 xi{px[i], py[i], pz[i]};
     const PairConstants& wpc = table_.wall(ti);
-    ContactHistory* wh = &wall_hist_[i * slots];
-    auto wall_contact = [&](Vec3 en, double dist, Vec3 vwall, ContactHistory& h) {
+    ShearHistory* wh = &wall_shear_[i * slots];
+    RollHistory* whr = wall_roll_.empty() ? nullptr : &wall_roll_[i * slots];  // non-null when kRolling
+    // clear a slot's history unless empty (the test on the combined record)
+    auto clear_wall = [&](std::size_t s) {
+      if (!wh[s].empty() || (whr && !whr[s].empty())) {
+        wh[s].clear();
+        if (whr) whr[s].clear();
+      }
+    };
+    auto wall_contact = [&](Vec3 en, double dist, Vec3 vwall, std::size_t s) {
       ContactGeometry geo;
       geo.en = en;
       geo.deltan = ri - dist;
@@ -340,7 +362,8 @@ void Engine::compute_forces_impl() {
       geo.vr = vi - vwall;
       geo.w_lever = geo.cri * wi;
       geo.w_roll = (dist > 0.0 ? geo.cri / dist : 1.0) * wi;
-      const ContactForce cf = hertz_history<kRolling>(wpc, geo, dt, limit, update, h);
+      const ContactForce cf =
+          hertz_history<kRolling>(wpc, geo, dt, limit, update, wh[s], kRolling ? &whr[s] : nullptr);
       f += cf.force;
       tq += cf.torque;
       max_ratio = std::max(max_ratio, 0.5 * geo.deltan / ri);
@@ -348,18 +371,18 @@ void Engine::compute_forces_impl() {
     for (std::size_t s = 0; s < nplanes; ++s) {
       const double dist = dot(xi - planes[s].point, planes[s].normal);
       if (dist < ri)
-        wall_contact(planes[s].normal, dist, Vec3{}, wh[s]);
-      else if (!wh[s].empty())
-        wh[s].clear();
+        wall_contact(planes[s].normal, dist, Vec3{}, s);
+      else
+        clear_wall(s);
     }
     bool touching_gate = false;
     if (gate_on && xi.x + ri > gate_x0 && xi.x - ri < gate_x1) {
       if (const auto c = gate_.contact(xi, ri, time_)) {
-        wall_contact(c->normal, c->distance, gate_v, wh[nplanes]);
+        wall_contact(c->normal, c->distance, gate_v, nplanes);
         touching_gate = true;
       }
     }
-    if (!touching_gate && !wh[nplanes].empty()) wh[nplanes].clear();
+    if (!touching_gate) clear_wall(nplanes);
     if (drag) {
       // Fluid drag with the held coefficient and fluid velocity, at this step's (half-step) velocity:
       // F = beta (u_f - v_i) (Di Felice 1994 linearised per CFD step; solver/coupling/fluid_forces.cpp).
@@ -429,7 +452,8 @@ std::size_t Engine::memory_bytes() const {
         &p_.radius, &p_.mass, &p_.inv_mass, &p_.inv_inertia, &x0_,   &y0_,   &z0_})
     b += v->capacity() * sizeof(double);
   b += p_.id.capacity() * 4 + p_.type.capacity() * 2 + p_.color.capacity() * 4;
-  b += wall_hist_.capacity() * sizeof(ContactHistory) + nl_.bytes();
+  b += wall_shear_.capacity() * sizeof(ShearHistory) + wall_roll_.capacity() * sizeof(RollHistory) +
+       nl_.bytes();
   return b;
 }
 

@@ -146,12 +146,17 @@ EngineState Engine::capture_state() const {
   s.nl_offsets = nl_.offsets_;
   s.nl_neighbors = nl_.j_;
   s.nl_row_ids = nl_.id_;
-  s.nl_history = nl_.hist_;
+  // The format keeps the combined 48-byte records: roll = 0 where no rolling history is kept.
+  s.nl_history.resize(nl_.shear_.size());
+  for (std::size_t k = 0; k < s.nl_history.size(); ++k)
+    s.nl_history[k] = combine_history(nl_.shear_[k], nl_.rolling_ ? &nl_.roll_[k] : nullptr);
   s.nl_touching = nl_.touch_;
   s.x0 = x0_;
   s.y0 = y0_;
   s.z0 = z0_;
-  s.wall_history = wall_hist_;
+  s.wall_history.resize(wall_shear_.size());
+  for (std::size_t k = 0; k < s.wall_history.size(); ++k)
+    s.wall_history[k] = combine_history(wall_shear_[k], wall_roll_.empty() ? nullptr : &wall_roll_[k]);
   s.wall_slots = wall_slots_;
   s.gate = cfg_.gate;
   s.time = time_;
@@ -178,7 +183,8 @@ void Engine::restore_state(const EngineState& s) {
     errors.push_back(m.str());
   }
   if (s.nl_offsets.size() != n + 1 || s.nl_row_ids.size() != n || s.x0.size() != n ||
-      s.wall_history.size() != n * wall_slots_)
+      s.wall_history.size() != n * wall_slots_ || s.nl_history.size() != s.nl_neighbors.size() ||
+      s.nl_touching.size() != s.nl_neighbors.size())
     errors.push_back("the state's neighbour list or reference positions do not match its particle count");
   double rmax = 0.0, rmax_here = 0.0;
   for (double r : s.particles.radius) rmax = std::max(rmax, r);
@@ -193,12 +199,35 @@ void Engine::restore_state(const EngineState& s) {
   nl_.offsets_ = s.nl_offsets;
   nl_.j_ = s.nl_neighbors;
   nl_.id_ = s.nl_row_ids;
-  nl_.hist_ = s.nl_history;
+  // Split the combined records: the tangential springs always, the rolling torques when this engine keeps
+  // them (rolling friction on) or the state holds a non-zero one (as the saved engine then kept them).
   nl_.touch_ = s.nl_touching;
+  nl_.shear_.resize(s.nl_history.size());
+  for (std::size_t k = 0; k < s.nl_history.size(); ++k)
+    for (int c = 0; c < 3; ++c) nl_.shear_[k].shear[c] = s.nl_history[k].shear[c];
+  wall_shear_.resize(s.wall_history.size());
+  for (std::size_t k = 0; k < s.wall_history.size(); ++k)
+    for (int c = 0; c < 3; ++c) wall_shear_[k].shear[c] = s.wall_history[k].shear[c];
+  auto any_roll = [](const std::vector<ContactHistory>& v) {
+    return std::any_of(v.begin(), v.end(), [](const ContactHistory& h) {
+      return h.roll[0] != 0.0 || h.roll[1] != 0.0 || h.roll[2] != 0.0;
+    });
+  };
+  const bool keep_roll =
+      nl_.rolling_ || !wall_roll_.empty() || any_roll(s.nl_history) || any_roll(s.wall_history);
+  nl_.rolling_ = false;
+  std::vector<RollHistory>().swap(nl_.roll_);
+  std::vector<RollHistory>().swap(wall_roll_);
+  if (keep_roll) {
+    enable_rolling_history();  // zero-filled, then the saved torques
+    for (std::size_t k = 0; k < s.nl_history.size(); ++k)
+      for (int c = 0; c < 3; ++c) nl_.roll_[k].roll[c] = s.nl_history[k].roll[c];
+    for (std::size_t k = 0; k < s.wall_history.size(); ++k)
+      for (int c = 0; c < 3; ++c) wall_roll_[k].roll[c] = s.wall_history[k].roll[c];
+  }
   x0_ = s.x0;
   y0_ = s.y0;
   z0_ = s.z0;
-  wall_hist_ = s.wall_history;
   set_gate(s.gate);
   time_ = s.time;
   force_rebuild_ = s.force_rebuild;

@@ -49,9 +49,22 @@ std::vector<std::uint32_t> CellGrid::sorted_order(const ParticleStore& p) const 
 
 std::size_t NeighborList::bytes() const {
   return offsets_.capacity() * sizeof(std::uint32_t) + j_.capacity() * sizeof(std::uint32_t) +
-         hist_.capacity() * sizeof(ContactHistory) + id_.capacity() * sizeof(std::uint32_t) +
-         touch_.capacity();
+         shear_.capacity() * sizeof(ShearHistory) + roll_.capacity() * sizeof(RollHistory) +
+         id_.capacity() * sizeof(std::uint32_t) + touch_.capacity();
 }
+
+void NeighborList::enable_rolling_history() {
+  if (rolling_) return;
+  rolling_ = true;
+  roll_.assign(j_.size(), RollHistory{});
+}
+
+namespace {
+template <class T>
+void release(std::vector<T>& v) {
+  std::vector<T>().swap(v);  // clear() keeps the capacity
+}
+}  // namespace
 
 void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid, double skin,
                          int threads, const std::vector<std::uint32_t>& old_slot_of_new) {
@@ -59,6 +72,45 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
   const int nx = grid.nx_, ny = grid.ny_, nz = grid.nz_;
   const bool periodic = tank.periodic_y;
   const double period = tank.width;
+  const int nt = std::max(1, threads);
+
+  // Carry-over, step 1: copy the non-empty histories of the old list (the touching pairs, about half of the
+  // entries in a dense packing) with their partner's permanent id into compact arrays, row by old row, and
+  // release the old entries before the new list is allocated. The peak of a rebuild then holds one full
+  // list plus the compact copy, not two full lists.
+  const bool have_old = !offsets_.empty() && rows() == n;
+  std::vector<std::uint32_t> carry_offsets;  // old row oi owns carry entries [carry_offsets[oi], [oi + 1])
+  std::vector<std::uint32_t> carry_partner;  // permanent id of the partner
+  std::vector<ShearHistory> carry_shear;
+  std::vector<RollHistory> carry_roll;  // only with rolling_
+  if (have_old) {
+    carry_offsets.assign(n + 1, 0);
+#pragma omp parallel for schedule(static) num_threads(nt)
+    for (std::size_t oi = 0; oi < n; ++oi) {
+      std::uint32_t c = 0;
+      for (std::uint32_t ok = offsets_[oi]; ok < offsets_[oi + 1]; ++ok) c += history_empty(ok) ? 0 : 1;
+      carry_offsets[oi + 1] = c;
+    }
+    for (std::size_t oi = 0; oi < n; ++oi) carry_offsets[oi + 1] += carry_offsets[oi];
+    carry_partner.resize(carry_offsets[n]);
+    carry_shear.resize(carry_offsets[n]);
+    if (rolling_) carry_roll.resize(carry_offsets[n]);
+#pragma omp parallel for schedule(static) num_threads(nt)
+    for (std::size_t oi = 0; oi < n; ++oi) {
+      std::uint32_t c = carry_offsets[oi];
+      for (std::uint32_t ok = offsets_[oi]; ok < offsets_[oi + 1]; ++ok) {
+        if (history_empty(ok)) continue;
+        carry_partner[c] = id_[j_[ok]];
+        carry_shear[c] = shear_[ok];
+        if (rolling_) carry_roll[c] = roll_[ok];
+        ++c;
+      }
+    }
+  }
+  release(j_);
+  release(shear_);
+  release(roll_);
+  release(touch_);
 
   // Bin particles: cell_start / cell_items (counting sort, deterministic).
   std::vector<std::uint32_t> cell(n);
@@ -84,7 +136,6 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
 
   std::vector<std::uint32_t> new_offsets(n + 1, 0);
   std::vector<std::uint32_t> counts(n, 0);
-  const int nt = std::max(1, threads);
   // Static contiguous ranges per thread: each thread's buffer holds its rows in order.
   std::vector<std::vector<std::uint32_t>> buf(static_cast<std::size_t>(nt));
 
@@ -136,29 +187,39 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
   }
   for (std::size_t i = 0; i < n; ++i) new_offsets[i + 1] = new_offsets[i] + counts[i];
 
-  std::vector<std::uint32_t> new_j(new_offsets[n]);
+  release(counts);
+  release(cell);
+  release(cell_items);
+  release(cell_start);
+
+  // Concatenate the per-thread rows, releasing each buffer once copied.
+  j_.resize(new_offsets[n]);
   {
     std::size_t pos = 0;
-    for (const auto& v : buf) {
-      std::copy(v.begin(), v.end(), new_j.begin() + static_cast<std::ptrdiff_t>(pos));
+    for (auto& v : buf) {
+      std::copy(v.begin(), v.end(), j_.begin() + static_cast<std::ptrdiff_t>(pos));
       pos += v.size();
+      release(v);
     }
   }
-  std::vector<ContactHistory> new_hist(new_j.size());
+  offsets_.swap(new_offsets);
+  shear_.assign(j_.size(), ShearHistory{});
+  if (rolling_) roll_.assign(j_.size(), RollHistory{});
+  touch_.assign(j_.size(), 0);
 
-  // Carry the history over: row of new slot i was row old_slot_of_new[i]; match partners by permanent id.
-  const bool have_old = !offsets_.empty() && rows() == n;
+  // Carry-over, step 2: row of new slot i was row old_slot_of_new[i]; match partners by permanent id. A
+  // carried history is non-empty, so its entry starts as touching (as the flag of a non-empty history).
   if (have_old) {
 #pragma omp parallel for schedule(static) num_threads(nt)
     for (std::size_t i = 0; i < n; ++i) {
       const std::size_t oi = old_slot_of_new.empty() ? i : old_slot_of_new[i];
-      const std::uint32_t ob = offsets_[oi], oe = offsets_[oi + 1];
-      for (std::uint32_t ok = ob; ok < oe; ++ok) {
-        if (hist_[ok].empty()) continue;
-        const std::uint32_t partner = id_[j_[ok]];
-        for (std::uint32_t k = new_offsets[i]; k < new_offsets[i + 1]; ++k) {
-          if (p.id[new_j[k]] == partner) {
-            new_hist[k] = hist_[ok];
+      for (std::uint32_t c = carry_offsets[oi]; c < carry_offsets[oi + 1]; ++c) {
+        const std::uint32_t partner = carry_partner[c];
+        for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
+          if (p.id[j_[k]] == partner) {
+            shear_[k] = carry_shear[c];
+            if (rolling_) roll_[k] = carry_roll[c];
+            touch_[k] = 1;
             break;
           }
         }
@@ -166,11 +227,6 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
       }
     }
   }
-  touch_.assign(new_j.size(), 0);
-  for (std::size_t k = 0; k < new_hist.size(); ++k) touch_[k] = new_hist[k].empty() ? 0 : 1;
-  offsets_.swap(new_offsets);
-  j_.swap(new_j);
-  hist_.swap(new_hist);
   id_ = p.id;
 }
 

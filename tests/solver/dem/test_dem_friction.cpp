@@ -40,7 +40,8 @@ Oblique oblique_impact(double vn, double vt, double mu) {
       o.fn_impulse += std::fabs(fn) * dt;
       // LIGGGHTS tangential_model_history caps the spring, kt |shear| <= mu |Fn|; the dashpot added on
       // sticking steps is not capped (so |Ft| itself may briefly exceed mu |Fn|, as in LIGGGHTS).
-      const double* sh = eng.wall_history(0, 0).shear;
+      const ContactHistory wh = eng.wall_history(0, 0);
+      const double* sh = wh.shear;
       const double kt = 8.0 * g_eff * std::sqrt(kR * (kR - q.z[0]));
       const double spring = kt * std::sqrt(sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2]);
       if (fn != 0.0) o.max_cone = std::max(o.max_cone, spring / (mu * std::fabs(fn)));

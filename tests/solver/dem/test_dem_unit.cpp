@@ -151,12 +151,12 @@ TEST(DemContactHistory, PairHistoriesAreAntisymmetric) {
   const Engine b = sheared_pair(true, 500);
   const NeighborList& nl = b.neighbors();
   const std::size_t i0 = b.particles().slot_of(0), i1 = b.particles().slot_of(1);
-  const ContactHistory* h01 = nullptr;
-  const ContactHistory* h10 = nullptr;
+  const ShearHistory* h01 = nullptr;
+  const ShearHistory* h10 = nullptr;
   for (auto k = nl.begin(i0); k < nl.end(i0); ++k)
-    if (nl.neighbor(k) == i1) h01 = &nl.history(k);
+    if (nl.neighbor(k) == i1) h01 = &nl.shear(k);
   for (auto k = nl.begin(i1); k < nl.end(i1); ++k)
-    if (nl.neighbor(k) == i0) h10 = &nl.history(k);
+    if (nl.neighbor(k) == i0) h10 = &nl.shear(k);
   ASSERT_TRUE(h01 && h10);
   for (int c = 0; c < 3; ++c) EXPECT_EQ(h01->shear[c], -h10->shear[c]);
 }

@@ -86,8 +86,9 @@ class Engine {
   const Preflight& preflight_report() const { return preflight_; }
   std::vector<std::string> warnings() const;
   const NeighborList& neighbors() const { return nl_; }
-  // Contact history of grain `id` with the plane `plane` (tank_planes order) or the gate (plane = planes).
-  const ContactHistory& wall_history(std::uint32_t id, std::size_t plane) const;
+  // Contact history of grain `id` with the plane `plane` (tank_planes order) or the gate (plane = planes);
+  // roll = 0 while no rolling history is kept.
+  ContactHistory wall_history(std::uint32_t id, std::size_t plane) const;
   std::size_t wall_slots() const { return wall_slots_; }
 
   // Replace materials (e.g. reduced friction while filling, then restore mu). Histories are kept.
@@ -118,6 +119,9 @@ class Engine {
   void compute_forces_impl();
   void check_domain();
   int threads() const;
+  // Allocates the rolling histories (pairs and walls, zero-filled) once rolling friction is first on; they
+  // are kept from then on, so that switching it off again keeps the stored torques as before.
+  void enable_rolling_history();
 
   EngineConfig cfg_;
   MaterialSet mats_;
@@ -127,8 +131,9 @@ class Engine {
   std::vector<PlaneWall> planes_;
   CellGrid grid_;
   NeighborList nl_;
-  std::vector<double> x0_, y0_, z0_;       // positions at the last build
-  std::vector<ContactHistory> wall_hist_;  // wall_slots_ per particle: planes..., gate
+  std::vector<double> x0_, y0_, z0_;      // positions at the last build
+  std::vector<ShearHistory> wall_shear_;  // wall_slots_ per particle: planes..., gate
+  std::vector<RollHistory> wall_roll_;    // the same layout; empty until enable_rolling_history()
   std::size_t wall_slots_ = 0;
   double time_ = 0.0;
   bool force_rebuild_ = false;

@@ -33,12 +33,14 @@ struct ContactForce {
   double fn;    // signed normal force magnitude (tensile < 0 allowed, as LIGGGHTS limitForce off)
 };
 
-// One evaluation of the law; updates the history in place. shear_update = false (LIGGGHTS: the setup
-// force evaluation before the first step) leaves the tangential spring unchanged.
+// One evaluation of the law; updates the history in place: the tangential spring `sh` and, when kRolling,
+// the rolling torque `*rh` (not touched, and may be null, otherwise). shear_update = false (LIGGGHTS: the
+// setup force evaluation before the first step) leaves the tangential spring unchanged.
 // limit_force clamps a tensile Fn to 0 (LIGGGHTS `limitForce on`; default off).
 template <bool kRolling>
 inline ContactForce hertz_history(const PairConstants& pc, const ContactGeometry& g, double dt,
-                                  bool limit_force, bool shear_update, ContactHistory& h) {
+                                  bool limit_force, bool shear_update, ShearHistory& sh,
+                                  [[maybe_unused]] RollHistory* rh) {
   const Vec3 en = g.en;
   // normal_model_hertz.h: sqrtval = sqrt(R* dn)
   const double sqrtval = std::sqrt(g.reff * g.deltan);
@@ -62,9 +64,9 @@ inline ContactForce hertz_history(const PairConstants& pc, const ContactGeometry
   if (limit_force && fn < 0.0) fn = 0.0;
 
   // tangential_model_history.h: shear += vtr dt, then project onto the tangent plane.
-  double s0 = h.shear[0];
-  double s1 = h.shear[1];
-  double s2 = h.shear[2];
+  double s0 = sh.shear[0];
+  double s1 = sh.shear[1];
+  double s2 = sh.shear[2];
   if (shear_update) {
     s0 += vtr.x * dt;
     s1 += vtr.y * dt;
@@ -95,9 +97,9 @@ inline ContactForce hertz_history(const PairConstants& pc, const ContactGeometry
     // sticking: Ft = -(kt shear + gamma_t vtr)
     ft = ft - gammat * vtr;
   }
-  h.shear[0] = s0;
-  h.shear[1] = s1;
-  h.shear[2] = s2;
+  sh.shear[0] = s0;
+  sh.shear[1] = s1;
+  sh.shear[2] = s2;
 
   ContactForce out;
   out.fn = fn;
@@ -111,14 +113,14 @@ inline ContactForce hertz_history(const PairConstants& pc, const ContactGeometry
     const double wdn = dot(g.w_roll, en);
     const Vec3 wt = g.w_roll - wdn * en;
     const double kr = kt * g.reff * g.reff;
-    Vec3 mr{h.roll[0] + dt * kr * wt.x, h.roll[1] + dt * kr * wt.y, h.roll[2] + dt * kr * wt.z};
+    Vec3 mr{rh->roll[0] + dt * kr * wt.x, rh->roll[1] + dt * kr * wt.y, rh->roll[2] + dt * kr * wt.z};
     // |M_r| > mmax tested on squares: the square root only when the cap applies
     const double mag2 = dot(mr, mr);
     const double mmax = std::fabs(fn) * g.reff * pc.rolling_friction;
     if (mag2 > mmax * mmax) mr = (mmax / std::sqrt(mag2)) * mr;
-    h.roll[0] = mr.x;
-    h.roll[1] = mr.y;
-    h.roll[2] = mr.z;
+    rh->roll[0] = mr.x;
+    rh->roll[1] = mr.y;
+    rh->roll[2] = mr.z;
     out.torque = out.torque - mr;
   }
   return out;

@@ -1,8 +1,9 @@
 #pragma once
 // Linked cells + Verlet list with a skin. The list is *full*: each pair appears in both particles' rows,
 // so the force loop writes only to particle i (race-free without atomics) and gives the same sums for any
-// thread count. Each entry carries its ContactHistory; on a rebuild the history of every surviving pair is
-// carried over by permanent id (also across spatial reordering).
+// thread count. Each entry carries its contact history (tangential spring; rolling torque only when
+// enabled); on a rebuild the history of every surviving pair is carried over by permanent id (also across
+// spatial reordering).
 #include <cstdint>
 #include <vector>
 
@@ -41,15 +42,33 @@ class NeighborList {
   void build(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid, double skin, int threads,
              const std::vector<std::uint32_t>& old_slot_of_new = {});
 
+  // Keep a rolling history per entry from now on (zero-filled; kept by every later build). Without it only
+  // the tangential spring is stored: the kernel without rolling friction never touches the rolling part.
+  void enable_rolling_history();
+  bool has_rolling_history() const { return rolling_; }
+
   std::size_t rows() const { return offsets_.empty() ? 0 : offsets_.size() - 1; }
   std::uint32_t begin(std::size_t i) const { return offsets_[i]; }
   std::uint32_t end(std::size_t i) const { return offsets_[i + 1]; }
   std::uint32_t neighbor(std::uint32_t k) const { return j_[k]; }
-  ContactHistory& history(std::uint32_t k) { return hist_[k]; }
+  ShearHistory& shear(std::uint32_t k) { return shear_[k]; }
+  const ShearHistory& shear(std::uint32_t k) const { return shear_[k]; }
+  // Only with has_rolling_history().
+  RollHistory& roll(std::uint32_t k) { return roll_[k]; }
+  // The entry's combined history (roll = 0 without a rolling history).
+  ContactHistory history(std::uint32_t k) const {
+    return combine_history(shear_[k], rolling_ ? &roll_[k] : nullptr);
+  }
+  // The history of entry k is empty (no contact): the test ContactHistory::empty() makes on the combined
+  // record.
+  bool history_empty(std::uint32_t k) const { return shear_[k].empty() && (!rolling_ || roll_[k].empty()); }
+  void clear_history(std::uint32_t k) {
+    shear_[k].clear();
+    if (rolling_) roll_[k].clear();
+  }
   // 1 while the entry's pair touched at the last force evaluation (lets the force loop skip reading the
-  // 48-byte history of the many non-touching entries).
+  // history of the many non-touching entries).
   std::uint8_t& touching(std::uint32_t k) { return touch_[k]; }
-  const ContactHistory& history(std::uint32_t k) const { return hist_[k]; }
   std::size_t entries() const { return j_.size(); }
   std::size_t bytes() const;
 
@@ -57,9 +76,11 @@ class NeighborList {
   friend class Engine;  // capture_state / restore_state (engine_state.cpp)
   std::vector<std::uint32_t> offsets_;
   std::vector<std::uint32_t> j_;
-  std::vector<ContactHistory> hist_;
+  std::vector<ShearHistory> shear_;
+  std::vector<RollHistory> roll_;  // empty unless rolling_
   std::vector<std::uint8_t> touch_;
   std::vector<std::uint32_t> id_;  // permanent id of each row's particle (for the history carry-over)
+  bool rolling_ = false;
 };
 
 }  // namespace grainflow::dem
