@@ -9,6 +9,8 @@
 //   --checksum       : after each row, print to stderr an FNV-1a-64 hash of the final state's bits (ids,
 //                      positions, velocities, angular velocities in slot order): a bitwise fingerprint
 //   --rolling-friction MU_R : grain-grain and grain-wall epsd2 rolling friction (default 0, as LIGGGHTS)
+//   --memory         : after each row, print to stderr the engine's own accounting (Engine::memory_bytes)
+//                      per grain, list entries and touching entries per grain, and the current / peak RSS
 #include <unistd.h>
 
 #include <algorithm>
@@ -137,18 +139,24 @@ std::uint64_t state_checksum(const ParticleStore& p) {
   return h;
 }
 
+std::size_t status_kb(const char* key) {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  const std::string k = key;
+  while (std::getline(f, line))
+    if (line.rfind(k, 0) == 0) return std::stoull(line.substr(k.size()));
+  return 0;
+}
+
+std::size_t peak_rss_bytes() {
+  return status_kb("VmHWM:") * 1024;
+}
+
 struct RowOptions {
+  bool memory = false;
   bool checksum = false;
   double rolling_friction = 0.0;
 };
-
-std::size_t peak_rss_bytes() {
-  std::ifstream f("/proc/self/status");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind("VmHWM:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
-  return 0;
-}
 
 ParticleStore tile_y(const ParticleStore& base, int copies) {
   ParticleStore p;
@@ -180,6 +188,19 @@ void row(const std::string& name, ParticleStore p, double width, int threads, st
   std::printf("%s,%zu,%d,%llu,%.6g,%.1f\n", name.c_str(), n, threads, static_cast<unsigned long long>(steps),
               rate, static_cast<double>(peak_rss_bytes()) / static_cast<double>(n));
   std::fflush(stdout);
+  if (opt.memory) {
+    const NeighborList& nl = eng.neighbors();
+    std::size_t touching = 0;
+    for (std::uint32_t k = 0; k < nl.entries(); ++k) touching += nl.history_empty(k) ? 0 : 1;
+    const double dn = static_cast<double>(n);
+    std::fprintf(stderr,
+                 "memory %s threads %d: engine accounting %.1f B/grain, %.2f list entries/grain (%.2f with a "
+                 "non-empty history), RSS now %.1f B/grain, peak %.1f B/grain\n",
+                 name.c_str(), threads, static_cast<double>(eng.memory_bytes()) / dn,
+                 static_cast<double>(nl.entries()) / dn, static_cast<double>(touching) / dn,
+                 static_cast<double>(status_kb("VmRSS:")) * 1024.0 / dn,
+                 static_cast<double>(peak_rss_bytes()) / dn);
+  }
   if (opt.checksum)
     std::fprintf(stderr, "checksum %s threads %d steps %llu: %016llx\n", name.c_str(), threads,
                  static_cast<unsigned long long>(steps + 10),
@@ -217,6 +238,8 @@ int dem_bench(const std::vector<std::string>& args) {
       steps = std::stoull(next());
     else if (args[i] == "--export-liggghts")
       liggghts_out = next();
+    else if (args[i] == "--memory")
+      opt.memory = true;
     else if (args[i] == "--checksum")
       opt.checksum = true;
     else if (args[i] == "--rolling-friction")
@@ -237,11 +260,22 @@ int dem_bench(const std::vector<std::string>& args) {
     thread_rows =
         omp_get_max_threads() > 1 ? std::vector<int>{1, omp_get_max_threads()} : std::vector<int>{1};
 
-  const ParticleStore base = reference_packing(thread_rows.back());
+  if (opt.memory)
+    std::fprintf(stderr, "memory: RSS %zu kB before the packing is loaded (binary, libraries, runtime)\n",
+                 status_kb("VmRSS:"));
+  ParticleStore base = reference_packing(thread_rows.back());
   if (!liggghts_out.empty()) export_liggghts(liggghts_out, base);
   std::printf("case,particles,threads,steps,particle_steps_per_s,peak_rss_bytes_per_particle\n");
   if (which == "reference") {
-    for (int t : thread_rows) row("reference", base, kWidth, t, steps ? steps : 2000, opt);
+    // The last row takes the packing itself: the bench keeps no spare copy of the grains (~210 B per grain)
+    // next to the engine's while the row's peak RSS is measured.
+    for (std::size_t r = 0; r < thread_rows.size(); ++r) {
+      const std::uint64_t row_steps = steps ? steps : 2000;
+      if (r + 1 < thread_rows.size())
+        row("reference", base, kWidth, thread_rows[r], row_steps, opt);
+      else
+        row("reference", std::move(base), kWidth, thread_rows[r], row_steps, opt);
+    }
   } else {
     // ~10k (x-cut), ~100k (2 tiles + ...), ~1M (23 tiles): cost per particle-step vs N
     struct S {
@@ -269,7 +303,7 @@ int dem_bench(const std::vector<std::string>& args) {
 
 BenchRegistration reg{
     "dem", dem_bench,
-    "[--threads T] [--case reference|scaling] [--steps N] [--export-liggghts FILE] [--checksum] "
+    "[--threads T] [--case reference|scaling] [--steps N] [--export-liggghts FILE] [--checksum] [--memory] "
     "[--rolling-friction MU_R]  DEM throughput CSV"};
 
 }  // namespace
