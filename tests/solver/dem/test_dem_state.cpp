@@ -143,4 +143,44 @@ TEST(DemState, TruncatedCorruptForeignAndOtherVersionFilesAreRefused) {
   EXPECT_THROW(read_engine_state(empty), StateFormatError);
 }
 
+// The rolling torques are stored only once some mu_r > 0 (the kernel without rolling friction never touches
+// them); switched on mid-run they start from zero, switched off again they are kept, and the restart format
+// (combined 48-byte records) carries them through a save and restore bitwise.
+TEST(DemState, RollingHistoryIsStoredOnlyWithRollingFriction) {
+  auto any_roll = [](const std::vector<ContactHistory>& v) {
+    for (const ContactHistory& h : v)
+      if (h.roll[0] != 0.0 || h.roll[1] != 0.0 || h.roll[2] != 0.0) return true;
+    return false;
+  };
+  Engine a(column_config(1), glass_set(0.9, 0.4, 0.4, 0.0), column_particles());
+  a.run(200);
+  EXPECT_FALSE(a.neighbors().has_rolling_history());
+  const std::size_t bytes_without = a.memory_bytes();
+  const EngineState off = a.capture_state();
+  EXPECT_FALSE(any_roll(off.nl_history));
+  EXPECT_FALSE(any_roll(off.wall_history));
+
+  a.set_materials(glass_set(0.9, 0.4, 0.4, 0.05));
+  EXPECT_TRUE(a.neighbors().has_rolling_history());
+  EXPECT_GT(a.memory_bytes(), bytes_without);
+  a.run(200);
+  EXPECT_TRUE(any_roll(a.capture_state().nl_history));
+
+  a.set_materials(glass_set(0.9, 0.4, 0.4, 0.0));
+  a.run(2);  // contacts in this young column last a few tens of steps: save while some still hold a torque
+  const EngineState saved = a.capture_state();
+  ASSERT_TRUE(any_roll(saved.nl_history)) << "the test needs torques kept after mu_r is switched off";
+  Engine b(column_config(1), glass_set(0.9, 0.4, 0.4, 0.0), saved.particles);
+  EXPECT_FALSE(b.neighbors().has_rolling_history());
+  b.restore_state(saved);
+  EXPECT_TRUE(b.neighbors().has_rolling_history()) << "a state with torques restores them";
+  EXPECT_EQ(encode_engine_state(b.capture_state()), encode_engine_state(saved));
+  for (Engine* e : {&a, &b}) {
+    e->run(100);
+    e->set_materials(glass_set(0.9, 0.4, 0.4, 0.05));  // the kept torques act again
+    e->run(100);
+  }
+  EXPECT_EQ(encode_engine_state(a.capture_state()), encode_engine_state(b.capture_state()));
+}
+
 }  // namespace
