@@ -9,6 +9,9 @@
 //   --checksum       : after each row, print to stderr an FNV-1a-64 hash of the final state's bits (ids,
 //                      positions, velocities, angular velocities in slot order): a bitwise fingerprint
 //   --rolling-friction MU_R : grain-grain and grain-wall epsd2 rolling friction (default 0, as LIGGGHTS)
+//   --rebuild-every N : force a list rebuild (with spatial reordering) every N timed steps, so that the peak
+//                      RSS includes rebuilds (the reference collapse needs none in its first few 1000 steps:
+//                      no grain moves skin/2 = 0.1 mm yet); a memory check, its throughput is not comparable
 //   --memory         : after each row, print to stderr the engine's own accounting (Engine::memory_bytes)
 //                      per grain, list entries and touching entries per grain, and the current / peak RSS
 #include <unistd.h>
@@ -154,6 +157,7 @@ std::size_t peak_rss_bytes() {
 
 struct RowOptions {
   bool memory = false;
+  std::uint64_t rebuild_every = 0;
   bool checksum = false;
   double rolling_friction = 0.0;
 };
@@ -182,7 +186,14 @@ void row(const std::string& name, ParticleStore p, double width, int threads, st
   Engine eng(collapse_config(width, threads), reference_materials(opt.rolling_friction), std::move(p));
   eng.run(10);  // warm-up (first rebuild, page faults)
   const auto t0 = std::chrono::steady_clock::now();
-  eng.run(steps);
+  if (opt.rebuild_every == 0) {
+    eng.run(steps);
+  } else {
+    for (std::uint64_t k = 0; k < steps; ++k) {
+      if (k % opt.rebuild_every == 0) eng.invalidate_neighbors();
+      eng.step();
+    }
+  }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double rate = static_cast<double>(n) * static_cast<double>(steps) / s;
   std::printf("%s,%zu,%d,%llu,%.6g,%.1f\n", name.c_str(), n, threads, static_cast<unsigned long long>(steps),
@@ -194,11 +205,12 @@ void row(const std::string& name, ParticleStore p, double width, int threads, st
     for (std::uint32_t k = 0; k < nl.entries(); ++k) touching += nl.history_empty(k) ? 0 : 1;
     const double dn = static_cast<double>(n);
     std::fprintf(stderr,
-                 "memory %s threads %d: engine accounting %.1f B/grain, %.2f list entries/grain (%.2f with a "
+                 "memory %s threads %d: %llu rebuilds, engine accounting %.1f B/grain, %.2f list "
+                 "entries/grain (%.2f with a "
                  "non-empty history), RSS now %.1f B/grain, peak %.1f B/grain\n",
-                 name.c_str(), threads, static_cast<double>(eng.memory_bytes()) / dn,
-                 static_cast<double>(nl.entries()) / dn, static_cast<double>(touching) / dn,
-                 static_cast<double>(status_kb("VmRSS:")) * 1024.0 / dn,
+                 name.c_str(), threads, static_cast<unsigned long long>(eng.stats().rebuilds),
+                 static_cast<double>(eng.memory_bytes()) / dn, static_cast<double>(nl.entries()) / dn,
+                 static_cast<double>(touching) / dn, static_cast<double>(status_kb("VmRSS:")) * 1024.0 / dn,
                  static_cast<double>(peak_rss_bytes()) / dn);
   }
   if (opt.checksum)
@@ -238,6 +250,8 @@ int dem_bench(const std::vector<std::string>& args) {
       steps = std::stoull(next());
     else if (args[i] == "--export-liggghts")
       liggghts_out = next();
+    else if (args[i] == "--rebuild-every")
+      opt.rebuild_every = std::stoull(next());
     else if (args[i] == "--memory")
       opt.memory = true;
     else if (args[i] == "--checksum")
@@ -301,10 +315,10 @@ int dem_bench(const std::vector<std::string>& args) {
   return 0;
 }
 
-BenchRegistration reg{
-    "dem", dem_bench,
-    "[--threads T] [--case reference|scaling] [--steps N] [--export-liggghts FILE] [--checksum] [--memory] "
-    "[--rolling-friction MU_R]  DEM throughput CSV"};
+BenchRegistration reg{"dem", dem_bench,
+                      "[--threads T] [--case reference|scaling] [--steps N] [--export-liggghts FILE] "
+                      "[--checksum] [--memory] [--rebuild-every N] "
+                      "[--rolling-friction MU_R]  DEM throughput CSV"};
 
 }  // namespace
 }  // namespace grainflow::bench
