@@ -172,12 +172,28 @@ void Engine::rebuild(bool reorder) {
   if (reorder) {
     order = grid_.sorted_order(p_);
     p_.permute(order);
+    // In place, by cycles: new group k = old group order[k] (groups of wall_slots_ histories); one bit per
+    // grain instead of a second copy of the wall histories.
+    std::vector<bool> done(order.size(), false);
     auto permute_walls = [&](auto& hist) {
-      std::remove_reference_t<decltype(hist)> wh(hist.size());
-      for (std::size_t k = 0; k < order.size(); ++k)
-        for (std::size_t s = 0; s < wall_slots_; ++s)
-          wh[k * wall_slots_ + s] = hist[order[k] * wall_slots_ + s];
-      hist.swap(wh);
+      using T = typename std::remove_reference_t<decltype(hist)>::value_type;
+      const std::size_t g = wall_slots_;
+      std::vector<T> saved(g);
+      std::fill(done.begin(), done.end(), false);
+      for (std::size_t start = 0; start < order.size(); ++start) {
+        if (done[start]) continue;
+        std::copy_n(hist.begin() + static_cast<std::ptrdiff_t>(start * g), g, saved.begin());
+        std::size_t k = start;
+        for (;;) {
+          done[k] = true;
+          const std::size_t src = order[k];
+          if (src == start) break;
+          std::copy_n(hist.begin() + static_cast<std::ptrdiff_t>(src * g), g,
+                      hist.begin() + static_cast<std::ptrdiff_t>(k * g));
+          k = src;
+        }
+        std::copy_n(saved.begin(), g, hist.begin() + static_cast<std::ptrdiff_t>(k * g));
+      }
     };
     permute_walls(wall_shear_);
     if (!wall_roll_.empty()) permute_walls(wall_roll_);

@@ -50,7 +50,16 @@ std::vector<std::uint32_t> CellGrid::sorted_order(const ParticleStore& p) const 
 std::size_t NeighborList::bytes() const {
   return offsets_.capacity() * sizeof(std::uint32_t) + j_.capacity() * sizeof(std::uint32_t) +
          shear_.capacity() * sizeof(ShearHistory) + roll_.capacity() * sizeof(RollHistory) +
-         id_.capacity() * sizeof(std::uint32_t) + touch_.capacity();
+         id_.capacity() * sizeof(std::uint32_t) + touch_.capacity() +
+         (carry_offsets_.capacity() + carry_partner_.capacity() + cell_.capacity() + cell_start_.capacity() +
+          cell_items_.capacity() + fill_.capacity() + counts_.capacity()) *
+             sizeof(std::uint32_t) +
+         carry_shear_.capacity() * sizeof(ShearHistory) + carry_roll_.capacity() * sizeof(RollHistory) +
+         [this] {
+           std::size_t b = 0;
+           for (const auto& v : buf_) b += v.capacity() * sizeof(std::uint32_t);
+           return b;
+         }();
 }
 
 void NeighborList::enable_rolling_history() {
@@ -60,9 +69,14 @@ void NeighborList::enable_rolling_history() {
 }
 
 namespace {
+// Makes room for n elements in an array whose contents are no longer needed: a growing std::vector would
+// hold its old and its new block at once (the transient peak of a rebuild), so the old block is released
+// first; 1/8 headroom lets the next builds, whose entry count varies slightly, reuse the block.
 template <class T>
-void release(std::vector<T>& v) {
-  std::vector<T>().swap(v);  // clear() keeps the capacity
+void make_room(std::vector<T>& v, std::size_t n) {
+  if (v.capacity() >= n) return;
+  std::vector<T>().swap(v);
+  v.reserve(n + n / 8);
 }
 }  // namespace
 
@@ -75,14 +89,14 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
   const int nt = std::max(1, threads);
 
   // Carry-over, step 1: copy the non-empty histories of the old list (the touching pairs, about half of the
-  // entries in a dense packing) with their partner's permanent id into compact arrays, row by old row, and
-  // release the old entries before the new list is allocated. The peak of a rebuild then holds one full
-  // list plus the compact copy, not two full lists.
+  // entries in a dense packing) with their partner's permanent id into compact arrays, row by old row; the
+  // new list then overwrites the old one in place. A rebuild holds one full list plus the compact copy,
+  // not two full lists.
   const bool have_old = !offsets_.empty() && rows() == n;
-  std::vector<std::uint32_t> carry_offsets;  // old row oi owns carry entries [carry_offsets[oi], [oi + 1])
-  std::vector<std::uint32_t> carry_partner;  // permanent id of the partner
-  std::vector<ShearHistory> carry_shear;
-  std::vector<RollHistory> carry_roll;  // only with rolling_
+  auto& carry_offsets = carry_offsets_;  // old row oi owns carry entries [carry_offsets[oi], [oi + 1])
+  auto& carry_partner = carry_partner_;  // permanent id of the partner
+  auto& carry_shear = carry_shear_;
+  auto& carry_roll = carry_roll_;  // only with rolling_
   if (have_old) {
     carry_offsets.assign(n + 1, 0);
 #pragma omp parallel for schedule(static) num_threads(nt)
@@ -107,22 +121,22 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
       }
     }
   }
-  release(j_);
-  release(shear_);
-  release(roll_);
-  release(touch_);
 
   // Bin particles: cell_start / cell_items (counting sort, deterministic).
-  std::vector<std::uint32_t> cell(n);
-  std::vector<std::uint32_t> cell_start(grid.cells() + 1, 0);
+  auto& cell = cell_;
+  auto& cell_start = cell_start_;
+  cell.resize(n);
+  cell_start.assign(grid.cells() + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
     cell[i] = grid.cell_of(p.x[i], p.y[i], p.z[i]);
     ++cell_start[cell[i] + 1];
   }
   for (std::size_t c = 0; c < grid.cells(); ++c) cell_start[c + 1] += cell_start[c];
-  std::vector<std::uint32_t> cell_items(n);
+  auto& cell_items = cell_items_;
+  cell_items.resize(n);
   {
-    std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+    auto& fill = fill_;
+    fill.assign(cell_start.begin(), cell_start.end() - 1);
     for (std::size_t i = 0; i < n; ++i) cell_items[fill[cell[i]]++] = static_cast<std::uint32_t>(i);
   }
 
@@ -134,10 +148,15 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
     dys = {-1, 0, 1};
   }
 
-  std::vector<std::uint32_t> new_offsets(n + 1, 0);
-  std::vector<std::uint32_t> counts(n, 0);
-  // Static contiguous ranges per thread: each thread's buffer holds its rows in order.
-  std::vector<std::vector<std::uint32_t>> buf(static_cast<std::size_t>(nt));
+  auto& counts = counts_;
+  counts.assign(n, 0);
+  // Static contiguous ranges per thread: each thread's buffer holds its rows in order; thread 0 writes
+  // straight into j_ (its old entries are no longer needed: the carried histories are copied above).
+  if (buf_.size() < static_cast<std::size_t>(nt)) buf_.resize(static_cast<std::size_t>(nt));
+  const std::size_t old_entries = j_.size();
+  j_.clear();
+  make_room(j_, old_entries + old_entries / 16);  // thread 0's rows, pushed below
+  for (auto& v : buf_) v.clear();                 // a team smaller than nt leaves some empty (never stale)
 
 #pragma omp parallel num_threads(nt)
   {
@@ -145,9 +164,8 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
     const int tn = omp_get_num_threads();
     const std::size_t b = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(tn);
     const std::size_t e = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(tn);
-    auto& out = buf[static_cast<std::size_t>(t)];
+    auto& out = t == 0 ? j_ : buf_[static_cast<std::size_t>(t)];
     out.clear();
-    out.reserve((e - b) * 16);
     for (std::size_t i = b; i < e; ++i) {
       const std::uint32_t c = cell[i];
       const int ix = static_cast<int>(c % static_cast<std::uint32_t>(nx));
@@ -185,26 +203,25 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
       counts[i] = static_cast<std::uint32_t>(out.size() - before);
     }
   }
-  for (std::size_t i = 0; i < n; ++i) new_offsets[i + 1] = new_offsets[i] + counts[i];
-
-  release(counts);
-  release(cell);
-  release(cell_items);
-  release(cell_start);
-
-  // Concatenate the per-thread rows, releasing each buffer once copied.
-  j_.resize(new_offsets[n]);
+  // thread 0's rows are already in place at the front of j_
+  offsets_.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) offsets_[i + 1] = offsets_[i] + counts[i];
   {
-    std::size_t pos = 0;
-    for (auto& v : buf) {
+    std::size_t pos = j_.size();
+    j_.resize(offsets_[n]);
+    for (std::size_t t = 1; t < static_cast<std::size_t>(nt); ++t) {
+      const auto& v = buf_[t];
       std::copy(v.begin(), v.end(), j_.begin() + static_cast<std::ptrdiff_t>(pos));
       pos += v.size();
-      release(v);
     }
   }
-  offsets_.swap(new_offsets);
+  make_room(shear_, j_.size());
   shear_.assign(j_.size(), ShearHistory{});
-  if (rolling_) roll_.assign(j_.size(), RollHistory{});
+  if (rolling_) {
+    make_room(roll_, j_.size());
+    roll_.assign(j_.size(), RollHistory{});
+  }
+  make_room(touch_, j_.size());
   touch_.assign(j_.size(), 0);
 
   // Carry-over, step 2: row of new slot i was row old_slot_of_new[i]; match partners by permanent id. A

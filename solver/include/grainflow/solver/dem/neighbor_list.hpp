@@ -81,6 +81,14 @@ class NeighborList {
   std::vector<std::uint8_t> touch_;
   std::vector<std::uint32_t> id_;  // permanent id of each row's particle (for the history carry-over)
   bool rolling_ = false;
+  // Rebuild scratch, kept between builds: reusing the same buffers (and the list's own arrays) instead of
+  // freeing and reallocating them every rebuild keeps the heap from growing with freed, still-resident
+  // blocks. carry_*: the compact copy of the carried histories (build(), step 1).
+  std::vector<std::uint32_t> carry_offsets_, carry_partner_;
+  std::vector<ShearHistory> carry_shear_;
+  std::vector<RollHistory> carry_roll_;
+  std::vector<std::uint32_t> cell_, cell_start_, cell_items_, fill_, counts_;
+  std::vector<std::vector<std::uint32_t>> buf_;  // rows found by threads 1..nt-1 (thread 0 writes j_)
 };
 
 }  // namespace grainflow::dem
