@@ -6,13 +6,23 @@
 //   --threads T      : one row with T threads (default: rows for 1 and all threads)
 //   --steps N        : timed steps per row (default 2000 reference, scaled down for the big scaling rows)
 //   --export-liggghts FILE : also write the reference packing as a LIGGGHTS/LAMMPS data file (granular style)
+//   --checksum       : after each row, print to stderr an FNV-1a-64 hash of the final state's bits (ids,
+//                      positions, velocities, angular velocities in slot order): a bitwise fingerprint
+//   --rolling-friction MU_R : grain-grain and grain-wall epsd2 rolling friction (default 0, as LIGGGHTS)
+//   --rebuild-every N : force a list rebuild (with spatial reordering) every N timed steps, so that the peak
+//                      RSS includes rebuilds (the reference collapse needs none in its first few 1000 steps:
+//                      no grain moves skin/2 = 0.1 mm yet); a memory check, its throughput is not comparable
+//   --memory         : after each row, print to stderr the engine's own accounting (Engine::memory_bytes)
+//                      per grain, list entries and touching entries per grain, and the current / peak RSS
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -110,18 +120,47 @@ EngineConfig collapse_config(double width, int threads) {
   return e;
 }
 
-MaterialSet reference_materials() {
+MaterialSet reference_materials(double rolling_friction) {
   const Material glass{"glass", 2500.0, 5e7, 0.45};
-  return MaterialSet::single(glass, Interaction{0.9, 0.4, 0.0}, glass, Interaction{0.9, 0.4, 0.0});
+  return MaterialSet::single(glass, Interaction{0.9, 0.4, rolling_friction}, glass,
+                             Interaction{0.9, 0.4, rolling_friction});
+}
+
+// FNV-1a-64 over the bytes of ids, positions, velocities and angular velocities (slot order).
+std::uint64_t state_checksum(const ParticleStore& p) {
+  std::uint64_t h = 1469598103934665603ull;  // FNV offset basis
+  auto mix = [&h](const void* data, std::size_t bytes) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (std::size_t k = 0; k < bytes; ++k) {
+      h ^= b[k];
+      h *= 1099511628211ull;  // FNV prime
+    }
+  };
+  mix(p.id.data(), p.id.size() * sizeof(std::uint32_t));
+  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz})
+    mix(v->data(), v->size() * sizeof(double));
+  return h;
+}
+
+std::size_t status_kb(const char* key) {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  const std::string k = key;
+  while (std::getline(f, line))
+    if (line.rfind(k, 0) == 0) return std::stoull(line.substr(k.size()));
+  return 0;
 }
 
 std::size_t peak_rss_bytes() {
-  std::ifstream f("/proc/self/status");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind("VmHWM:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
-  return 0;
+  return status_kb("VmHWM:") * 1024;
 }
+
+struct RowOptions {
+  bool memory = false;
+  std::uint64_t rebuild_every = 0;
+  bool checksum = false;
+  double rolling_friction = 0.0;
+};
 
 ParticleStore tile_y(const ParticleStore& base, int copies) {
   ParticleStore p;
@@ -141,17 +180,43 @@ ParticleStore cut_x(const ParticleStore& base, double xmax) {
   return p;
 }
 
-void row(const std::string& name, ParticleStore p, double width, int threads, std::uint64_t steps) {
+void row(const std::string& name, ParticleStore p, double width, int threads, std::uint64_t steps,
+         const RowOptions& opt) {
   const std::size_t n = p.size();
-  Engine eng(collapse_config(width, threads), reference_materials(), std::move(p));
+  Engine eng(collapse_config(width, threads), reference_materials(opt.rolling_friction), std::move(p));
   eng.run(10);  // warm-up (first rebuild, page faults)
   const auto t0 = std::chrono::steady_clock::now();
-  eng.run(steps);
+  if (opt.rebuild_every == 0) {
+    eng.run(steps);
+  } else {
+    for (std::uint64_t k = 0; k < steps; ++k) {
+      if (k % opt.rebuild_every == 0) eng.invalidate_neighbors();
+      eng.step();
+    }
+  }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double rate = static_cast<double>(n) * static_cast<double>(steps) / s;
   std::printf("%s,%zu,%d,%llu,%.6g,%.1f\n", name.c_str(), n, threads, static_cast<unsigned long long>(steps),
               rate, static_cast<double>(peak_rss_bytes()) / static_cast<double>(n));
   std::fflush(stdout);
+  if (opt.memory) {
+    const NeighborList& nl = eng.neighbors();
+    std::size_t touching = 0;
+    for (std::uint32_t k = 0; k < nl.entries(); ++k) touching += nl.history_empty(k) ? 0 : 1;
+    const double dn = static_cast<double>(n);
+    std::fprintf(stderr,
+                 "memory %s threads %d: %llu rebuilds, engine accounting %.1f B/grain, %.2f list "
+                 "entries/grain (%.2f with a "
+                 "non-empty history), RSS now %.1f B/grain, peak %.1f B/grain\n",
+                 name.c_str(), threads, static_cast<unsigned long long>(eng.stats().rebuilds),
+                 static_cast<double>(eng.memory_bytes()) / dn, static_cast<double>(nl.entries()) / dn,
+                 static_cast<double>(touching) / dn, static_cast<double>(status_kb("VmRSS:")) * 1024.0 / dn,
+                 static_cast<double>(peak_rss_bytes()) / dn);
+  }
+  if (opt.checksum)
+    std::fprintf(stderr, "checksum %s threads %d steps %llu: %016llx\n", name.c_str(), threads,
+                 static_cast<unsigned long long>(steps + 10),
+                 static_cast<unsigned long long>(state_checksum(eng.particles())));
 }
 
 // LAMMPS/LIGGGHTS data file, atom_style granular: id type diameter density x y z.
@@ -171,6 +236,7 @@ int dem_bench(const std::vector<std::string>& args) {
   std::string which = "reference", liggghts_out;
   int threads = 0;
   std::uint64_t steps = 0;
+  RowOptions opt;
   for (std::size_t i = 0; i < args.size(); ++i) {
     auto next = [&]() -> std::string {
       if (i + 1 >= args.size()) throw std::invalid_argument(args[i] + " needs a value");
@@ -184,6 +250,14 @@ int dem_bench(const std::vector<std::string>& args) {
       steps = std::stoull(next());
     else if (args[i] == "--export-liggghts")
       liggghts_out = next();
+    else if (args[i] == "--rebuild-every")
+      opt.rebuild_every = std::stoull(next());
+    else if (args[i] == "--memory")
+      opt.memory = true;
+    else if (args[i] == "--checksum")
+      opt.checksum = true;
+    else if (args[i] == "--rolling-friction")
+      opt.rolling_friction = std::stod(next());
     else {
       std::cerr << "grainflow-bench dem: unknown option '" << args[i] << "'\n";
       return 2;
@@ -200,11 +274,22 @@ int dem_bench(const std::vector<std::string>& args) {
     thread_rows =
         omp_get_max_threads() > 1 ? std::vector<int>{1, omp_get_max_threads()} : std::vector<int>{1};
 
-  const ParticleStore base = reference_packing(thread_rows.back());
+  if (opt.memory)
+    std::fprintf(stderr, "memory: RSS %zu kB before the packing is loaded (binary, libraries, runtime)\n",
+                 status_kb("VmRSS:"));
+  ParticleStore base = reference_packing(thread_rows.back());
   if (!liggghts_out.empty()) export_liggghts(liggghts_out, base);
   std::printf("case,particles,threads,steps,particle_steps_per_s,peak_rss_bytes_per_particle\n");
   if (which == "reference") {
-    for (int t : thread_rows) row("reference", base, kWidth, t, steps ? steps : 2000);
+    // The last row takes the packing itself: the bench keeps no spare copy of the grains (~210 B per grain)
+    // next to the engine's while the row's peak RSS is measured.
+    for (std::size_t r = 0; r < thread_rows.size(); ++r) {
+      const std::uint64_t row_steps = steps ? steps : 2000;
+      if (r + 1 < thread_rows.size())
+        row("reference", base, kWidth, thread_rows[r], row_steps, opt);
+      else
+        row("reference", std::move(base), kWidth, thread_rows[r], row_steps, opt);
+    }
   } else {
     // ~10k (x-cut), ~100k (2 tiles + ...), ~1M (23 tiles): cost per particle-step vs N
     struct S {
@@ -221,18 +306,19 @@ int dem_bench(const std::vector<std::string>& args) {
         const auto n0 = static_cast<std::uint32_t>(2 * base.size());
         for (std::size_t i = 0; i < extra.size(); ++i)
           p.add(n0 + extra.id[i], {extra.x[i], extra.y[i] + 2 * kWidth, extra.z[i]}, extra.radius[i], 2500.0);
-        for (int t : thread_rows) row(s.name, p, 3 * kWidth, t, steps ? steps : s.steps);
+        for (int t : thread_rows) row(s.name, p, 3 * kWidth, t, steps ? steps : s.steps, opt);
         continue;
       }
-      for (int t : thread_rows) row(s.name, p, s.tiles * kWidth, t, steps ? steps : s.steps);
+      for (int t : thread_rows) row(s.name, p, s.tiles * kWidth, t, steps ? steps : s.steps, opt);
     }
   }
   return 0;
 }
 
-BenchRegistration reg{
-    "dem", dem_bench,
-    "[--threads T] [--case reference|scaling] [--steps N] [--export-liggghts FILE]  DEM throughput CSV"};
+BenchRegistration reg{"dem", dem_bench,
+                      "[--threads T] [--case reference|scaling] [--steps N] [--export-liggghts FILE] "
+                      "[--checksum] [--memory] [--rebuild-every N] "
+                      "[--rolling-friction MU_R]  DEM throughput CSV"};
 
 }  // namespace
 }  // namespace grainflow::bench

@@ -49,9 +49,36 @@ std::vector<std::uint32_t> CellGrid::sorted_order(const ParticleStore& p) const 
 
 std::size_t NeighborList::bytes() const {
   return offsets_.capacity() * sizeof(std::uint32_t) + j_.capacity() * sizeof(std::uint32_t) +
-         hist_.capacity() * sizeof(ContactHistory) + id_.capacity() * sizeof(std::uint32_t) +
-         touch_.capacity();
+         shear_.capacity() * sizeof(ShearHistory) + roll_.capacity() * sizeof(RollHistory) +
+         id_.capacity() * sizeof(std::uint32_t) + touch_.capacity() +
+         (carry_offsets_.capacity() + carry_partner_.capacity() + cell_.capacity() + cell_start_.capacity() +
+          cell_items_.capacity() + fill_.capacity() + counts_.capacity()) *
+             sizeof(std::uint32_t) +
+         carry_shear_.capacity() * sizeof(ShearHistory) + carry_roll_.capacity() * sizeof(RollHistory) +
+         [this] {
+           std::size_t b = 0;
+           for (const auto& v : buf_) b += v.capacity() * sizeof(std::uint32_t);
+           return b;
+         }();
 }
+
+void NeighborList::enable_rolling_history() {
+  if (rolling_) return;
+  rolling_ = true;
+  roll_.assign(j_.size(), RollHistory{});
+}
+
+namespace {
+// Makes room for n elements in an array whose contents are no longer needed: a growing std::vector would
+// hold its old and its new block at once (the transient peak of a rebuild), so the old block is released
+// first; 1/8 headroom lets the next builds, whose entry count varies slightly, reuse the block.
+template <class T>
+void make_room(std::vector<T>& v, std::size_t n) {
+  if (v.capacity() >= n) return;
+  std::vector<T>().swap(v);
+  v.reserve(n + n / 8);
+}
+}  // namespace
 
 void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid, double skin,
                          int threads, const std::vector<std::uint32_t>& old_slot_of_new) {
@@ -59,18 +86,57 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
   const int nx = grid.nx_, ny = grid.ny_, nz = grid.nz_;
   const bool periodic = tank.periodic_y;
   const double period = tank.width;
+  const int nt = std::max(1, threads);
+
+  // Carry-over, step 1: copy the non-empty histories of the old list (the touching pairs, about half of the
+  // entries in a dense packing) with their partner's permanent id into compact arrays, row by old row; the
+  // new list then overwrites the old one in place. A rebuild holds one full list plus the compact copy,
+  // not two full lists.
+  const bool have_old = !offsets_.empty() && rows() == n;
+  auto& carry_offsets = carry_offsets_;  // old row oi owns carry entries [carry_offsets[oi], [oi + 1])
+  auto& carry_partner = carry_partner_;  // permanent id of the partner
+  auto& carry_shear = carry_shear_;
+  auto& carry_roll = carry_roll_;  // only with rolling_
+  if (have_old) {
+    carry_offsets.assign(n + 1, 0);
+#pragma omp parallel for schedule(static) num_threads(nt)
+    for (std::size_t oi = 0; oi < n; ++oi) {
+      std::uint32_t c = 0;
+      for (std::uint32_t ok = offsets_[oi]; ok < offsets_[oi + 1]; ++ok) c += history_empty(ok) ? 0 : 1;
+      carry_offsets[oi + 1] = c;
+    }
+    for (std::size_t oi = 0; oi < n; ++oi) carry_offsets[oi + 1] += carry_offsets[oi];
+    carry_partner.resize(carry_offsets[n]);
+    carry_shear.resize(carry_offsets[n]);
+    if (rolling_) carry_roll.resize(carry_offsets[n]);
+#pragma omp parallel for schedule(static) num_threads(nt)
+    for (std::size_t oi = 0; oi < n; ++oi) {
+      std::uint32_t c = carry_offsets[oi];
+      for (std::uint32_t ok = offsets_[oi]; ok < offsets_[oi + 1]; ++ok) {
+        if (history_empty(ok)) continue;
+        carry_partner[c] = id_[j_[ok]];
+        carry_shear[c] = shear_[ok];
+        if (rolling_) carry_roll[c] = roll_[ok];
+        ++c;
+      }
+    }
+  }
 
   // Bin particles: cell_start / cell_items (counting sort, deterministic).
-  std::vector<std::uint32_t> cell(n);
-  std::vector<std::uint32_t> cell_start(grid.cells() + 1, 0);
+  auto& cell = cell_;
+  auto& cell_start = cell_start_;
+  cell.resize(n);
+  cell_start.assign(grid.cells() + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
     cell[i] = grid.cell_of(p.x[i], p.y[i], p.z[i]);
     ++cell_start[cell[i] + 1];
   }
   for (std::size_t c = 0; c < grid.cells(); ++c) cell_start[c + 1] += cell_start[c];
-  std::vector<std::uint32_t> cell_items(n);
+  auto& cell_items = cell_items_;
+  cell_items.resize(n);
   {
-    std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+    auto& fill = fill_;
+    fill.assign(cell_start.begin(), cell_start.end() - 1);
     for (std::size_t i = 0; i < n; ++i) cell_items[fill[cell[i]]++] = static_cast<std::uint32_t>(i);
   }
 
@@ -82,11 +148,15 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
     dys = {-1, 0, 1};
   }
 
-  std::vector<std::uint32_t> new_offsets(n + 1, 0);
-  std::vector<std::uint32_t> counts(n, 0);
-  const int nt = std::max(1, threads);
-  // Static contiguous ranges per thread: each thread's buffer holds its rows in order.
-  std::vector<std::vector<std::uint32_t>> buf(static_cast<std::size_t>(nt));
+  auto& counts = counts_;
+  counts.assign(n, 0);
+  // Static contiguous ranges per thread: each thread's buffer holds its rows in order; thread 0 writes
+  // straight into j_ (its old entries are no longer needed: the carried histories are copied above).
+  if (buf_.size() < static_cast<std::size_t>(nt)) buf_.resize(static_cast<std::size_t>(nt));
+  const std::size_t old_entries = j_.size();
+  j_.clear();
+  make_room(j_, old_entries + old_entries / 16);  // thread 0's rows, pushed below
+  for (auto& v : buf_) v.clear();                 // a team smaller than nt leaves some empty (never stale)
 
 #pragma omp parallel num_threads(nt)
   {
@@ -94,9 +164,8 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
     const int tn = omp_get_num_threads();
     const std::size_t b = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(tn);
     const std::size_t e = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(tn);
-    auto& out = buf[static_cast<std::size_t>(t)];
+    auto& out = t == 0 ? j_ : buf_[static_cast<std::size_t>(t)];
     out.clear();
-    out.reserve((e - b) * 16);
     for (std::size_t i = b; i < e; ++i) {
       const std::uint32_t c = cell[i];
       const int ix = static_cast<int>(c % static_cast<std::uint32_t>(nx));
@@ -134,31 +203,40 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
       counts[i] = static_cast<std::uint32_t>(out.size() - before);
     }
   }
-  for (std::size_t i = 0; i < n; ++i) new_offsets[i + 1] = new_offsets[i] + counts[i];
-
-  std::vector<std::uint32_t> new_j(new_offsets[n]);
+  // thread 0's rows are already in place at the front of j_
+  offsets_.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) offsets_[i + 1] = offsets_[i] + counts[i];
   {
-    std::size_t pos = 0;
-    for (const auto& v : buf) {
-      std::copy(v.begin(), v.end(), new_j.begin() + static_cast<std::ptrdiff_t>(pos));
+    std::size_t pos = j_.size();
+    j_.resize(offsets_[n]);
+    for (std::size_t t = 1; t < static_cast<std::size_t>(nt); ++t) {
+      const auto& v = buf_[t];
+      std::copy(v.begin(), v.end(), j_.begin() + static_cast<std::ptrdiff_t>(pos));
       pos += v.size();
     }
   }
-  std::vector<ContactHistory> new_hist(new_j.size());
+  make_room(shear_, j_.size());
+  shear_.assign(j_.size(), ShearHistory{});
+  if (rolling_) {
+    make_room(roll_, j_.size());
+    roll_.assign(j_.size(), RollHistory{});
+  }
+  make_room(touch_, j_.size());
+  touch_.assign(j_.size(), 0);
 
-  // Carry the history over: row of new slot i was row old_slot_of_new[i]; match partners by permanent id.
-  const bool have_old = !offsets_.empty() && rows() == n;
+  // Carry-over, step 2: row of new slot i was row old_slot_of_new[i]; match partners by permanent id. A
+  // carried history is non-empty, so its entry starts as touching (as the flag of a non-empty history).
   if (have_old) {
 #pragma omp parallel for schedule(static) num_threads(nt)
     for (std::size_t i = 0; i < n; ++i) {
       const std::size_t oi = old_slot_of_new.empty() ? i : old_slot_of_new[i];
-      const std::uint32_t ob = offsets_[oi], oe = offsets_[oi + 1];
-      for (std::uint32_t ok = ob; ok < oe; ++ok) {
-        if (hist_[ok].empty()) continue;
-        const std::uint32_t partner = id_[j_[ok]];
-        for (std::uint32_t k = new_offsets[i]; k < new_offsets[i + 1]; ++k) {
-          if (p.id[new_j[k]] == partner) {
-            new_hist[k] = hist_[ok];
+      for (std::uint32_t c = carry_offsets[oi]; c < carry_offsets[oi + 1]; ++c) {
+        const std::uint32_t partner = carry_partner[c];
+        for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
+          if (p.id[j_[k]] == partner) {
+            shear_[k] = carry_shear[c];
+            if (rolling_) roll_[k] = carry_roll[c];
+            touch_[k] = 1;
             break;
           }
         }
@@ -166,11 +244,6 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
       }
     }
   }
-  touch_.assign(new_j.size(), 0);
-  for (std::size_t k = 0; k < new_hist.size(); ++k) touch_[k] = new_hist[k].empty() ? 0 : 1;
-  offsets_.swap(new_offsets);
-  j_.swap(new_j);
-  hist_.swap(new_hist);
   id_ = p.id;
 }
 
