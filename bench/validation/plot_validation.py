@@ -57,6 +57,14 @@ def front_stop_T(r):
     return float(T[min(last + 1, len(T) - 1)])
 
 
+def time_to_fraction(r, fraction):
+    """First T at which the runout (x_f - l0)/l0 reaches `fraction` of its final value: the runout time scale."""
+    s = r["series"]
+    ro = s["runout_over_l0"]
+    reached = np.nonzero(ro >= fraction * ro[-1])[0]
+    return float(s["T"][reached[0]]) if len(reached) else float("nan")
+
+
 def metrics(r):
     sp, s, su = r["spec"], r["series"], r["summary"]
     l0, h0 = sp["column"]["l0"], sp["column"]["h0"]
@@ -72,6 +80,7 @@ def metrics(r):
         "T_end": float(s["T"][-1]),
         "T_rest": su.get("T_at_rest"),
         "T_front": front_stop_T(r),
+        "T90": time_to_fraction(r, 0.9),
         "runout_l0": runout,
         "runout_h0": float(s["runout_over_h0"][-1]),
         "lam": runout / a,
@@ -89,16 +98,16 @@ def metrics(r):
 
 
 def table(rows):
-    out = ["| case | a | grains | φ0 | wall: packing + collapse | T end (at rest) | front final from T |"
+    out = ["| case | a | grains | φ0 | wall: packing + collapse | T end (at rest) | front final from T | T90 |"
            " (L∞−L0)/L0 | (L∞−L0)/h0 | λ = ΔL/(L0 a) | H∞/h0 (H∞/H(0)) | φ̄/φ0 min, end | wave, basal p' |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for m in rows:
         rest = "%.2f" % m["T_rest"] if m["T_rest"] is not None else "not at rest"
         wet = ("%.1f mm, %.0f … %.0f Pa" % (1e3 * m["wave"], m["p_min"], m["p_max"])) if m["submerged"] else "—"
-        out.append("| %s | %.2f | %s | %.4f | %.0f s + %.0f s | %.2f (%s) | %.1f | %.3f | %.3f | %.2f | %.3f (%.3f) |"
+        out.append("| %s | %.2f | %s | %.4f | %.0f s + %.0f s | %.2f (%s) | %.1f | %.1f | %.3f | %.3f | %.2f | %.3f (%.3f) |"
                    " %.3f, %.3f | %s |" % (m["case"], m["a"], m["grains"], m["phi0"] or float("nan"),
                                           m["packing_s"] or 0.0, m["collapse_s"] or 0.0, m["T_end"], rest,
-                                          m["T_front"], m["runout_l0"], m["runout_h0"], m["lam"],
+                                          m["T_front"], m["T90"], m["runout_l0"], m["runout_h0"], m["lam"],
                                           m["H_over_h0"], m["H_over_H0"], m["phi_min"], m["phi_end"], wet))
     return "\n".join(out)
 
