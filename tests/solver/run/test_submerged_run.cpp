@@ -40,8 +40,8 @@ TEST(SubmergedRun, TinyS1IsSlowerThanDryD1AndWritesTheWater) {
   EXPECT_EQ(wet.grains, dry.grains);
   std::printf("T = 2.5: runout (L - L0)/L0 dry %.3f, submerged %.3f\n", dry.final_runout_over_l0,
               wet.final_runout_over_l0);
-  // Paper §4.3 / Fig. 12: at the same T the submerged front lags the dry one. Checked at T = 2.5, once the dry
-  // front is well under way (with the presets' rolling resistance it has moved only ~2 bins by T = 1.5:
+  // Paper §4.3 / Fig. 12: at the same T the submerged front lags the dry one. Checked at T = 2.5, once the
+  // dry front is well under way (with the presets' rolling resistance it has moved only ~2 bins by T = 1.5:
   // measured dry 0.177, submerged 0.110 there; at T = 2.5 dry 0.410, submerged 0.184). The check is only the
   // ordering, with one profile bin (2 d / l0) of margin.
   EXPECT_LT(wet.final_runout_over_l0 + 2.0 * s1.grains.diameter / s1.column.l0, dry.final_runout_over_l0);
