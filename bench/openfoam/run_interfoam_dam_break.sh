@@ -11,48 +11,10 @@ set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 BENCH=${1:-$ROOT/build/release/bench/grainflow-bench}
 NX=210 NY=105 TEND=0.2
-TUT=/usr/share/doc/openfoam-examples/examples/multiphase/interFoam/laminar/damBreak/damBreak
-if ! command -v interFoam >/dev/null || [ ! -d "$TUT" ]; then
-  echo "installing OpenFOAM (Debian package openfoam)" >&2
-  apt-get install -y openfoam >&2
-fi
-# OpenFOAM environment (WM_PROJECT_DIR etc.); the Debian bashrc parses "$@", so clear it first and silence
-# its complaints about helper scripts Debian does not ship.
-set +eu
-set --
-. /usr/share/openfoam/etc/bashrc > /dev/null 2>&1
-set -eu
+. "$ROOT/bench/openfoam/dam_break_case.sh"
+openfoam_environment
 CASE=$(mktemp -d /tmp/grainflow-interfoam.XXXXXX)
-cp -r "$TUT"/. "$CASE"/
-cp "$CASE"/0/alpha.water.orig "$CASE"/0/alpha.water
-cat > "$CASE"/system/blockMeshDict <<EOD
-FoamFile { version 2.0; format ascii; class dictionary; object blockMeshDict; }
-scale 1;
-vertices ( (0 0 0) (0.6 0 0) (0.6 0.3 0) (0 0.3 0) (0 0 0.002857) (0.6 0 0.002857) (0.6 0.3 0.002857) (0 0.3 0.002857) );
-blocks ( hex (0 1 2 3 4 5 6 7) ($NX $NY 1) simpleGrading (1 1 1) );
-boundary (
-  leftWall { type wall; faces ((0 4 7 3)); }
-  rightWall { type wall; faces ((2 6 5 1)); }
-  lowerWall { type wall; faces ((1 5 4 0)); }
-  atmosphere { type patch; faces ((3 7 6 2)); }
-  defaultFaces { type empty; faces ((0 3 2 1) (4 5 6 7)); }
-);
-EOD
-cat > "$CASE"/system/setFieldsDict <<'EOD'
-FoamFile { version 2.0; format ascii; class dictionary; object setFieldsDict; }
-defaultFieldValues ( volScalarFieldValue alpha.water 0 );
-regions ( boxToCell { box (0 0 -1) (0.05715 0.1143 1); fieldValues ( volScalarFieldValue alpha.water 1 ); } );
-EOD
-cat > "$CASE"/constant/transportProperties <<'EOD'
-FoamFile { version 2.0; format ascii; class dictionary; object transportProperties; }
-phases (water air);
-water { transportModel Newtonian; nu 1.0018e-06; rho 998.2; }
-air { transportModel Newtonian; nu 1.5e-05; rho 1.2; }
-sigma 0;
-EOD
-sed -i -e "s/^endTime .*/endTime         $TEND;/" -e 's/^maxCo .*/maxCo           0.5;/' \
-  -e 's/^maxAlphaCo .*/maxAlphaCo      0.5;/' -e 's/^writeInterval .*/writeInterval   0.005;/' \
-  -e 's/^#sinclude.*//' "$CASE"/system/controlDict
+make_dam_break_case "$CASE" "$NX" "$NY" "$TEND" 0.005
 (cd "$CASE" && blockMesh > log.blockMesh 2>&1 && setFields > log.setFields 2>&1)
 # Wall and CPU (user + sys) seconds: on a shared machine the CPU time is the fairer single-rank figure.
 (cd "$CASE" && /usr/bin/time -f "%e %U %S" -o time.interFoam interFoam > log.interFoam 2>&1)
