@@ -17,6 +17,6 @@ if [ "${1:-}" = "--slow" ]; then
 fi
 
 ctest --preset release --parallel 2
-deploy/build.sh debug-asan
+deploy/build.sh debug-asan unit-tests  # only what the unit label runs
 ctest --preset debug-asan --parallel 2
 echo "deploy/test.sh: all suites passed in $(( $(date +%s) - start )) s"

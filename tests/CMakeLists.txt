@@ -13,6 +13,7 @@ function(grainflow_add_gtest)
   endif()
   gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60
                        PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT})
+  set_property(GLOBAL APPEND PROPERTY GRAINFLOW_TESTS_${ARG_LABEL} ${ARG_NAME})
 endfunction()
 
 add_subdirectory(api)
@@ -21,3 +22,8 @@ add_subdirectory(client)
 add_subdirectory(server)
 add_subdirectory(deploy)
 add_subdirectory(dashboard)
+
+# `unit-tests`: only the executables of the `unit` label (and what they run), so that the sanitizer build of
+# deploy/test.sh compiles what its `ctest --preset debug-asan` runs, not the whole tree.
+get_property(grainflow_unit_tests GLOBAL PROPERTY GRAINFLOW_TESTS_unit)
+add_custom_target(unit-tests DEPENDS ${grainflow_unit_tests})

@@ -300,121 +300,165 @@ void Engine::compute_forces_impl() {
   const double* mass = p_.mass.data();
   const std::uint16_t* type = p_.type.data();
   const bool drag = p_.fluid_drag_enabled() && !compute_forces_setup_;
+  double* ffx = p_.fx.data();
+  double* ffy = p_.fy.data();
+  double* ffz = p_.fz.data();
+  double* ttx = p_.tx.data();
+  double* tty = p_.ty.data();
+  double* ttz = p_.tz.data();
+  const int nt = threads();
 
-#pragma omp parallel for schedule(static) num_threads(threads()) reduction(max : max_ratio)
+  // Body forces first: F_i = m_i g + external, T_i = 0; the pairs and walls are added to them below.
+#pragma omp parallel for schedule(static) num_threads(nt)
   for (std::size_t i = 0; i < n; ++i) {
-    const double ri = rad[i], mi = mass[i];
-    const Vec3 vi{pvx[i], pvy[i], pvz[i]};
-    const Vec3 wi{pwx[i], pwy[i], pwz[i]};
-    // Pair sums in local scalars: f and tq are captured by reference by the wall lambda below, which kept
-    // them in memory through this loop (a store-to-load chain per contact). Same additions, same order.
-    double fx = mi * g.x + p_.ex[i], fy = mi * g.y + p_.ey[i], fz = mi * g.z + p_.ez[i];
-    double tx = 0.0, ty = 0.0, tz = 0.0;
-    const std::size_t ti = type[i];
-    for (std::uint32_t k = nl_.begin(i), ke = nl_.end(i); k < ke; ++k) {
-      const std::uint32_t j = nl_.neighbor(k);
-      const double dx = px[i] - px[j];
-      const double dy = kPeriodic ? minimum_image(py[i] - py[j], period) : py[i] - py[j];
-      const double dz = pz[i] - pz[j];
-      const double rsq = dx * dx + dy * dy + dz * dz;
-      const double rj = rad[j];
-      const double radsum = ri + rj;
-      if (rsq >= radsum * radsum) {
-        if (nl_.touching(k)) {  // LIGGGHTS surfacesClose: history reset when apart
-          nl_.clear_history(k);
-          nl_.touching(k) = 0;
+    ffx[i] = mass[i] * g.x + p_.ex[i];
+    ffy[i] = mass[i] * g.y + p_.ey[i];
+    ffz[i] = mass[i] * g.z + p_.ez[i];
+    ttx[i] = 0.0;
+    tty[i] = 0.0;
+    ttz[i] = 0.0;
+  }
+
+  // Half list (neighbor_list.hpp): each pair once, in the row of its lower slot, the reaction written to the
+  // partner. Chunk c of K rows writes only into chunks c and c + 1, so the even chunks run in parallel, then
+  // the odd ones: no two threads write the same grain, no atomics. The cut depends on the list alone, and
+  // within a chunk the rows run in order, so every grain's sums are the same additions in the same order for
+  // any thread count and any schedule.
+  const std::size_t chunk = nl_.chunk_rows();
+  const std::size_t nchunks = n == 0 ? 0 : (n + chunk - 1) / chunk;
+  for (std::size_t parity = 0; parity < 2; ++parity) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(nt) reduction(max : max_ratio)
+    for (std::size_t c = parity; c < nchunks; c += 2) {
+      const std::size_t row_end = std::min(n, (c + 1) * chunk);
+      for (std::size_t i = c * chunk; i < row_end; ++i) {
+        const double ri = rad[i], mi = mass[i];
+        const Vec3 vi{pvx[i], pvy[i], pvz[i]};
+        const Vec3 wi{pwx[i], pwy[i], pwz[i]};
+        // Row sums in local scalars (the wall lambda below captures f and tq by reference, which would keep
+        // them in memory through the pair loop: a store-to-load chain per contact).
+        double fx = 0.0, fy = 0.0, fz = 0.0;
+        double tx = 0.0, ty = 0.0, tz = 0.0;
+        const std::size_t ti = type[i];
+        for (std::uint32_t k = nl_.begin(i), ke = nl_.end(i); k < ke; ++k) {
+          const std::uint32_t j = nl_.neighbor(k);
+          const double dx = px[i] - px[j];
+          const double dy = kPeriodic ? minimum_image(py[i] - py[j], period) : py[i] - py[j];
+          const double dz = pz[i] - pz[j];
+          const double rsq = dx * dx + dy * dy + dz * dz;
+          const double rj = rad[j];
+          const double radsum = ri + rj;
+          if (rsq >= radsum * radsum) {
+            if (nl_.touching(k)) {  // LIGGGHTS surfacesClose: history reset when apart
+              nl_.clear_history(k);
+              nl_.touching(k) = 0;
+            }
+            continue;
+          }
+          nl_.touching(k) = 1;
+          ShearHistory& h = nl_.shear(k);
+          RollHistory* hr = kRolling ? &nl_.roll(k) : nullptr;
+          const double r = std::sqrt(rsq);
+          const double rinv = 1.0 / r;
+          ContactGeometry geo;
+          geo.en = {dx * rinv, dy * rinv, dz * rinv};
+          geo.deltan = radsum - r;
+          geo.reff = ri * rj / radsum;
+          const double mj = mass[j];
+          geo.meff = mi * mj / (mi + mj);
+          geo.cri = ri - 0.5 * geo.deltan;
+          const double crj = rj - 0.5 * geo.deltan;
+          const Vec3 wj{pwx[j], pwy[j], pwz[j]};
+          geo.vr = vi - Vec3{pvx[j], pvy[j], pvz[j]};
+          geo.w_lever = geo.cri * wi + crj * wj;
+          geo.w_roll = wi - wj;
+          const ContactForce cf = hertz_history<kRolling>(table_.grain(ti, ntypes == 1 ? 0 : type[j]), geo,
+                                                          dt, limit, update, h, hr);
+          fx += cf.force.x;
+          fy += cf.force.y;
+          fz += cf.force.z;
+          tx += cf.torque.x;
+          ty += cf.torque.y;
+          tz += cf.torque.z;
+          // The partner: -F, and the torque -crj (en x Ft) + M_r (seen from j, en and Ft change sign).
+          ffx[j] -= cf.force.x;
+          ffy[j] -= cf.force.y;
+          ffz[j] -= cf.force.z;
+          if constexpr (kRolling) {
+            ttx[j] += -crj * cf.en_x_ft.x + cf.rolling.x;
+            tty[j] += -crj * cf.en_x_ft.y + cf.rolling.y;
+            ttz[j] += -crj * cf.en_x_ft.z + cf.rolling.z;
+          } else {
+            ttx[j] -= crj * cf.en_x_ft.x;
+            tty[j] -= crj * cf.en_x_ft.y;
+            ttz[j] -= crj * cf.en_x_ft.z;
+          }
+          max_ratio = std::max(max_ratio, geo.deltan / radsum);
         }
-        continue;
-      }
-      nl_.touching(k) = 1;
-      ShearHistory& h = nl_.shear(k);
-      RollHistory* hr = kRolling ? &nl_.roll(k) : nullptr;
-      const double r = std::sqrt(rsq);
-      const double rinv = 1.0 / r;
-      ContactGeometry geo;
-      geo.en = {dx * rinv, dy * rinv, dz * rinv};
-      geo.deltan = radsum - r;
-      geo.reff = ri * rj / radsum;
-      const double mj = mass[j];
-      geo.meff = mi * mj / (mi + mj);
-      geo.cri = ri - 0.5 * geo.deltan;
-      const double crj = rj - 0.5 * geo.deltan;
-      const Vec3 wj{pwx[j], pwy[j], pwz[j]};
-      geo.vr = vi - Vec3{pvx[j], pvy[j], pvz[j]};
-      geo.w_lever = geo.cri * wi + crj * wj;
-      geo.w_roll = wi - wj;
-      const ContactForce cf =
-          hertz_history<kRolling>(table_.grain(ti, ntypes == 1 ? 0 : type[j]), geo, dt, limit, update, h, hr);
-      fx += cf.force.x;
-      fy += cf.force.y;
-      fz += cf.force.z;
-      tx += cf.torque.x;
-      ty += cf.torque.y;
-      tz += cf.torque.z;
-      max_ratio = std::max(max_ratio, geo.deltan / radsum);
-    }
-    Vec3 f{fx, fy, fz};
-    Vec3 tq{tx, ty, tz};
-    // Walls and gate: same law, R* = r_i, m* = m_i. LIGGGHTS surface model for walls:
-    // wr = cr w_i / r_c (r_c = centre-to-wall distance), vtr = vt + en x (cr w_i).
-    const Vec3 xi{px[i], py[i], pz[i]};
-    const PairConstants& wpc = table_.wall(ti);
-    ShearHistory* wh = &wall_shear_[i * slots];
-    RollHistory* whr = wall_roll_.empty() ? nullptr : &wall_roll_[i * slots];  // non-null when kRolling
-    // clear a slot's history unless empty (the test on the combined record)
-    auto clear_wall = [&](std::size_t s) {
-      if (!wh[s].empty() || (whr && !whr[s].empty())) {
-        wh[s].clear();
-        if (whr) whr[s].clear();
-      }
-    };
-    auto wall_contact = [&](Vec3 en, double dist, Vec3 vwall, std::size_t s) {
-      ContactGeometry geo;
-      geo.en = en;
-      geo.deltan = ri - dist;
-      geo.reff = ri;
-      geo.meff = mi;
-      geo.cri = ri - 0.5 * geo.deltan;
-      geo.vr = vi - vwall;
-      geo.w_lever = geo.cri * wi;
-      geo.w_roll = (dist > 0.0 ? geo.cri / dist : 1.0) * wi;
-      const ContactForce cf =
-          hertz_history<kRolling>(wpc, geo, dt, limit, update, wh[s], kRolling ? &whr[s] : nullptr);
-      f += cf.force;
-      tq += cf.torque;
-      max_ratio = std::max(max_ratio, 0.5 * geo.deltan / ri);
-    };
-    for (std::size_t s = 0; s < nplanes; ++s) {
-      const double dist = dot(xi - planes[s].point, planes[s].normal);
-      if (dist < ri)
-        wall_contact(planes[s].normal, dist, Vec3{}, s);
-      else
-        clear_wall(s);
-    }
-    bool touching_gate = false;
-    if (gate_on && xi.x + ri > gate_x0 && xi.x - ri < gate_x1) {
-      if (const auto c = gate_.contact(xi, ri, time_)) {
-        wall_contact(c->normal, c->distance, gate_v, nplanes);
-        touching_gate = true;
+        Vec3 f{ffx[i] + fx, ffy[i] + fy, ffz[i] + fz};
+        Vec3 tq{ttx[i] + tx, tty[i] + ty, ttz[i] + tz};
+        // Walls and gate: same law, R* = r_i, m* = m_i. LIGGGHTS surface model for walls:
+        // wr = cr w_i / r_c (r_c = centre-to-wall distance), vtr = vt + en x (cr w_i).
+        const Vec3 xi{px[i], py[i], pz[i]};
+        const PairConstants& wpc = table_.wall(ti);
+        ShearHistory* wh = &wall_shear_[i * slots];
+        RollHistory* whr = wall_roll_.empty() ? nullptr : &wall_roll_[i * slots];  // non-null when kRolling
+        // clear a slot's history unless empty (the test on the combined record)
+        auto clear_wall = [&](std::size_t s) {
+          if (!wh[s].empty() || (whr && !whr[s].empty())) {
+            wh[s].clear();
+            if (whr) whr[s].clear();
+          }
+        };
+        auto wall_contact = [&](Vec3 en, double dist, Vec3 vwall, std::size_t s) {
+          ContactGeometry geo;
+          geo.en = en;
+          geo.deltan = ri - dist;
+          geo.reff = ri;
+          geo.meff = mi;
+          geo.cri = ri - 0.5 * geo.deltan;
+          geo.vr = vi - vwall;
+          geo.w_lever = geo.cri * wi;
+          geo.w_roll = (dist > 0.0 ? geo.cri / dist : 1.0) * wi;
+          const ContactForce cf =
+              hertz_history<kRolling>(wpc, geo, dt, limit, update, wh[s], kRolling ? &whr[s] : nullptr);
+          f += cf.force;
+          tq += cf.torque;
+          max_ratio = std::max(max_ratio, 0.5 * geo.deltan / ri);
+        };
+        for (std::size_t s = 0; s < nplanes; ++s) {
+          const double dist = dot(xi - planes[s].point, planes[s].normal);
+          if (dist < ri)
+            wall_contact(planes[s].normal, dist, Vec3{}, s);
+          else
+            clear_wall(s);
+        }
+        bool touching_gate = false;
+        if (gate_on && xi.x + ri > gate_x0 && xi.x - ri < gate_x1) {
+          if (const auto c = gate_.contact(xi, ri, time_)) {
+            wall_contact(c->normal, c->distance, gate_v, nplanes);
+            touching_gate = true;
+          }
+        }
+        if (!touching_gate) clear_wall(nplanes);
+        if (drag) {
+          // Fluid drag with the held coefficient and fluid velocity, at this step's (half-step) velocity:
+          // F = beta (u_f - v_i) (Di Felice 1994 linearised per CFD step; solver/coupling/fluid_forces.cpp).
+          const double b = p_.drag_beta[i];
+          const Vec3 fd{b * (p_.fluid_ux[i] - vi.x), b * (p_.fluid_uy[i] - vi.y),
+                        b * (p_.fluid_uz[i] - vi.z)};
+          f += fd;
+          p_.drag_impulse_x[i] += fd.x * dt;
+          p_.drag_impulse_y[i] += fd.y * dt;
+          p_.drag_impulse_z[i] += fd.z * dt;
+        }
+        ffx[i] = f.x;
+        ffy[i] = f.y;
+        ffz[i] = f.z;
+        ttx[i] = tq.x;
+        tty[i] = tq.y;
+        ttz[i] = tq.z;
       }
     }
-    if (!touching_gate) clear_wall(nplanes);
-    if (drag) {
-      // Fluid drag with the held coefficient and fluid velocity, at this step's (half-step) velocity:
-      // F = beta (u_f - v_i) (Di Felice 1994 linearised per CFD step; solver/coupling/fluid_forces.cpp).
-      const double b = p_.drag_beta[i];
-      const Vec3 fd{b * (p_.fluid_ux[i] - vi.x), b * (p_.fluid_uy[i] - vi.y), b * (p_.fluid_uz[i] - vi.z)};
-      f += fd;
-      p_.drag_impulse_x[i] += fd.x * dt;
-      p_.drag_impulse_y[i] += fd.y * dt;
-      p_.drag_impulse_z[i] += fd.z * dt;
-    }
-    p_.fx[i] = f.x;
-    p_.fy[i] = f.y;
-    p_.fz[i] = f.z;
-    p_.tx[i] = tq.x;
-    p_.ty[i] = tq.y;
-    p_.tz[i] = tq.z;
   }
   stats_.max_overlap_ratio = max_ratio;
 }

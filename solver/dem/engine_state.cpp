@@ -98,8 +98,15 @@ EngineState decode_engine_state(std::string_view bytes, const std::string& what)
     if (s.nl_offsets.front() != 0 || s.nl_offsets.back() != s.nl_neighbors.size() ||
         !std::is_sorted(s.nl_offsets.begin(), s.nl_offsets.end()))
       throw StateFormatError(what + ": neighbour-list offsets are inconsistent with its entries");
-    for (const std::uint32_t j : s.nl_neighbors)
-      if (j >= n) throw StateFormatError(what + ": a neighbour-list entry points past the particle count");
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t k = s.nl_offsets[i]; k < s.nl_offsets[i + 1]; ++k) {
+        if (s.nl_neighbors[k] >= n)
+          throw StateFormatError(what + ": a neighbour-list entry points past the particle count");
+        if (s.nl_neighbors[k] <= i)
+          throw StateFormatError(what + ": a neighbour-list entry of row " + std::to_string(i) +
+                                 " points to slot " + std::to_string(s.nl_neighbors[k]) +
+                                 " (the half list keeps each pair in its lower slot's row)");
+      }
   }
   s.x0 = r.get_vector<double>("reference positions x", n);
   s.y0 = r.get_vector<double>("reference positions y", n);
@@ -199,6 +206,7 @@ void Engine::restore_state(const EngineState& s) {
   nl_.offsets_ = s.nl_offsets;
   nl_.j_ = s.nl_neighbors;
   nl_.id_ = s.nl_row_ids;
+  nl_.update_chunking();
   // Split the combined records: the tangential springs always, the rolling torques when this engine keeps
   // them (rolling friction on) or the state holds a non-zero one (as the saved engine then kept them).
   nl_.touch_ = s.nl_touching;

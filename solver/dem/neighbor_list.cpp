@@ -30,7 +30,9 @@ std::uint32_t CellGrid::cell_of(double x, double y, double z) const {
   const int ix = std::clamp(static_cast<int>(std::floor(x / hx_)), 0, nx_ - 1);
   const int iy = std::clamp(static_cast<int>(std::floor(y / hy_)), 0, ny_ - 1);
   const int iz = std::clamp(static_cast<int>(std::floor(z / hz_)), 0, nz_ - 1);
-  return static_cast<std::uint32_t>((iz * ny_ + iy) * nx_ + ix);
+  // x-major: the cells of one x slice (all y, z) are consecutive, so that a pair's two slots are at most
+  // about one slice of grains apart in the sorted order (NeighborList::chunk_rows()).
+  return static_cast<std::uint32_t>((ix * nz_ + iz) * ny_ + iy);
 }
 
 std::vector<std::uint32_t> CellGrid::sorted_order(const ParticleStore& p) const {
@@ -168,9 +170,9 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
     out.clear();
     for (std::size_t i = b; i < e; ++i) {
       const std::uint32_t c = cell[i];
-      const int ix = static_cast<int>(c % static_cast<std::uint32_t>(nx));
-      const int iy = static_cast<int>((c / static_cast<std::uint32_t>(nx)) % static_cast<std::uint32_t>(ny));
-      const int iz = static_cast<int>(c / static_cast<std::uint32_t>(nx * ny));
+      const int iy = static_cast<int>(c % static_cast<std::uint32_t>(ny));
+      const int iz = static_cast<int>((c / static_cast<std::uint32_t>(ny)) % static_cast<std::uint32_t>(nz));
+      const int ix = static_cast<int>(c / static_cast<std::uint32_t>(ny * nz));
       const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = p.radius[i];
       const std::size_t before = out.size();
       for (int dz = -1; dz <= 1; ++dz) {
@@ -186,10 +188,10 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
           for (int dx = -1; dx <= 1; ++dx) {
             const int jx = ix + dx;
             if (jx < 0 || jx >= nx) continue;
-            const std::size_t cc = (static_cast<std::size_t>(jz) * ny + jy) * nx + jx;
+            const std::size_t cc = (static_cast<std::size_t>(jx) * nz + jz) * ny + jy;
             for (std::uint32_t k = cell_start[cc]; k < cell_start[cc + 1]; ++k) {
               const std::uint32_t j = cell_items[k];
-              if (j == i) continue;
+              if (j <= i) continue;  // half list: the pair belongs to its lower slot's row
               const double ddx = xi - p.x[j];
               double ddy = yi - p.y[j];
               if (periodic) ddy = minimum_image(ddy, period);
@@ -224,27 +226,59 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
   make_room(touch_, j_.size());
   touch_.assign(j_.size(), 0);
 
-  // Carry-over, step 2: row of new slot i was row old_slot_of_new[i]; match partners by permanent id. A
-  // carried history is non-empty, so its entry starts as touching (as the flag of a non-empty history).
+  // Carry-over, step 2: row of new slot i was row old_slot_of_new[i]; match partners by permanent id. The
+  // half list keeps a pair in its lower slot's row: after a reorder the pair may have been kept by the other
+  // grain's old row, from whose side the springs are the negatives (the law is antisymmetric: en, vr and the
+  // relative rotation all change sign, PairHistoriesAreAntisymmetric in the tests). A carried history is
+  // non-empty, so its entry starts as touching (as the flag of a non-empty history).
   if (have_old) {
+    const std::uint32_t* ids = p.id.data();
 #pragma omp parallel for schedule(static) num_threads(nt)
     for (std::size_t i = 0; i < n; ++i) {
       const std::size_t oi = old_slot_of_new.empty() ? i : old_slot_of_new[i];
-      for (std::uint32_t c = carry_offsets[oi]; c < carry_offsets[oi + 1]; ++c) {
-        const std::uint32_t partner = carry_partner[c];
-        for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
-          if (p.id[j_[k]] == partner) {
-            shear_[k] = carry_shear[c];
-            if (rolling_) roll_[k] = carry_roll[c];
-            touch_[k] = 1;
-            break;
-          }
+      for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
+        const std::uint32_t j = j_[k];
+        const std::uint32_t want = ids[j];
+        bool found = false;
+        for (std::uint32_t c = carry_offsets[oi]; c < carry_offsets[oi + 1]; ++c) {
+          if (carry_partner[c] != want) continue;
+          shear_[k] = carry_shear[c];
+          if (rolling_) roll_[k] = carry_roll[c];
+          touch_[k] = 1;
+          found = true;
+          break;
         }
-        // A pair no longer in the list was at least skin apart minus motion: it is not touching.
+        if (found) continue;
+        const std::size_t oj = old_slot_of_new.empty() ? j : old_slot_of_new[j];
+        for (std::uint32_t c = carry_offsets[oj]; c < carry_offsets[oj + 1]; ++c) {
+          if (carry_partner[c] != ids[i]) continue;
+          for (int d = 0; d < 3; ++d) shear_[k].shear[d] = -carry_shear[c].shear[d];
+          if (rolling_)
+            for (int d = 0; d < 3; ++d) roll_[k].roll[d] = -carry_roll[c].roll[d];
+          touch_[k] = 1;
+          break;
+        }
+        // Not carried: a pair not in the old list was at least skin apart minus motion, not touching.
       }
     }
   }
   id_ = p.id;
+  update_chunking();
+}
+
+void NeighborList::update_chunking() {
+  // The force loop (Engine::compute_forces_impl) writes a pair's reaction into the partner's row. Rows are
+  // cut into chunks of chunk_ rows; with every partner at most chunk_ - 1 slots after its row, a chunk writes
+  // only into itself and the next one, so the even chunks run in parallel, then the odd ones. The cut
+  // depends on the list only (never on the thread count): the forces are the same sums in the same order
+  // for any number of threads.
+  const std::size_t n = rows();
+  std::uint32_t span = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k)
+      span = std::max(span, static_cast<std::uint32_t>(j_[k] - i));
+  constexpr std::uint32_t kMinChunk = 256;  // amortises the per-chunk scheduling; any value is exact
+  chunk_ = std::max<std::uint32_t>(kMinChunk, span + 1);
 }
 
 }  // namespace grainflow::dem

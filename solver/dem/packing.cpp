@@ -171,7 +171,19 @@ PackingResult pack_column(const PackingConfig& cfg) {
   const auto [fill_steps, fill_ok] = settle(cfg.max_fill_steps, min_fill, false);
   res.fill_steps = fill_steps;
   eng.set_materials(packing_materials(cfg, false));  // restore mu and e
-  const auto [restore_steps, restore_ok] = settle(cfg.restore_steps, cfg.check_every, true);
+  auto [restore_steps, restore_ok] = settle(cfg.restore_steps, cfg.check_every, true);
+  if (!restore_ok && !res.cancelled && eng.kinetic_energy() / ke_scale < cfg.ke_tolerance) {
+    // Settled but for a few grains still rolling: without rolling resistance (mu_r = 0) nothing stops a
+    // sphere rolling on the floor under a void of the pile (seen in a polydisperse column: a small grain at
+    // ~0.8 mm/s, w r = v). Stop every grain once and settle again: the rest check below then shows whether
+    // the column stays at rest on its own.
+    ParticleStore& q = eng.particles();
+    for (auto* v : {&q.vx, &q.vy, &q.vz, &q.wx, &q.wy, &q.wz}) std::fill(v->begin(), v->end(), 0.0);
+    res.velocities_reset = true;
+    const auto [more_steps, ok] = settle(cfg.restore_steps, cfg.check_every, true);
+    restore_steps += more_steps;
+    restore_ok = ok;
+  }
   res.restore_steps = restore_steps;
   res.settled = fill_ok && restore_ok && !res.cancelled;
   if (res.cancelled) {

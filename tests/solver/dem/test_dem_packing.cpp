@@ -142,8 +142,11 @@ TEST(DemPacking, PolydisperseColumnHasTheSizeDistributionAndReachesPhi0) {
     sum += 2.0 * radius;
   }
   const double n = static_cast<double>(r.particles.size());
-  std::printf("polydisperse packing: %zu grains, d in [%.4g, %.4g] mm, mean %.4g mm, phi0 %.4f\n",
-              r.particles.size(), 1e3 * smallest, 1e3 * largest, 1e3 * sum / n, r.phi);
+  std::printf(
+      "polydisperse packing: %zu grains, d in [%.4g, %.4g] mm, mean %.4g mm, phi0 %.4f, velocities reset %d, "
+      "rest max speed %.3g m/s\n",
+      r.particles.size(), 1e3 * smallest, 1e3 * largest, 1e3 * sum / n, r.phi, r.velocities_reset ? 1 : 0,
+      r.rest_max_speed);
   EXPECT_TRUE(r.settled);
   // Diameters uniform in d (1 +- 0.2): all inside, and both ends reached (~800 draws).
   EXPECT_GE(smallest, 0.8 * d * (1.0 - 1e-12));

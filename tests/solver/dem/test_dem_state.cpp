@@ -130,10 +130,12 @@ TEST(DemState, TruncatedCorruptForeignAndOtherVersionFilesAreRefused) {
   flipped[bytes.size() / 2] ^= 0x10;
   EXPECT_NE(error_of([&] { decode_engine_state(flipped, "s"); }).find("checksum"), std::string::npos);
 
-  std::string v2 = bytes;
-  const std::uint32_t two = 2;
-  std::memcpy(v2.data() + 8, &two, sizeof two);
-  EXPECT_NE(error_of([&] { decode_engine_state(v2, "s"); }).find("version 2"), std::string::npos);
+  // another version (here the next one) is refused, naming it
+  std::string other = bytes;
+  const std::uint32_t next = kEngineStateVersion + 1;
+  std::memcpy(other.data() + 8, &next, sizeof next);
+  EXPECT_NE(error_of([&] { decode_engine_state(other, "s"); }).find("version " + std::to_string(next)),
+            std::string::npos);
 
   EXPECT_NE(
       error_of([&] { decode_engine_state("GFCKPT01 is a checkpoint, not a state", "s"); }).find("bad magic"),

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 #include <set>
+#include <utility>
 
 #include "dem_test_util.hpp"
 
@@ -69,8 +70,7 @@ TEST(DemNeighborList, MatchesBruteForceWithPeriodicY) {
       for (auto k = nl.begin(i); k < nl.end(i); ++k) got.insert(nl.neighbor(k));
       EXPECT_EQ(got.size(), nl.end(i) - nl.begin(i)) << "duplicate entry";
       std::set<std::uint32_t> want;
-      for (std::size_t j = 0; j < p.size(); ++j) {
-        if (j == i) continue;
+      for (std::size_t j = i + 1; j < p.size(); ++j) {  // half list: a pair in its lower slot's row
         const double dx = p.x[i] - p.x[j], dy = minimum_image(p.y[i] - p.y[j], tank.width),
                      dz = p.z[i] - p.z[j];
         const double c = p.radius[i] + p.radius[j] + skin;
@@ -78,6 +78,7 @@ TEST(DemNeighborList, MatchesBruteForceWithPeriodicY) {
       }
       EXPECT_EQ(got, want) << "particle " << i;
       total += want.size();
+      for (const std::uint32_t j : got) EXPECT_LT(j - i, nl.chunk_rows()) << "partner beyond the next chunk";
     }
     EXPECT_EQ(nl.entries(), total);
     EXPECT_GT(total, 0u);
@@ -135,30 +136,77 @@ TEST(DemContactHistory, SurvivesRebuildsAndReorderingBitwise) {
     EXPECT_EQ(a.particles().z[ia], b.particles().z[ib]) << "id " << id;
     EXPECT_EQ(a.particles().wy[ia], b.particles().wy[ib]) << "id " << id;
   }
-  // the pair is still touching with a non-zero tangential spring
+  // the pair is still touching with a non-zero tangential spring (held by the row of its lower slot)
   const NeighborList& nl = b.neighbors();
-  const std::size_t i0 = b.particles().slot_of(0);
+  const std::size_t s0 = b.particles().slot_of(0), s1 = b.particles().slot_of(1);
+  const std::size_t row = std::min(s0, s1);
   bool found = false;
-  for (auto k = nl.begin(i0); k < nl.end(i0); ++k)
-    if (b.particles().id[nl.neighbor(k)] == 1) {
+  for (auto k = nl.begin(row); k < nl.end(row); ++k)
+    if (nl.neighbor(k) == std::max(s0, s1)) {
       found = true;
       EXPECT_NE(nl.history(k).shear[0], 0.0);
     }
   EXPECT_TRUE(found);
 }
 
-TEST(DemContactHistory, PairHistoriesAreAntisymmetric) {
-  const Engine b = sheared_pair(true, 500);
-  const NeighborList& nl = b.neighbors();
-  const std::size_t i0 = b.particles().slot_of(0), i1 = b.particles().slot_of(1);
-  const ShearHistory* h01 = nullptr;
-  const ShearHistory* h10 = nullptr;
-  for (auto k = nl.begin(i0); k < nl.end(i0); ++k)
-    if (nl.neighbor(k) == i1) h01 = &nl.shear(k);
-  for (auto k = nl.begin(i1); k < nl.end(i1); ++k)
-    if (nl.neighbor(k) == i0) h10 = &nl.shear(k);
-  ASSERT_TRUE(h01 && h10);
-  for (int c = 0; c < 3; ++c) EXPECT_EQ(h01->shear[c], -h10->shear[c]);
+namespace {
+// Grain 1 rests on grain 0 (on the floor) a few micrometres right of a cell boundary and slides off to the
+// left: it crosses into the lower x cell, so a reorder puts it before grain 0 and the half list moves the
+// pair from grain 0's row to grain 1's (neighbor_list.cpp, carry-over step 2: the springs are negated).
+Engine pair_changing_rows(bool rebuild_every_step, int steps) {
+  EngineConfig cfg = free_space(2e-6, 0.02);
+  cfg.gravity = {0.0, 0.0, -9.81};
+  cfg.skin = 1e-3;  // cutoff 1.8 mm: 11 cells of 1.818 mm along x; never a rebuild of its own
+  cfg.reorder_every = 1;
+  const double boundary = 5.0 * 0.02 / 11.0;
+  ParticleStore p;
+  p.add(0, {boundary + 4e-6, 0.01, 4e-4}, 4e-4, 2500.0);
+  p.add(1, {boundary + 2e-6, 0.01, 1.2e-3 - 5e-8}, 4e-4, 2500.0);
+  p.add(2, {0.0050, 0.01, 4e-4}, 4e-4, 2500.0);
+  p.set_velocity(1, {-0.01, 0.0, 0.0});
+  Engine eng(cfg, glass_set(0.5, 0.4, 0.4, 0.1), std::move(p));
+  for (int s = 0; s < steps; ++s) {
+    if (rebuild_every_step) eng.invalidate_neighbors();
+    eng.step();
+  }
+  return eng;
+}
+
+// The entry of the pair (a, b), whichever row holds it, and whether that row is a's.
+std::pair<ContactHistory, bool> pair_history(const Engine& e, std::uint32_t a, std::uint32_t b) {
+  const NeighborList& nl = e.neighbors();
+  const std::size_t sa = e.particles().slot_of(a), sb = e.particles().slot_of(b);
+  const std::size_t row = std::min(sa, sb), other = std::max(sa, sb);
+  for (auto k = nl.begin(row); k < nl.end(row); ++k)
+    if (nl.neighbor(k) == other) return {nl.history(k), row == sa};
+  ADD_FAILURE() << "pair (" << a << ", " << b << ") not in the list";
+  return {ContactHistory{}, true};
+}
+}  // namespace
+
+TEST(DemContactHistory, PairChangingRowsKeepsItsHistoryNegated) {
+  const Engine a = pair_changing_rows(false, 1500);
+  const Engine b = pair_changing_rows(true, 1500);
+  ASSERT_EQ(a.stats().rebuilds, 1u);
+  // the pair is held by grain 0's row in a (never rebuilt) and by grain 1's in b (after the reorder)
+  const auto [ha, a_row0] = pair_history(a, 0, 1);
+  const auto [hb, b_row0] = pair_history(b, 0, 1);
+  ASSERT_TRUE(a_row0);
+  ASSERT_FALSE(b_row0) << "grain 1 did not move into the lower cell: the test does not exercise a row change";
+  EXPECT_NE(ha.shear[0], 0.0);
+  EXPECT_NE(ha.roll[1], 0.0);
+  // Exactly the negatives (the law is antisymmetric bit for bit: en, vr, the relative rotation change sign)
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_EQ(ha.shear[c], -hb.shear[c]) << c;
+    EXPECT_EQ(ha.roll[c], -hb.roll[c]) << c;
+  }
+  // and the motion is the same, bitwise
+  for (std::uint32_t id = 0; id < 3; ++id) {
+    const std::size_t ia = a.particles().slot_of(id), ib = b.particles().slot_of(id);
+    EXPECT_EQ(a.particles().x[ia], b.particles().x[ib]) << "id " << id;
+    EXPECT_EQ(a.particles().z[ia], b.particles().z[ib]) << "id " << id;
+    EXPECT_EQ(a.particles().wy[ia], b.particles().wy[ib]) << "id " << id;
+  }
 }
 
 TEST(DemPeriodic, GrainWrapsAndCollidesAcrossTheBoundary) {

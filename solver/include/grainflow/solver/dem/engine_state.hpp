@@ -21,7 +21,8 @@
 
 namespace grainflow::dem {
 
-inline constexpr std::uint32_t kEngineStateVersion = 1;
+// 2: half neighbour list (each pair once, in its lower slot's row), x-major cell order.
+inline constexpr std::uint32_t kEngineStateVersion = 2;
 
 struct EngineState {
   ParticleStore particles;

@@ -28,9 +28,11 @@ struct ContactGeometry {
 };
 
 struct ContactForce {
-  Vec3 force;   // on i
-  Vec3 torque;  // on i
-  double fn;    // signed normal force magnitude (tensile < 0 allowed, as LIGGGHTS limitForce off)
+  Vec3 force;    // on i (the partner gets -force)
+  Vec3 torque;   // on i: -cri (en x Ft) - M_r
+  Vec3 en_x_ft;  // en x Ft: the partner's torque is -crj (en x Ft) + M_r (en and Ft both change sign)
+  Vec3 rolling;  // M_r (zero without kRolling)
+  double fn;     // signed normal force magnitude (tensile < 0 allowed, as LIGGGHTS limitForce off)
 };
 
 // One evaluation of the law; updates the history in place: the tangential spring `sh` and, when kRolling,
@@ -105,7 +107,8 @@ inline ContactForce hertz_history(const PairConstants& pc, const ContactGeometry
   out.fn = fn;
   out.force = fn * en + ft;
   // torque_i = -cri (en x Ft)
-  out.torque = -g.cri * cross(en, ft);
+  out.en_x_ft = cross(en, ft);
+  out.torque = -g.cri * out.en_x_ft;
 
   if constexpr (kRolling) {
     // rolling_model_epsd2.h: wr_t = tangential part of w_roll; kr = kt R*^2;
@@ -121,6 +124,7 @@ inline ContactForce hertz_history(const PairConstants& pc, const ContactGeometry
     rh->roll[0] = mr.x;
     rh->roll[1] = mr.y;
     rh->roll[2] = mr.z;
+    out.rolling = mr;
     out.torque = out.torque - mr;
   }
   return out;

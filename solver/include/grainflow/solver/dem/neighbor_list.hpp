@@ -1,9 +1,11 @@
 #pragma once
-// Linked cells + Verlet list with a skin. The list is *full*: each pair appears in both particles' rows,
-// so the force loop writes only to particle i (race-free without atomics) and gives the same sums for any
-// thread count. Each entry carries its contact history (tangential spring; rolling torque only when
-// enabled); on a rebuild the history of every surviving pair is carried over by permanent id (also across
-// spatial reordering).
+// Linked cells + Verlet list with a skin. The list is a *half* list: each pair appears once, in the row of
+// its lower slot (partner slot j > row i), so the force law is evaluated once per pair and its reaction is
+// written to the partner (Newton's third law, as LIGGGHTS with `newton on`). The force loop is race-free
+// without atomics and gives the same sums for any thread count through a fixed cut of the rows into chunks
+// (chunk_rows()). Each entry carries its contact history (tangential spring, seen from the row's grain;
+// rolling torque only when enabled); on a rebuild the history of every surviving pair is carried over by
+// permanent id, across spatial reordering too (negated when the pair changes rows).
 #include <cstdint>
 #include <vector>
 
@@ -23,7 +25,8 @@ class CellGrid {
   int ny() const { return ny_; }
   int nz() const { return nz_; }
   std::size_t cells() const { return static_cast<std::size_t>(nx_) * ny_ * nz_; }
-  // Stable counting sort of slots by cell index (the order used for spatial reordering).
+  // Stable counting sort of slots by cell index (the order used for spatial reordering). The cell index is
+  // x-major ((ix nz + iz) ny + iy): an x slice of cells is consecutive.
   std::vector<std::uint32_t> sorted_order(const ParticleStore& p) const;
 
  private:
@@ -70,6 +73,11 @@ class NeighborList {
   // history of the many non-touching entries).
   std::uint8_t& touching(std::uint32_t k) { return touch_[k]; }
   std::size_t entries() const { return j_.size(); }
+  // Rows per chunk of the force loop: every partner slot j of row i satisfies i < j < i + chunk_rows(), so
+  // chunk c (rows [c K, (c + 1) K)) writes only into chunks c and c + 1. Derived from the list alone.
+  std::uint32_t chunk_rows() const { return chunk_; }
+  // Recomputes chunk_rows() from the list (after build() and after a restored state).
+  void update_chunking();
   std::size_t bytes() const;
 
  private:
@@ -81,6 +89,7 @@ class NeighborList {
   std::vector<std::uint8_t> touch_;
   std::vector<std::uint32_t> id_;  // permanent id of each row's particle (for the history carry-over)
   bool rolling_ = false;
+  std::uint32_t chunk_ = 256;
   // Rebuild scratch, kept between builds: reusing the same buffers (and the list's own arrays) instead of
   // freeing and reallocating them every rebuild keeps the heap from growing with freed, still-resident
   // blocks. carry_*: the compact copy of the carried histories (build(), step 1).

@@ -62,6 +62,9 @@ struct PackingResult {
   std::vector<PhiSample> profile;  // phi per slab of thickness d in the interior
   std::uint64_t fill_steps = 0, restore_steps = 0;
   bool settled = false;
+  // The column had settled (KE below tolerance) but some grain kept rolling, so every grain was stopped once
+  // and the column settled again (pack_column(); restore_steps counts both settles).
+  bool velocities_reset = false;
   bool cancelled = false;  // stopped by PackingConfig::should_stop: the grains are not a usable packing
   double final_kinetic_ratio = 0.0;  // KE / (N m g d) at the end
   double max_speed = 0.0;            // m/s at the end
