@@ -229,36 +229,34 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
   // Carry-over, step 2: row of new slot i was row old_slot_of_new[i]; match partners by permanent id. The
   // half list keeps a pair in its lower slot's row: after a reorder the pair may have been kept by the other
   // grain's old row, from whose side the springs are the negatives (the law is antisymmetric: en, vr and the
-  // relative rotation all change sign, PairHistoriesAreAntisymmetric in the tests). A carried history is
+  // relative rotation all change sign; test PairChangingRowsKeepsItsHistoryNegated). A carried history is
   // non-empty, so its entry starts as touching (as the flag of a non-empty history).
   if (have_old) {
     const std::uint32_t* ids = p.id.data();
+    auto old_row = [&](std::size_t slot) { return old_slot_of_new.empty() ? slot : old_slot_of_new[slot]; };
+    // The carried entry of old row `row` whose partner is `partner`, or -1.
+    auto carried = [&](std::size_t row, std::uint32_t partner) -> std::int64_t {
+      for (std::uint32_t c = carry_offsets[row]; c < carry_offsets[row + 1]; ++c)
+        if (carry_partner[c] == partner) return c;
+      return -1;
+    };
 #pragma omp parallel for schedule(static) num_threads(nt)
     for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t oi = old_slot_of_new.empty() ? i : old_slot_of_new[i];
       for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
         const std::uint32_t j = j_[k];
-        const std::uint32_t want = ids[j];
-        bool found = false;
-        for (std::uint32_t c = carry_offsets[oi]; c < carry_offsets[oi + 1]; ++c) {
-          if (carry_partner[c] != want) continue;
-          shear_[k] = carry_shear[c];
-          if (rolling_) roll_[k] = carry_roll[c];
-          touch_[k] = 1;
-          found = true;
-          break;
-        }
-        if (found) continue;
-        const std::size_t oj = old_slot_of_new.empty() ? j : old_slot_of_new[j];
-        for (std::uint32_t c = carry_offsets[oj]; c < carry_offsets[oj + 1]; ++c) {
-          if (carry_partner[c] != ids[i]) continue;
-          for (int d = 0; d < 3; ++d) shear_[k].shear[d] = -carry_shear[c].shear[d];
-          if (rolling_)
-            for (int d = 0; d < 3; ++d) roll_[k].roll[d] = -carry_roll[c].roll[d];
-          touch_[k] = 1;
-          break;
+        double sign = 1.0;
+        std::int64_t c = carried(old_row(i), ids[j]);
+        if (c < 0) {
+          c = carried(old_row(j), ids[i]);
+          sign = -1.0;
         }
         // Not carried: a pair not in the old list was at least skin apart minus motion, not touching.
+        if (c < 0) continue;
+        const auto cu = static_cast<std::size_t>(c);
+        for (int d = 0; d < 3; ++d) shear_[k].shear[d] = sign * carry_shear[cu].shear[d];
+        if (rolling_)
+          for (int d = 0; d < 3; ++d) roll_[k].roll[d] = sign * carry_roll[cu].roll[d];
+        touch_[k] = 1;
       }
     }
   }
