@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -122,11 +123,24 @@ void CfdDemCoupling::update_grain_forces() {
   }
 }
 
-double CfdDemCoupling::choose_dt(double max_dt) const {
+long CfdDemCoupling::choose_substeps(double max_dt) const {
   const double dt_dem = engine_.config().dt;
   double target = cfg_.coupling_interval;
+  long growth_cap = std::numeric_limits<long>::max();
   if (target <= 0.0) {
-    target = fluid_.suggest_time_step().chosen;
+    const fluid::TimeStepLimits lim = fluid_.suggest_time_step();
+    target = std::min({lim.courant, lim.alpha, lim.viscous, lim.capillary, fluid_.config().dt.max_dt});
+    // The growth limit dt <= growth dt_old counts whole sub-steps: n <= max(n_old + 1, floor(growth n_old)).
+    // Rounding growth x dt_old down to whole sub-steps instead would keep a step of one sub-step at one
+    // sub-step for ever (1.2 x 1 floors to 1).
+    const double growth = fluid_.config().dt.max_growth;
+    if (fluid_.last_dt() > 0.0) {
+      const long n_old = std::max(1L, std::lround(fluid_.last_dt() / dt_dem));
+      growth_cap = std::max(n_old + (growth > 1.0 ? 1 : 0),
+                            static_cast<long>(std::floor(growth * static_cast<double>(n_old))));
+    } else {
+      target = std::min(target, lim.growth);  // first step: the fluid's initial_dt
+    }
     // Grains move at most half a cell per coupling step, so the void fraction changes smoothly.
     const fluid::Grid& g = fluid_.grid();
     double hmin = INFINITY;
@@ -137,14 +151,17 @@ double CfdDemCoupling::choose_dt(double max_dt) const {
   }
   if (max_dt > 0.0) target = std::min(target, max_dt);
   const double n = std::max(1.0, std::floor(target / dt_dem * (1.0 + 1e-12)));
-  return n * dt_dem;
+  return std::min(growth_cap, n >= 1e15 ? growth_cap : static_cast<long>(n));
 }
 
 CouplingStepReport CfdDemCoupling::step(double max_dt) {
+  return step_substeps(choose_substeps(max_dt));
+}
+
+CouplingStepReport CfdDemCoupling::step_substeps(long substeps) {
   CouplingStepReport rep;
-  const double dt_dem = engine_.config().dt;
-  rep.dt = choose_dt(max_dt);
-  rep.substeps = static_cast<int>(std::llround(rep.dt / dt_dem));
+  rep.substeps = static_cast<int>(substeps);
+  rep.dt = static_cast<double>(substeps) * engine_.config().dt;
   dem::ParticleStore& p = engine_.particles();
 
   // 1. DEM sub-steps with the held fluid forces.
@@ -234,12 +251,26 @@ CouplingStepReport CfdDemCoupling::step(double max_dt) {
   return rep;
 }
 
-int CfdDemCoupling::advance_to(double t_end, const std::function<bool()>& keep_going) {
+int CfdDemCoupling::advance_to(double t_end, double max_dt, const std::function<bool()>& keep_going) {
   int steps = 0;
-  const double tol = 0.5 * engine_.config().dt;
-  while (time() < t_end - tol) {
+  const double dt_dem = engine_.config().dt;
+  for (;;) {
+    const double left_steps = std::round((t_end - time()) / dt_dem);
+    if (left_steps < 1.0) break;
     if (keep_going && !keep_going()) break;
-    step();
+    const long chosen = choose_substeps(max_dt);
+    const long left = left_steps >= 1e15 ? std::numeric_limits<long>::max() : static_cast<long>(left_steps);
+    // Land on t_end in one step, or in two near-equal ones, never with a sliver: a step much shorter than
+    // the one before it makes the pressure absorb the jump of the flux in 1/dt (the pressure-correction
+    // scale is rho_f / dt), and the grains then hold that spike as their force for the whole next step. On
+    // the tiny S1 a one-sub-step landing step raised the largest pressure force from 1 to 18 m g and the
+    // run blew up within four such landings.
+    const long n = chosen >= left ? left : (2 * chosen > left ? (left + 1) / 2 : chosen);
+    const double growth_reference = fluid_.last_dt();
+    step_substeps(n);
+    // A step shortened to land does not shrink the next one (as FluidSolver::advance_to).
+    if (n < chosen && growth_reference > 0.0)
+      fluid_.set_growth_reference(std::max(fluid_.last_dt(), growth_reference));
     ++steps;
   }
   return steps;

@@ -64,6 +64,7 @@ TimeStepLimits stable_time_step(const FluidConfig& cfg, const FaceVector& u, con
     lim.capillary = inf;
   }
   const double grow = cfg.dt.max_growth * (dt_old > 0 ? dt_old : cfg.dt.initial_dt / cfg.dt.max_growth);
+  lim.growth = grow;
   lim.chosen = std::min({lim.courant, lim.alpha, lim.viscous, lim.capillary, grow, cfg.dt.max_dt});
   return lim;
 }

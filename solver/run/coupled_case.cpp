@@ -75,9 +75,7 @@ coupling::CouplingConfig coupling_config(const api::JobSpec& s) {
 }
 
 SubmergedTank::SubmergedTank(const api::JobSpec& spec, dem::Engine& engine)
-    : spec_(spec),
-      dem_dt_(engine.config().dt),
-      fluid_(std::make_unique<fluid::FluidSolver>(tank_fluid_config(spec))) {
+    : spec_(spec), fluid_(std::make_unique<fluid::FluidSolver>(tank_fluid_config(spec))) {
   set_still_water(*fluid_, spec.fluid.depth);
   coupling_ = std::make_unique<coupling::CfdDemCoupling>(engine, *fluid_, coupling_config(spec));
   const fluid::Grid& g = fluid_->grid();
@@ -85,8 +83,8 @@ SubmergedTank::SubmergedTank(const api::JobSpec& spec, dem::Engine& engine)
     for (int j = 0; j < g.n[1]; ++j) basal_still_.push_back(fluid_->cell_pressure(i, j, 0));
 }
 
-void SubmergedTank::advance_to(double t) {
-  while (coupling_->time() < t - 0.5 * dem_dt_) coupling_->step(t - coupling_->time());
+void SubmergedTank::advance_to(double t, double max_cfd_step, const std::function<bool()>& keep_going) {
+  coupling_->advance_to(t, max_cfd_step, keep_going);
 }
 
 std::vector<double> SubmergedTank::water_surface(std::span<const double> x) const {

@@ -1,6 +1,7 @@
 #pragma once
 // Job spec -> CFD-DEM cases (solver/coupling): the fluid of the tank, the coupling settings, and the
 // single-grain settling run of the paper's §4.2 (the `settling` preset).
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -29,8 +30,9 @@ void set_still_water(fluid::FluidSolver& fluid, double depth);
 class SubmergedTank {
  public:
   SubmergedTank(const api::JobSpec& spec, dem::Engine& engine);
-  // Coupled steps until time t (the last one shortened to land on t, to within one DEM step).
-  void advance_to(double t);
+  // Coupled steps of at most max_cfd_step until time t (the last one or two shortened evenly to land on t, to
+  // within one DEM step; CfdDemCoupling::advance_to). keep_going() is asked before each CFD step.
+  void advance_to(double t, double max_cfd_step, const std::function<bool()>& keep_going);
   std::vector<std::string> warnings() const { return coupling_->warnings(); }
   const coupling::CfdDemCoupling& coupling() const { return *coupling_; }
   const fluid::FluidSolver& fluid() const { return *fluid_; }
@@ -58,7 +60,6 @@ class SubmergedTank {
 
  private:
   api::JobSpec spec_;
-  double dem_dt_;
   std::unique_ptr<fluid::FluidSolver> fluid_;
   std::unique_ptr<coupling::CfdDemCoupling> coupling_;
   std::vector<double> basal_still_;  // P of the floor cells under the column at t = 0

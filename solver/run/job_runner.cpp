@@ -494,8 +494,22 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
   const auto collapse_start = Clock::now();
   auto last_report = Clock::now();
   std::uint64_t steps_done = 0;
-  // Chunks of at most ~2e6 particle-steps keep cancellation and progress well under a second.
+  // Chunks of at most ~2e6 particle-steps keep cancellation and progress well under a second. A submerged run
+  // advances a whole output interval at a time instead, in CFD steps of at most ~4e6 particle-steps (about
+  // half a second on two cores at the paper's resolution; cancellation is asked before each of them), so that
+  // the chunk's end never cuts a CFD step short (coupled_case.hpp).
   const std::uint64_t max_chunk = std::max<std::uint64_t>(1, 2'000'000 / std::max<std::size_t>(n, 1));
+  const double max_cfd_step =
+      static_cast<double>(std::max<std::uint64_t>(1, 4'000'000 / std::max<std::size_t>(n, 1))) * dt;
+  auto report_collapse = [&] {
+    if (seconds_since(last_report) < options.progress_interval_s) return;
+    last_report = Clock::now();
+    const double wall = seconds_since(collapse_start);
+    const double fraction = std::min(1.0, engine.time() / end_time);
+    report(Progress{"collapse", fraction, engine.time(), engine.time() / time_scale, seconds_since(start),
+                    fraction > 0.0 ? wall * (1.0 - fraction) / fraction : 0.0,
+                    wall > 0.0 ? static_cast<double>(steps_done) * static_cast<double>(n) / wall : 0.0});
+  };
   for (;;) {
     const double t = engine.time();
     if (!skip_events && t >= next_series - 0.5 * dt) {
@@ -532,23 +546,23 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
     const double next_event = std::min({next_series, next_snapshot, end_time});
     const auto steps_to_event =
         static_cast<std::uint64_t>(std::max(1.0, std::ceil((next_event - t) / dt - 1e-9)));
-    const std::uint64_t chunk = std::min(steps_to_event, max_chunk);
-    if (water) {  // whole CFD steps, each with its DEM sub-steps, landing on the chunk's end
-      const std::uint64_t before = engine.stats().steps;
-      water->advance_to(engine.time() + static_cast<double>(chunk) * dt);
-      steps_done += engine.stats().steps - before;
+    if (water) {  // whole CFD steps, each with its DEM sub-steps, landing on the next output time
+      std::uint64_t counted = engine.stats().steps;
+      auto count_steps = [&] {
+        steps_done += engine.stats().steps - counted;
+        counted = engine.stats().steps;
+      };
+      water->advance_to(t + static_cast<double>(steps_to_event) * dt, max_cfd_step, [&] {
+        count_steps();
+        report_collapse();
+        return !cancelled();
+      });
+      count_steps();
     } else {
-      engine.run(chunk);
-      steps_done += chunk;
+      engine.run(std::min(steps_to_event, max_chunk));
+      steps_done += std::min(steps_to_event, max_chunk);
     }
-    if (seconds_since(last_report) >= options.progress_interval_s) {
-      last_report = Clock::now();
-      const double wall = seconds_since(collapse_start);
-      const double fraction = std::min(1.0, engine.time() / end_time);
-      report(Progress{"collapse", fraction, engine.time(), engine.time() / time_scale, seconds_since(start),
-                      fraction > 0.0 ? wall * (1.0 - fraction) / fraction : 0.0,
-                      wall > 0.0 ? static_cast<double>(steps_done) * static_cast<double>(n) / wall : 0.0});
-    }
+    report_collapse();
     if (store && seconds_since(last_checkpoint) >= checkpoint_interval) write_checkpoint(false);
   }
   if (store && cancelled()) write_checkpoint(true);  // "checkpoint now" on cancel / SIGTERM

@@ -66,4 +66,37 @@ inline double report(const std::string& what, double reference, double simulated
   return err;
 }
 
+// Grains sinking through the water of an open tank (periodic slab), as a submerged collapse has them.
+// Grains sinking through the water of an open tank (periodic slab), as a submerged collapse has them.
+struct SinkingGrainsTank {
+  static constexpr double L = 0.012, W = 0.002, H = 0.012, h = 0.002, r = 2.5e-4;
+  dem::Engine engine;
+  fluid::FluidSolver water;
+  CfdDemCoupling coupling;
+
+  static dem::ParticleStore grains() {
+    dem::ParticleStore p;
+    for (int i = 0; i < 4; ++i)
+      for (int k = 0; k < 3; ++k)
+        p.add(static_cast<std::uint32_t>(3 * i + k),
+              {0.003 + 0.002 * i + 1e-4 * k, 0.001, 0.004 + 0.0018 * k}, r, 2500.0);
+    return p;
+  }
+  static dem::EngineConfig engine_config() {
+    const dem::MaterialSet mats = glass_set();
+    dem::EngineConfig c = box_engine(L, W, H, true, 1.0);
+    c.dt = 0.125 * dem::rayleigh_time(r, mats.grains[0]);
+    return c;
+  }
+  static fluid::FluidSolver fluid() {
+    fluid::FluidSolver f(
+        box_fluid(L, W, H, h, fluid::Boundaries::open_tank(), {1000.0, 1e-3}, {1.0, 1.8e-5}));
+    f.set_alpha1([](double, double, double z) { return z < 0.008 ? 1.0 : 0.0; });
+    f.set_hydrostatic_pressure();
+    return f;
+  }
+  explicit SinkingGrainsTank(CouplingConfig cfg = {})
+      : engine(engine_config(), glass_set(), grains()), water(fluid()), coupling(engine, water, cfg) {}
+};
+
 }  // namespace grainflow::coupling::test

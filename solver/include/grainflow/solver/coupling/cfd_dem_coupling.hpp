@@ -76,9 +76,11 @@ class CfdDemCoupling {
   // One CFD step; max_dt > 0 caps its length (rounded down to whole DEM steps, at least one), so that a run
   // lands on its output times.
   CouplingStepReport step(double max_dt = 0.0);
-  // Steps until t_end (the last step may overshoot by less than one DEM step); keep_going() is asked before
-  // each step. Returns the number of CFD steps.
-  int advance_to(double t_end, const std::function<bool()>& keep_going = {});
+  // Steps until t_end (to the nearest DEM step), each at most max_dt (when > 0); the last one or two are
+  // shortened to land there, evenly, and do not shrink the growth reference of the step after. keep_going()
+  // is asked before each step. Returns the number of CFD steps. The choice of each step depends only on the
+  // state and t_end, so a run resumed from a checkpoint between two steps takes the same steps.
+  int advance_to(double t_end, double max_dt = 0.0, const std::function<bool()>& keep_going = {});
 
   double time() const { return fluid_.time(); }
   const CouplingConfig& config() const { return cfg_; }
@@ -103,7 +105,9 @@ class CfdDemCoupling {
  private:
   void map_grains();
   void update_grain_forces();
-  double choose_dt(double max_dt) const;
+  // DEM sub-steps of the next CFD step (at least one): fluid stability, growth, half a cell of grain travel.
+  long choose_substeps(double max_dt) const;
+  CouplingStepReport step_substeps(long substeps);
 
   dem::Engine& engine_;
   fluid::FluidSolver& fluid_;

@@ -78,6 +78,10 @@ class FluidSolver {
   StepReport advance();                      // step(suggest_time_step().chosen)
   // Steps until time t_end (last step shortened to land on t_end). Returns the number of steps.
   int advance_to(double t_end);
+  // The last step's dt, the reference of the growth limit [s]. A caller that shortens a step to land on an
+  // output time may restore the reference to what it was before (set_growth_reference), as advance_to() does.
+  double last_dt() const { return dt_old_; }
+  void set_growth_reference(double dt) { dt_old_ = dt; }
 
   // ---- checkpoints (fluid_state.hpp) ----------------------------------------------------------------------
   // The state between two steps; restore_state() continues bitwise as the captured solver would. Throws

@@ -12,6 +12,7 @@ namespace grainflow::fluid {
 
 struct TimeStepLimits {
   double courant = 0.0, alpha = 0.0, viscous = 0.0, capillary = 0.0, chosen = 0.0;
+  double growth = 0.0;  // max_growth x the last dt (or initial_dt for the first step)
 };
 
 // dt_old <= 0 means "first step" (initial_dt is then the growth reference).
