@@ -18,6 +18,7 @@ option(GRAINFLOW_WERROR "Treat warnings as errors" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GrainflowWarnings)
+include(GrainflowArch)
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(nlohmann_json 3.10 REQUIRED)
