@@ -14,3 +14,8 @@ add_subdirectory(coupling)
 add_subdirectory(collapse)
 add_subdirectory(io)
 add_subdirectory(run)
+# The contact law as SIMD lanes (dem/pair_batch.hpp) needs two promises that change no result:
+# -fno-math-errno (std::sqrt sets no errno: a negative argument still gives NaN, nothing reads errno) and
+# -fno-trapping-math (no floating-point traps are enabled, so both outcomes of the Coulomb and rolling caps
+# may be computed and one selected). Neither allows reassociation or contraction; the rounding stays IEEE's.
+target_compile_options(grainflow_solver PRIVATE -fno-math-errno -fno-trapping-math)

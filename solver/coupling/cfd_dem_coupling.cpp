@@ -17,6 +17,12 @@ namespace grainflow::coupling {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// A whole number of DEM sub-steps held in a double (>= 0) as a long. Counts of 1e15 and more (far past any
+// run) give `cap` instead of an overflowing conversion.
+long whole_steps(double n, long cap) {
+  return n >= 1e15 ? cap : static_cast<long>(n);
+}
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
@@ -151,7 +157,7 @@ long CfdDemCoupling::choose_substeps(double max_dt) const {
   }
   if (max_dt > 0.0) target = std::min(target, max_dt);
   const double n = std::max(1.0, std::floor(target / dt_dem * (1.0 + 1e-12)));
-  return std::min(growth_cap, n >= 1e15 ? growth_cap : static_cast<long>(n));
+  return std::min(growth_cap, whole_steps(n, growth_cap));
 }
 
 CouplingStepReport CfdDemCoupling::step(double max_dt) {
@@ -259,7 +265,7 @@ int CfdDemCoupling::advance_to(double t_end, double max_dt, const std::function<
     if (left_steps < 1.0) break;
     if (keep_going && !keep_going()) break;
     const long chosen = choose_substeps(max_dt);
-    const long left = left_steps >= 1e15 ? std::numeric_limits<long>::max() : static_cast<long>(left_steps);
+    const long left = whole_steps(left_steps, std::numeric_limits<long>::max());
     // Land on t_end in one step, or in two near-equal ones, never with a sliver: a step much shorter than
     // the one before it makes the pressure absorb the jump of the flux in 1/dt (the pressure-correction
     // scale is rho_f / dt), and the grains then hold that spike as their force for the whole next step. On

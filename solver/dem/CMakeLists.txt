@@ -5,6 +5,7 @@ target_sources(grainflow_solver PRIVATE
   walls.cpp
   gate.cpp
   neighbor_list.cpp
+  pair_batch.cpp
   engine.cpp
   engine_state.cpp
   packing.cpp)

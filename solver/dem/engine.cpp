@@ -10,6 +10,7 @@
 
 #include "grainflow/solver/dem/hertz_mindlin.hpp"
 #include "grainflow/solver/dem/integrator.hpp"
+#include "grainflow/solver/dem/pair_batch.hpp"
 
 namespace grainflow::dem {
 
@@ -218,7 +219,11 @@ void Engine::step() {
   const double w = t.width;
   double max_d2 = 0.0;
   bool lost = false;
-#pragma omp parallel for schedule(static) num_threads(threads()) reduction(max : max_d2) reduction(|| : lost)
+  // "simd": the arrays are distinct, so the loop may be vectorized (too many arrays for the compiler's own
+  // alias checks); each grain's arithmetic is unchanged and max / || are exact in any order.
+#pragma omp parallel for simd schedule(static) num_threads(threads()) reduction(max                    \
+                                                                                : max_d2) reduction(|| \
+                                                                                                    : lost)
   for (std::size_t i = 0; i < n; ++i) {
     kick(p_, i, half);
     drift(p_, i, dt);
@@ -247,7 +252,7 @@ void Engine::step() {
     rebuild(reorder);
   }
   compute_forces();
-#pragma omp parallel for schedule(static) num_threads(threads())
+#pragma omp parallel for simd schedule(static) num_threads(threads())
   for (std::size_t i = 0; i < n; ++i) kick(p_, i, half);
   ++stats_.steps;
 }
@@ -326,137 +331,276 @@ void Engine::compute_forces_impl() {
   // any thread count and any schedule.
   const std::size_t chunk = nl_.chunk_rows();
   const std::size_t nchunks = n == 0 ? 0 : (n + chunk - 1) / chunk;
+  if (batches_.size() < static_cast<std::size_t>(nt)) batches_.resize(static_cast<std::size_t>(nt));
+  const std::uint32_t* const off = nl_.offsets_data();
+  const std::uint32_t* const nbr = nl_.neighbors_data();
+  std::uint8_t* const tch = nl_.touching_data();
+  ShearHistory* const shr = nl_.shear_data();
+  RollHistory* const rol = kRolling ? nl_.roll_data() : nullptr;
   for (std::size_t parity = 0; parity < 2; ++parity) {
 #pragma omp parallel for schedule(dynamic, 1) num_threads(nt) reduction(max : max_ratio)
     for (std::size_t c = parity; c < nchunks; c += 2) {
+      PairBatch& b = batches_[static_cast<std::size_t>(omp_get_thread_num())];
       const std::size_t row_end = std::min(n, (c + 1) * chunk);
-      for (std::size_t i = c * chunk; i < row_end; ++i) {
-        const double ri = rad[i], mi = mass[i];
-        const Vec3 vi{pvx[i], pvy[i], pvz[i]};
-        const Vec3 wi{pwx[i], pwy[i], pwz[i]};
-        // Row sums in local scalars (the wall lambda below captures f and tq by reference, which would keep
-        // them in memory through the pair loop: a store-to-load chain per contact).
-        double fx = 0.0, fy = 0.0, fz = 0.0;
-        double tx = 0.0, ty = 0.0, tz = 0.0;
-        const std::size_t ti = type[i];
-        for (std::uint32_t k = nl_.begin(i), ke = nl_.end(i); k < ke; ++k) {
-          const std::uint32_t j = nl_.neighbor(k);
-          const double dx = px[i] - px[j];
-          const double dy = kPeriodic ? minimum_image(py[i] - py[j], period) : py[i] - py[j];
-          const double dz = pz[i] - pz[j];
-          const double rsq = dx * dx + dy * dy + dz * dz;
-          const double rj = rad[j];
-          const double radsum = ri + rj;
-          if (rsq >= radsum * radsum) {
-            if (nl_.touching(k)) {  // LIGGGHTS surfacesClose: history reset when apart
-              nl_.clear_history(k);
-              nl_.touching(k) = 0;
+      // Blocks of rows whose list entries fit the batch (pair_batch.hpp: gather, evaluate, scatter).
+      for (std::size_t i0 = c * chunk, i1 = i0; i0 < row_end; i0 = i1) {
+        b.clear();
+        std::vector<std::uint32_t>& first = b.row_first();
+        first.clear();
+        double* bdx = b.field(PairBatch::kDx);
+        double* bdy = b.field(PairBatch::kDy);
+        double* bdz = b.field(PairBatch::kDz);
+        double* brsq = b.field(PairBatch::kRsq);
+        double* brj = b.field(PairBatch::kRj);
+        std::uint32_t* bk = b.entry();
+        std::uint32_t* bj = b.partner();
+        std::uint32_t* bi = b.row();
+        // Pass 1a: the distance test on every entry, touching pairs appended without a branch.
+        std::size_t m = 0;
+        std::size_t nbroken = 0;
+        std::size_t block_entries = 0;
+        std::uint32_t* broken = b.broken();
+        for (; i1 < row_end; ++i1) {
+          const std::size_t len = off[i1 + 1] - off[i1];
+          // The block is cut by list entries (not pairs): the branch-free appends write one slot per entry.
+          if (block_entries + len > b.capacity() || first.size() >= b.capacity()) {
+            if (i1 > i0) break;
+            b.reserve(2 * len);  // an empty block: a row longer than the batch grows it
+            bdx = b.field(PairBatch::kDx);
+            bdy = b.field(PairBatch::kDy);
+            bdz = b.field(PairBatch::kDz);
+            brsq = b.field(PairBatch::kRsq);
+            brj = b.field(PairBatch::kRj);
+            bk = b.entry();
+            bj = b.partner();
+            bi = b.row();
+            broken = b.broken();
+          }
+          first.push_back(static_cast<std::uint32_t>(m));
+          block_entries += len;
+          const double xi = px[i1], yi = py[i1], zi = pz[i1], ri = rad[i1];
+          for (std::uint32_t k = off[i1], ke = off[i1 + 1]; k < ke; ++k) {
+            const std::uint32_t j = nbr[k];
+            const double dx = xi - px[j];
+            const double dy = kPeriodic ? minimum_image(yi - py[j], period) : yi - py[j];
+            const double dz = zi - pz[j];
+            const double rsq = dx * dx + dy * dy + dz * dz;
+            const double rj = rad[j];
+            const double radsum = ri + rj;
+            const bool touch = rsq < radsum * radsum;
+            // LIGGGHTS surfacesClose: the history is reset when the pair comes apart. The entries that came
+            // apart are listed without a branch and cleared after the loop: a branch on `touch` would be
+            // mispredicted for a good share of the entries.
+            const unsigned now = touch ? 1U : 0U;
+            broken[nbroken] = k;
+            nbroken += tch[k] & (now ^ 1U);
+            tch[k] = static_cast<std::uint8_t>(now);
+            // The history array streams through memory (24 B per entry): ask for it now, pass 1b reads it.
+            __builtin_prefetch(shr + k);
+            bdx[m] = dx;
+            bdy[m] = dy;
+            bdz[m] = dz;
+            brsq[m] = rsq;
+            brj[m] = rj;
+            bk[m] = k;
+            bj[m] = j;
+            bi[m] = static_cast<std::uint32_t>(i1);
+            m += now;
+          }
+        }
+        b.set_size(m);
+        for (std::size_t q = 0; q < nbroken; ++q) nl_.clear_history(broken[q]);
+        first.push_back(static_cast<std::uint32_t>(b.size()));
+        // Pass 1b: the rest of each touching pair's inputs.
+        {
+          double* const bri = b.field(PairBatch::kRi);
+          double* const bmi = b.field(PairBatch::kMi);
+          double* const bmj = b.field(PairBatch::kMj);
+          double* const bvx = b.field(PairBatch::kVrx);
+          double* const bvy = b.field(PairBatch::kVry);
+          double* const bvz = b.field(PairBatch::kVrz);
+          double* const bwix = b.field(PairBatch::kWix);
+          double* const bwiy = b.field(PairBatch::kWiy);
+          double* const bwiz = b.field(PairBatch::kWiz);
+          double* const bwjx = b.field(PairBatch::kWjx);
+          double* const bwjy = b.field(PairBatch::kWjy);
+          double* const bwjz = b.field(PairBatch::kWjz);
+          double* const bkn = b.field(PairBatch::kKn);
+          double* const bkt = b.field(PairBatch::kKt);
+          double* const bgn = b.field(PairBatch::kGn);
+          double* const bgt = b.field(PairBatch::kGt);
+          double* const bmu = b.field(PairBatch::kMu);
+          double* const bmur = b.field(PairBatch::kMuRoll);
+          double* const bs0 = b.field(PairBatch::kS0);
+          double* const bs1 = b.field(PairBatch::kS1);
+          double* const bs2 = b.field(PairBatch::kS2);
+          double* const bm0 = b.field(PairBatch::kM0);
+          double* const bm1 = b.field(PairBatch::kM1);
+          double* const bm2 = b.field(PairBatch::kM2);
+          // One flat loop over the pairs (the row's values are re-read per pair from L1): no per-row loop
+          // with a data-dependent trip count to mispredict.
+          const std::uint32_t* const brow = b.row();
+          if (ntypes == 1) b.fill_uniform_constants(table_.grain(0, 0));
+          for (std::size_t m = 0, me = b.size(); m < me; ++m) {
+            const std::uint32_t i = brow[m];
+            const std::uint32_t j = bj[m];
+            bri[m] = rad[i];
+            bmi[m] = mass[i];
+            bmj[m] = mass[j];
+            bvx[m] = pvx[i] - pvx[j];
+            bvy[m] = pvy[i] - pvy[j];
+            bvz[m] = pvz[i] - pvz[j];
+            bwix[m] = pwx[i];
+            bwiy[m] = pwy[i];
+            bwiz[m] = pwz[i];
+            bwjx[m] = pwx[j];
+            bwjy[m] = pwy[j];
+            bwjz[m] = pwz[j];
+            if (ntypes != 1) {
+              const PairConstants& pc = table_.grain(type[i], type[j]);
+              bkn[m] = pc.kn_coef;
+              bkt[m] = pc.kt_coef;
+              bgn[m] = pc.gn_coef;
+              bgt[m] = pc.gt_coef;
+              bmu[m] = pc.friction;
+              bmur[m] = pc.rolling_friction;
             }
-            continue;
-          }
-          nl_.touching(k) = 1;
-          ShearHistory& h = nl_.shear(k);
-          RollHistory* hr = kRolling ? &nl_.roll(k) : nullptr;
-          const double r = std::sqrt(rsq);
-          const double rinv = 1.0 / r;
-          ContactGeometry geo;
-          geo.en = {dx * rinv, dy * rinv, dz * rinv};
-          geo.deltan = radsum - r;
-          geo.reff = ri * rj / radsum;
-          const double mj = mass[j];
-          geo.meff = mi * mj / (mi + mj);
-          geo.cri = ri - 0.5 * geo.deltan;
-          const double crj = rj - 0.5 * geo.deltan;
-          const Vec3 wj{pwx[j], pwy[j], pwz[j]};
-          geo.vr = vi - Vec3{pvx[j], pvy[j], pvz[j]};
-          geo.w_lever = geo.cri * wi + crj * wj;
-          geo.w_roll = wi - wj;
-          const ContactForce cf = hertz_history<kRolling>(table_.grain(ti, ntypes == 1 ? 0 : type[j]), geo,
-                                                          dt, limit, update, h, hr);
-          fx += cf.force.x;
-          fy += cf.force.y;
-          fz += cf.force.z;
-          tx += cf.torque.x;
-          ty += cf.torque.y;
-          tz += cf.torque.z;
-          // The partner: -F, and the torque -crj (en x Ft) + M_r (seen from j, en and Ft change sign).
-          ffx[j] -= cf.force.x;
-          ffy[j] -= cf.force.y;
-          ffz[j] -= cf.force.z;
-          if constexpr (kRolling) {
-            ttx[j] += -crj * cf.en_x_ft.x + cf.rolling.x;
-            tty[j] += -crj * cf.en_x_ft.y + cf.rolling.y;
-            ttz[j] += -crj * cf.en_x_ft.z + cf.rolling.z;
-          } else {
-            ttx[j] -= crj * cf.en_x_ft.x;
-            tty[j] -= crj * cf.en_x_ft.y;
-            ttz[j] -= crj * cf.en_x_ft.z;
-          }
-          max_ratio = std::max(max_ratio, geo.deltan / radsum);
-        }
-        Vec3 f{ffx[i] + fx, ffy[i] + fy, ffz[i] + fz};
-        Vec3 tq{ttx[i] + tx, tty[i] + ty, ttz[i] + tz};
-        // Walls and gate: same law, R* = r_i, m* = m_i. LIGGGHTS surface model for walls:
-        // wr = cr w_i / r_c (r_c = centre-to-wall distance), vtr = vt + en x (cr w_i).
-        const Vec3 xi{px[i], py[i], pz[i]};
-        const PairConstants& wpc = table_.wall(ti);
-        ShearHistory* wh = &wall_shear_[i * slots];
-        RollHistory* whr = wall_roll_.empty() ? nullptr : &wall_roll_[i * slots];  // non-null when kRolling
-        // clear a slot's history unless empty (the test on the combined record)
-        auto clear_wall = [&](std::size_t s) {
-          if (!wh[s].empty() || (whr && !whr[s].empty())) {
-            wh[s].clear();
-            if (whr) whr[s].clear();
-          }
-        };
-        auto wall_contact = [&](Vec3 en, double dist, Vec3 vwall, std::size_t s) {
-          ContactGeometry geo;
-          geo.en = en;
-          geo.deltan = ri - dist;
-          geo.reff = ri;
-          geo.meff = mi;
-          geo.cri = ri - 0.5 * geo.deltan;
-          geo.vr = vi - vwall;
-          geo.w_lever = geo.cri * wi;
-          geo.w_roll = (dist > 0.0 ? geo.cri / dist : 1.0) * wi;
-          const ContactForce cf =
-              hertz_history<kRolling>(wpc, geo, dt, limit, update, wh[s], kRolling ? &whr[s] : nullptr);
-          f += cf.force;
-          tq += cf.torque;
-          max_ratio = std::max(max_ratio, 0.5 * geo.deltan / ri);
-        };
-        for (std::size_t s = 0; s < nplanes; ++s) {
-          const double dist = dot(xi - planes[s].point, planes[s].normal);
-          if (dist < ri)
-            wall_contact(planes[s].normal, dist, Vec3{}, s);
-          else
-            clear_wall(s);
-        }
-        bool touching_gate = false;
-        if (gate_on && xi.x + ri > gate_x0 && xi.x - ri < gate_x1) {
-          if (const auto c = gate_.contact(xi, ri, time_)) {
-            wall_contact(c->normal, c->distance, gate_v, nplanes);
-            touching_gate = true;
+            const ShearHistory& h = shr[bk[m]];
+            bs0[m] = h.shear[0];
+            bs1[m] = h.shear[1];
+            bs2[m] = h.shear[2];
+            if constexpr (kRolling) {
+              const RollHistory& hr = rol[bk[m]];
+              bm0[m] = hr.roll[0];
+              bm1[m] = hr.roll[1];
+              bm2[m] = hr.roll[2];
+            }
           }
         }
-        if (!touching_gate) clear_wall(nplanes);
-        if (drag) {
-          // Fluid drag with the held coefficient and fluid velocity, at this step's (half-step) velocity:
-          // F = beta (u_f - v_i) (Di Felice 1994 linearised per CFD step; solver/coupling/fluid_forces.cpp).
-          const double b = p_.drag_beta[i];
-          const Vec3 fd{b * (p_.fluid_ux[i] - vi.x), b * (p_.fluid_uy[i] - vi.y),
-                        b * (p_.fluid_uz[i] - vi.z)};
-          f += fd;
-          p_.drag_impulse_x[i] += fd.x * dt;
-          p_.drag_impulse_y[i] += fd.y * dt;
-          p_.drag_impulse_z[i] += fd.z * dt;
+        // Pass 2: the law on the whole block.
+        evaluate_pair_batch(b, dt, kRolling, limit, update);
+        // Pass 3: row by row, in list order, the same additions as a one-pass loop; then the walls.
+        const double* const bfx = b.field(PairBatch::kFx);
+        const double* const bfy = b.field(PairBatch::kFy);
+        const double* const bfz = b.field(PairBatch::kFz);
+        const double* const btx = b.field(PairBatch::kTx);
+        const double* const bty = b.field(PairBatch::kTy);
+        const double* const btz = b.field(PairBatch::kTz);
+        const double* const bex = b.field(PairBatch::kEx);
+        const double* const bey = b.field(PairBatch::kEy);
+        const double* const bez = b.field(PairBatch::kEz);
+        const double* const bcrj = b.field(PairBatch::kCrj);
+        const double* const bratio = b.field(PairBatch::kRatio);
+        const double* const bs0 = b.field(PairBatch::kS0);
+        const double* const bs1 = b.field(PairBatch::kS1);
+        const double* const bs2 = b.field(PairBatch::kS2);
+        const double* const bm0 = b.field(PairBatch::kM0);
+        const double* const bm1 = b.field(PairBatch::kM1);
+        const double* const bm2 = b.field(PairBatch::kM2);
+        for (std::size_t i = i0; i < i1; ++i) {
+          const double ri = rad[i], mi = mass[i];
+          const Vec3 vi{pvx[i], pvy[i], pvz[i]};
+          const Vec3 wi{pwx[i], pwy[i], pwz[i]};
+          const std::size_t ti = type[i];
+          double fx = 0.0, fy = 0.0, fz = 0.0;
+          double tx = 0.0, ty = 0.0, tz = 0.0;
+          for (std::size_t m = first[i - i0], me = first[i - i0 + 1]; m < me; ++m) {
+            const std::uint32_t j = bj[m];
+            fx += bfx[m];
+            fy += bfy[m];
+            fz += bfz[m];
+            tx += btx[m];
+            ty += bty[m];
+            tz += btz[m];
+            // The partner: -F, and the torque -crj (en x Ft) + M_r (seen from j, en and Ft change sign).
+            ffx[j] -= bfx[m];
+            ffy[j] -= bfy[m];
+            ffz[j] -= bfz[m];
+            const double crj = bcrj[m];
+            if constexpr (kRolling) {
+              ttx[j] += -crj * bex[m] + bm0[m];
+              tty[j] += -crj * bey[m] + bm1[m];
+              ttz[j] += -crj * bez[m] + bm2[m];
+              RollHistory& hr = rol[bk[m]];
+              hr.roll[0] = bm0[m];
+              hr.roll[1] = bm1[m];
+              hr.roll[2] = bm2[m];
+            } else {
+              ttx[j] -= crj * bex[m];
+              tty[j] -= crj * bey[m];
+              ttz[j] -= crj * bez[m];
+            }
+            ShearHistory& h = shr[bk[m]];
+            h.shear[0] = bs0[m];
+            h.shear[1] = bs1[m];
+            h.shear[2] = bs2[m];
+            max_ratio = std::max(max_ratio, bratio[m]);
+          }
+          Vec3 f{ffx[i] + fx, ffy[i] + fy, ffz[i] + fz};
+          Vec3 tq{ttx[i] + tx, tty[i] + ty, ttz[i] + tz};
+          // Walls and gate: same law, R* = r_i, m* = m_i. LIGGGHTS surface model for walls:
+          // wr = cr w_i / r_c (r_c = centre-to-wall distance), vtr = vt + en x (cr w_i).
+          const Vec3 xi{px[i], py[i], pz[i]};
+          const PairConstants& wpc = table_.wall(ti);
+          ShearHistory* wh = &wall_shear_[i * slots];
+          RollHistory* whr = wall_roll_.empty() ? nullptr : &wall_roll_[i * slots];  // non-null when kRolling
+          // clear a slot's history unless empty (the test on the combined record)
+          auto clear_wall = [&](std::size_t s) {
+            if (!wh[s].empty() || (whr && !whr[s].empty())) {
+              wh[s].clear();
+              if (whr) whr[s].clear();
+            }
+          };
+          auto wall_contact = [&](Vec3 en, double dist, Vec3 vwall, std::size_t s) {
+            ContactGeometry geo;
+            geo.en = en;
+            geo.deltan = ri - dist;
+            geo.reff = ri;
+            geo.meff = mi;
+            geo.cri = ri - 0.5 * geo.deltan;
+            geo.vr = vi - vwall;
+            geo.w_lever = geo.cri * wi;
+            geo.w_roll = (dist > 0.0 ? geo.cri / dist : 1.0) * wi;
+            const ContactForce cf =
+                hertz_history<kRolling>(wpc, geo, dt, limit, update, wh[s], kRolling ? &whr[s] : nullptr);
+            f += cf.force;
+            tq += cf.torque;
+            max_ratio = std::max(max_ratio, 0.5 * geo.deltan / ri);
+          };
+          for (std::size_t s = 0; s < nplanes; ++s) {
+            const double dist = dot(xi - planes[s].point, planes[s].normal);
+            if (dist < ri)
+              wall_contact(planes[s].normal, dist, Vec3{}, s);
+            else
+              clear_wall(s);
+          }
+          bool touching_gate = false;
+          if (gate_on && xi.x + ri > gate_x0 && xi.x - ri < gate_x1) {
+            if (const auto c = gate_.contact(xi, ri, time_)) {
+              wall_contact(c->normal, c->distance, gate_v, nplanes);
+              touching_gate = true;
+            }
+          }
+          if (!touching_gate) clear_wall(nplanes);
+          if (drag) {
+            // Fluid drag with the held coefficient and fluid velocity, at this step's (half-step) velocity:
+            // F = beta (u_f - v_i) (Di Felice 1994 linearised per CFD step;
+            // solver/coupling/fluid_forces.cpp).
+            const double beta = p_.drag_beta[i];
+            const Vec3 fd{beta * (p_.fluid_ux[i] - vi.x), beta * (p_.fluid_uy[i] - vi.y),
+                          beta * (p_.fluid_uz[i] - vi.z)};
+            f += fd;
+            p_.drag_impulse_x[i] += fd.x * dt;
+            p_.drag_impulse_y[i] += fd.y * dt;
+            p_.drag_impulse_z[i] += fd.z * dt;
+          }
+          ffx[i] = f.x;
+          ffy[i] = f.y;
+          ffz[i] = f.z;
+          ttx[i] = tq.x;
+          tty[i] = tq.y;
+          ttz[i] = tq.z;
         }
-        ffx[i] = f.x;
-        ffy[i] = f.y;
-        ffz[i] = f.z;
-        ttx[i] = tq.x;
-        tty[i] = tq.y;
-        ttz[i] = tq.z;
       }
     }
   }

@@ -559,8 +559,9 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
       });
       count_steps();
     } else {
-      engine.run(std::min(steps_to_event, max_chunk));
-      steps_done += std::min(steps_to_event, max_chunk);
+      const std::uint64_t chunk = std::min(steps_to_event, max_chunk);
+      engine.run(chunk);
+      steps_done += chunk;
     }
     report_collapse();
     if (store && seconds_since(last_checkpoint) >= checkpoint_interval) write_checkpoint(false);

@@ -3,6 +3,7 @@ grainflow_add_gtest(NAME test_dem_impact LABEL verification SOURCES test_dem_imp
 grainflow_add_gtest(NAME test_dem_friction LABEL verification SOURCES test_dem_friction.cpp LIBS grainflow_solver)
 grainflow_add_gtest(NAME test_dem_gas LABEL verification SOURCES test_dem_gas.cpp LIBS grainflow_solver)
 grainflow_add_gtest(NAME test_dem_unit LABEL unit SOURCES test_dem_unit.cpp LIBS grainflow_solver)
+grainflow_add_gtest(NAME test_pair_batch LABEL unit SOURCES test_pair_batch.cpp LIBS grainflow_solver)
 grainflow_add_gtest(NAME test_dem_threads LABEL verification SOURCES test_dem_threads.cpp LIBS grainflow_solver)
 grainflow_add_gtest(NAME test_dem_packing LABEL verification SOURCES test_dem_packing.cpp LIBS grainflow_solver)
 # the same packing checks on a larger column (excluded from CI)

@@ -11,6 +11,7 @@
 #include "grainflow/solver/dem/gate.hpp"
 #include "grainflow/solver/dem/material.hpp"
 #include "grainflow/solver/dem/neighbor_list.hpp"
+#include "grainflow/solver/dem/pair_batch.hpp"
 #include "grainflow/solver/dem/particles.hpp"
 #include "grainflow/solver/dem/walls.hpp"
 
@@ -135,6 +136,7 @@ class Engine {
   std::vector<ShearHistory> wall_shear_;  // wall_slots_ per particle: planes..., gate
   std::vector<RollHistory> wall_roll_;    // the same layout; empty until enable_rolling_history()
   std::size_t wall_slots_ = 0;
+  std::vector<PairBatch> batches_;  // one per OpenMP thread: the force loop's scratch (pair_batch.hpp)
   double time_ = 0.0;
   bool force_rebuild_ = false;
   bool compute_forces_setup_ = false;  // setup evaluation: no shear update (LIGGGHTS setupflag)

@@ -39,10 +39,11 @@ struct ContactForce {
 // the rolling torque `*rh` (not touched, and may be null, otherwise). shear_update = false (LIGGGHTS: the
 // setup force evaluation before the first step) leaves the tangential spring unchanged.
 // limit_force clamps a tensile Fn to 0 (LIGGGHTS `limitForce on`; default off).
+// Always inlined: evaluate_pair_batch() needs the body in its loop to turn it into SIMD lanes.
 template <bool kRolling>
-inline ContactForce hertz_history(const PairConstants& pc, const ContactGeometry& g, double dt,
-                                  bool limit_force, bool shear_update, ShearHistory& sh,
-                                  [[maybe_unused]] RollHistory* rh) {
+[[gnu::always_inline]] inline ContactForce hertz_history(const PairConstants& pc, const ContactGeometry& g,
+                                                         double dt, bool limit_force, bool shear_update,
+                                                         ShearHistory& sh, [[maybe_unused]] RollHistory* rh) {
   const Vec3 en = g.en;
   // normal_model_hertz.h: sqrtval = sqrt(R* dn)
   const double sqrtval = std::sqrt(g.reff * g.deltan);
@@ -62,8 +63,8 @@ inline ContactForce hertz_history(const PairConstants& pc, const ContactGeometry
   const Vec3 vtr = vt + cross(en, g.w_lever);
 
   // Fn = kn dn - gamma_n vn  (normal_model_hertz.h; tensile Fn allowed unless limit_force)
-  double fn = kn * g.deltan - gamman * vn;
-  if (limit_force && fn < 0.0) fn = 0.0;
+  const double fn_law = kn * g.deltan - gamman * vn;
+  const double fn = limit_force && fn_law < 0.0 ? 0.0 : fn_law;
 
   // tangential_model_history.h: shear += vtr dt, then project onto the tangent plane.
   double s0 = sh.shear[0];
@@ -78,27 +79,29 @@ inline ContactForce hertz_history(const PairConstants& pc, const ContactGeometry
     s1 -= rsht * en.y;
     s2 -= rsht * en.z;
   }
-  // Coulomb test kt |shear| > mu |Fn| on squares (both sides >= 0): the square root of |shear|^2 is taken
-  // only for a sliding contact; the sticking majority needs none (same test up to round-off at the tie).
+  // Coulomb test kt |shear| > mu |Fn| on squares (both sides >= 0). Both outcomes are computed and one is
+  // selected, without a branch, so that evaluate_pair_batch() runs this law on several contacts at once
+  // (SIMD lanes); the selected values are bit for bit those of the branch form.
   const double shrmag2 = s0 * s0 + s1 * s1 + s2 * s2;
-  Vec3 ft{-kt * s0, -kt * s1, -kt * s2};
+  const Vec3 ft_spring{-kt * s0, -kt * s1, -kt * s2};
   const double ft_friction = pc.friction * std::fabs(fn);
-  if (kt * kt * shrmag2 > ft_friction * ft_friction) {
-    // Coulomb: |Ft| = mu |Fn|, spring rescaled so that kt |shear| = mu |Fn| (no dashpot while sliding)
-    if (shrmag2 != 0.0) {
-      const double ft_shear = kt * std::sqrt(shrmag2);
-      const double ratio = ft_friction / ft_shear;
-      ft = ratio * ft;
-      s0 = -ft.x / kt;
-      s1 = -ft.y / kt;
-      s2 = -ft.z / kt;
-    } else {
-      ft = Vec3{};
-    }
-  } else {
-    // sticking: Ft = -(kt shear + gamma_t vtr)
-    ft = ft - gammat * vtr;
-  }
+  const bool sliding = kt * kt * shrmag2 > ft_friction * ft_friction;
+  // sliding: |Ft| = mu |Fn|, the spring rescaled so that kt |shear| = mu |Fn| (no dashpot while sliding);
+  // a zero spring cannot slide (0 > mu^2 Fn^2 is false), the guard keeps the unused lane finite.
+  const double ft_shear = kt * std::sqrt(shrmag2);
+  const double ratio = ft_friction / (shrmag2 != 0.0 ? ft_shear : 1.0);
+  const Vec3 ft_slide = ratio * ft_spring;
+  // sticking: Ft = -(kt shear + gamma_t vtr)
+  const Vec3 ft_stick = ft_spring - gammat * vtr;
+  const Vec3 ft{sliding ? ft_slide.x : ft_stick.x, sliding ? ft_slide.y : ft_stick.y,
+                sliding ? ft_slide.z : ft_stick.z};
+  // Every candidate is computed before the selection (a select between finished values needs no branch).
+  const double s0_slide = -ft_slide.x / kt;
+  const double s1_slide = -ft_slide.y / kt;
+  const double s2_slide = -ft_slide.z / kt;
+  s0 = sliding ? s0_slide : s0;
+  s1 = sliding ? s1_slide : s1;
+  s2 = sliding ? s2_slide : s2;
   sh.shear[0] = s0;
   sh.shear[1] = s1;
   sh.shear[2] = s2;
@@ -117,10 +120,13 @@ inline ContactForce hertz_history(const PairConstants& pc, const ContactGeometry
     const Vec3 wt = g.w_roll - wdn * en;
     const double kr = kt * g.reff * g.reff;
     Vec3 mr{rh->roll[0] + dt * kr * wt.x, rh->roll[1] + dt * kr * wt.y, rh->roll[2] + dt * kr * wt.z};
-    // |M_r| > mmax tested on squares: the square root only when the cap applies
+    // |M_r| > mmax tested on squares; both outcomes computed, one selected (no branch, as for Coulomb)
     const double mag2 = dot(mr, mr);
     const double mmax = std::fabs(fn) * g.reff * pc.rolling_friction;
-    if (mag2 > mmax * mmax) mr = (mmax / std::sqrt(mag2)) * mr;
+    const bool capped = mag2 > mmax * mmax;
+    const double scale = mmax / (mag2 != 0.0 ? std::sqrt(mag2) : 1.0);  // used only when capped (mag2 > 0)
+    const Vec3 mr_capped = scale * mr;
+    mr = Vec3{capped ? mr_capped.x : mr.x, capped ? mr_capped.y : mr.y, capped ? mr_capped.z : mr.z};
     rh->roll[0] = mr.x;
     rh->roll[1] = mr.y;
     rh->roll[2] = mr.z;

@@ -73,6 +73,13 @@ class NeighborList {
   // history of the many non-touching entries).
   std::uint8_t& touching(std::uint32_t k) { return touch_[k]; }
   std::size_t entries() const { return j_.size(); }
+  // Raw arrays for the force loop (engine.cpp), whose stores to the touching bytes would otherwise make the
+  // compiler reload every vector's data pointer after each entry (a char store may alias anything).
+  const std::uint32_t* offsets_data() const { return offsets_.data(); }
+  const std::uint32_t* neighbors_data() const { return j_.data(); }
+  std::uint8_t* touching_data() { return touch_.data(); }
+  ShearHistory* shear_data() { return shear_.data(); }
+  RollHistory* roll_data() { return roll_.data(); }  // null without a rolling history
   // Rows per chunk of the force loop: every partner slot j of row i satisfies i < j < i + chunk_rows(), so
   // chunk c (rows [c K, (c + 1) K)) writes only into chunks c and c + 1. Derived from the list alone.
   std::uint32_t chunk_rows() const { return chunk_; }

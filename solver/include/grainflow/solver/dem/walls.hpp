@@ -28,10 +28,14 @@ struct PlaneWall {
 std::vector<PlaneWall> tank_planes(const TankConfig& tank);
 
 // Minimum-image separation in a periodic direction of period `period` (|d| <= period/2 on return).
+// Branch-free (in a slab a few grains wide a large share of the pairs straddles the periodic boundary, and a
+// branch on it is mispredicted often): the shift is +period, -period or 0, and d - shift is bit for bit
+// d - period, d + period or d.
 inline double minimum_image(double d, double period) {
-  if (d > 0.5 * period) return d - period;
-  if (d < -0.5 * period) return d + period;
-  return d;
+  const double half = 0.5 * period;
+  const double up = d > half ? period : 0.0;
+  const double down = d < -half ? period : 0.0;
+  return d - (up - down);
 }
 
 }  // namespace grainflow::dem

@@ -1,0 +1,135 @@
+#pragma once
+// A block of touching grain pairs in structure-of-arrays form, and the contact law applied to all of them in
+// one loop that the compiler turns into SIMD lanes (AVX2: four pairs per instruction).
+//
+// The engine's force loop (engine.cpp) works in three passes per block of neighbour-list rows:
+//   1. gather: the distance test on every list entry; a touching pair's separation, velocities, radii,
+//   masses,
+//      spin, pair constants and history are copied into the block (a branch-free append);
+//   2. evaluate_pair_batch(): the law (hertz_mindlin.hpp, branch-free) on every pair of the block;
+//   3. scatter: row by row, in list order, the forces and torques are added to the row's grain and its
+//      partners and the histories written back.
+// Pass 3 makes the same additions in the same order as a loop that evaluates each pair where it finds it,
+// and the SIMD lanes make the same IEEE operations as the scalar law (no fused multiply-adds: the build uses
+// -ffp-contract=off), so the results are bit for bit those of the one-pass loop.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "grainflow/solver/dem/material.hpp"
+
+namespace grainflow::dem {
+
+class PairBatch {
+ public:
+  // Per-pair fields. Inputs: the separation d = x_i - x_j (minimum image), |d|^2, radii, masses,
+  // v_i - v_j, both spins, the pair constants, the history. Outputs: force and torque on i, en x Ft and the
+  // partner's lever arm crj (the partner's torque), the rolling torque, overlap / (r_i + r_j), the history.
+  enum Field : std::size_t {
+    kDx,
+    kDy,
+    kDz,
+    kRsq,
+    kRi,
+    kRj,
+    kMi,
+    kMj,
+    kVrx,
+    kVry,
+    kVrz,
+    kWix,
+    kWiy,
+    kWiz,
+    kWjx,
+    kWjy,
+    kWjz,
+    kKn,
+    kKt,
+    kGn,
+    kGt,
+    kMu,
+    kMuRoll,
+    kS0,
+    kS1,
+    kS2,
+    kM0,
+    kM1,
+    kM2,  // history in, updated in place
+    kFx,
+    kFy,
+    kFz,
+    kTx,
+    kTy,
+    kTz,
+    kEx,
+    kEy,
+    kEz,
+    kCrj,
+    kRatio,
+    kFieldCount
+  };
+
+  explicit PairBatch(std::size_t capacity = 128) { reserve(capacity); }
+
+  std::size_t size() const { return size_; }
+  std::size_t capacity() const { return capacity_; }
+  void clear() { size_ = 0; }
+  // Grows the block (keeping nothing: call on an empty block) so that it holds at least n pairs.
+  void reserve(std::size_t n) {
+    if (n <= capacity_) return;
+    capacity_ = n;
+    data_.assign(kFieldCount * capacity_, 0.0);
+    entry_.assign(capacity_, 0);
+    partner_.assign(capacity_, 0);
+    row_.assign(capacity_, 0);
+    broken_.assign(capacity_ + 1, 0);
+    uniform_valid_ = false;
+  }
+  // One grain type: the pair-constant fields hold the same values for every pair. They are written over the
+  // whole capacity once (again only when the constants or the capacity change), not per pair.
+  void fill_uniform_constants(const PairConstants& pc) {
+    if (uniform_valid_ && uniform_.kn_coef == pc.kn_coef && uniform_.kt_coef == pc.kt_coef &&
+        uniform_.gn_coef == pc.gn_coef && uniform_.gt_coef == pc.gt_coef &&
+        uniform_.friction == pc.friction && uniform_.rolling_friction == pc.rolling_friction)
+      return;
+    const double values[] = {pc.kn_coef, pc.kt_coef,  pc.gn_coef,
+                             pc.gt_coef, pc.friction, pc.rolling_friction};
+    for (std::size_t f = 0; f < 6; ++f) {
+      double* dst = field(static_cast<Field>(kKn + f));
+      for (std::size_t m = 0; m < capacity_; ++m) dst[m] = values[f];
+    }
+    uniform_ = pc;
+    uniform_valid_ = true;
+  }
+
+  double* field(Field f) { return data_.data() + static_cast<std::size_t>(f) * capacity_; }
+  const double* field(Field f) const { return data_.data() + static_cast<std::size_t>(f) * capacity_; }
+  std::uint32_t* entry() { return entry_.data(); }      // neighbour-list entry k of each pair
+  std::uint32_t* partner() { return partner_.data(); }  // slot j of each pair's partner
+  std::uint32_t* row() { return row_.data(); }          // slot i of each pair's row grain
+  // Entries of the block's rows whose pair came apart (their history is cleared); written without a branch,
+  // so one slot more than the block's entries.
+  std::uint32_t* broken() { return broken_.data(); }
+  // The block's rows: rows i0 + r has its pairs at [row_first()[r], row_first()[r + 1]).
+  std::vector<std::uint32_t>& row_first() { return row_first_; }
+  // Pairs are appended without a branch: the gather writes every candidate's fields at the slot after the
+  // last touching pair and advances its own count only when the pair touches, then sets the size.
+  void set_size(std::size_t n) { size_ = n; }
+
+ private:
+  std::size_t size_ = 0;
+  std::size_t capacity_ = 0;
+  std::vector<double> data_;
+  std::vector<std::uint32_t> entry_, partner_, row_, broken_, row_first_;
+  PairConstants uniform_;
+  bool uniform_valid_ = false;
+};
+
+// Pass 2: the contact law (hertz_mindlin.hpp) on every pair of the block, the geometry built as the one-pass
+// loop built it: en = d/|d|, dn = r_i + r_j - |d|, R* = r_i r_j/(r_i + r_j), m* = m_i m_j/(m_i + m_j), lever
+// arms r - dn/2, surface relative rotation cri w_i + crj w_j, rolling relative rotation w_i - w_j. Updates
+// the history fields in place and fills the outputs. Compiled in pair_batch.cpp with the solver's flags,
+// where the loop becomes SIMD lanes; test_pair_batch checks it against the scalar law bit for bit.
+void evaluate_pair_batch(PairBatch& b, double dt, bool rolling, bool limit_force, bool shear_update);
+
+}  // namespace grainflow::dem
