@@ -332,6 +332,12 @@ void Engine::compute_forces_impl() {
   const std::size_t chunk = nl_.chunk_rows();
   const std::size_t nchunks = n == 0 ? 0 : (n + chunk - 1) / chunk;
   if (batches_.size() < static_cast<std::size_t>(nt)) batches_.resize(static_cast<std::size_t>(nt));
+  // Partners lie up to K = chunk_rows() slots from their row. The passes read or write about 20 arrays of
+  // 8 B at a partner's slot, so the partners' window is about 2 K x 20 x 8 B. Where that exceeds a typical
+  // L2 cache (1 MiB, K > ~3000: wide slabs, ~1M grains), the gather prefetches each partner's velocity,
+  // spin, mass, force and torque, which the later passes then find in cache (1M grains: 1.2-1.25x). Where
+  // the window fits, the prefetches only cost issue slots (reference slab, K ~ 900: 0.88x), so they are off.
+  const bool prefetch_partners = 2.0 * static_cast<double>(nl_.chunk_rows()) * 20.0 * 8.0 > 1024.0 * 1024.0;
   const std::uint32_t* const off = nl_.offsets_data();
   const std::uint32_t* const nbr = nl_.neighbors_data();
   std::uint8_t* const tch = nl_.touching_data();
@@ -397,6 +403,21 @@ void Engine::compute_forces_impl() {
             tch[k] = static_cast<std::uint8_t>(now);
             // The history array streams through memory (24 B per entry): ask for it now, pass 1b reads it.
             __builtin_prefetch(shr + k);
+            if (prefetch_partners) {  // the same for the whole loop: predicted
+              __builtin_prefetch(pvx + j);
+              __builtin_prefetch(pvy + j);
+              __builtin_prefetch(pvz + j);
+              __builtin_prefetch(pwx + j);
+              __builtin_prefetch(pwy + j);
+              __builtin_prefetch(pwz + j);
+              __builtin_prefetch(mass + j);
+              __builtin_prefetch(ffx + j, 1);
+              __builtin_prefetch(ffy + j, 1);
+              __builtin_prefetch(ffz + j, 1);
+              __builtin_prefetch(ttx + j, 1);
+              __builtin_prefetch(tty + j, 1);
+              __builtin_prefetch(ttz + j, 1);
+            }
             bdx[m] = dx;
             bdy[m] = dy;
             bdz[m] = dz;
