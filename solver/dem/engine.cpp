@@ -335,7 +335,7 @@ void Engine::compute_forces_impl() {
   // Partners lie up to K = chunk_rows() slots from their row. The passes read or write about 20 arrays of
   // 8 B at a partner's slot, so the partners' window is about 2 K x 20 x 8 B. Where that exceeds a typical
   // L2 cache (1 MiB, K > ~3000: wide slabs, ~1M grains), the gather prefetches each partner's velocity,
-  // spin, mass, force and torque, which the later passes then find in cache (1M grains: 1.2-1.25x). Where
+  // spin, mass, force and torque, which the later passes then find in cache (1M grains: 1.21-1.32x). Where
   // the window fits, the prefetches only cost issue slots (reference slab, K ~ 900: 0.88x), so they are off.
   const bool prefetch_partners = 2.0 * static_cast<double>(nl_.chunk_rows()) * 20.0 * 8.0 > 1024.0 * 1024.0;
   const std::uint32_t* const off = nl_.offsets_data();
