@@ -178,7 +178,7 @@ CouplingStepReport CfdDemCoupling::step_substeps(long substeps) {
     ledger_.pressure_on_grains[2] += p.ez[i] * rep.dt;
   }
   if (cfg_.move_grains) {
-    for (int s = 0; s < rep.substeps; ++s) engine_.step();
+    engine_.run(static_cast<std::uint64_t>(std::max(rep.substeps, 0)));
   } else {
     for (std::size_t i = 0; i < p.size(); ++i) {  // fixed grains: v = 0 throughout the step
       p.drag_impulse_x[i] += p.drag_beta[i] * p.fluid_ux[i] * rep.dt;

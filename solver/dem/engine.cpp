@@ -211,54 +211,127 @@ void Engine::rebuild(bool reorder) {
 }
 
 void Engine::step() {
+  run(1);
+}
+
+// Velocity Verlet as LIGGGHTS fix nve/sphere (integrator.hpp): kick, drift, (rebuild), forces, kick. Within
+// run(), the closing kick of one step and the opening kick and drift of the next are one pass over the grains
+// (`closing_kick`): the same two additions per velocity in the same order as two passes, so bitwise the same
+// state, with one pass over 14 arrays fewer per step. run() ends with the last closing kick.
+void Engine::run(std::uint64_t steps) {
+  for (std::uint64_t s = 0; s < steps; ++s) {
+    kick_drift(s > 0);
+    finish_step();
+  }
+  if (steps == 0) return;
+  const double half = 0.5 * cfg_.dt;
+  const std::size_t n = p_.size();
+#pragma omp parallel for simd schedule(static) num_threads(threads())
+  for (std::size_t i = 0; i < n; ++i) kick(p_, i, half);
+}
+
+void Engine::kick_drift(bool closing_kick) {
+  if (cfg_.tank.periodic_y) {
+    if (closing_kick)
+      kick_drift_impl<true, true>();
+    else
+      kick_drift_impl<false, true>();
+  } else {
+    if (closing_kick)
+      kick_drift_impl<true, false>();
+    else
+      kick_drift_impl<false, false>();
+  }
+}
+
+// The loop on raw pointers and selects (no branch): GCC vectorizes it. Through the store's vectors and with
+// if/else, or a bool read inside the loop, it stayed scalar, reloading each array's pointer per grain.
+template <bool kClosingKick, bool kPeriodic>
+void Engine::kick_drift_impl() {
   const double dt = cfg_.dt;
   const double half = 0.5 * dt;
   const std::size_t n = p_.size();
   const TankConfig& t = cfg_.tank;
-  const bool periodic = t.periodic_y;
-  const double w = t.width;
+  const double w = t.width, height = t.height, length = t.length;
+  double* const __restrict x = p_.x.data();
+  double* const __restrict y = p_.y.data();
+  double* const __restrict z = p_.z.data();
+  double* const __restrict vx = p_.vx.data();
+  double* const __restrict vy = p_.vy.data();
+  double* const __restrict vz = p_.vz.data();
+  double* const __restrict wx = p_.wx.data();
+  double* const __restrict wy = p_.wy.data();
+  double* const __restrict wz = p_.wz.data();
+  const double* const __restrict fx = p_.fx.data();
+  const double* const __restrict fy = p_.fy.data();
+  const double* const __restrict fz = p_.fz.data();
+  const double* const __restrict tx = p_.tx.data();
+  const double* const __restrict ty = p_.ty.data();
+  const double* const __restrict tz = p_.tz.data();
+  const double* const __restrict im = p_.inv_mass.data();
+  const double* const __restrict ii = p_.inv_inertia.data();
+  const double* const __restrict x0 = x0_.data();
+  const double* const __restrict y0 = y0_.data();
+  const double* const __restrict z0 = z0_.data();
   double max_d2 = 0.0;
-  bool lost = false;
-  // "simd": the arrays are distinct, so the loop may be vectorized (too many arrays for the compiler's own
-  // alias checks); each grain's arithmetic is unchanged and max / || are exact in any order.
-#pragma omp parallel for simd schedule(static) num_threads(threads()) reduction(max                    \
-                                                                                : max_d2) reduction(|| \
+  unsigned lost = 0;
+  // Each grain's arithmetic is that of kick(), drift() (integrator.hpp) and the wrap, in the same order (the
+  // closing kick is a second identical addition); max and | are exact in any order.
+#pragma omp parallel for simd schedule(static) num_threads(threads()) reduction(max                   \
+                                                                                : max_d2) reduction(| \
                                                                                                     : lost)
   for (std::size_t i = 0; i < n; ++i) {
-    kick(p_, i, half);
-    drift(p_, i, dt);
-    if (periodic) {
-      if (p_.y[i] < 0.0)
-        p_.y[i] += w;
-      else if (p_.y[i] >= w)
-        p_.y[i] -= w;
-    }
-    const double dx = p_.x[i] - x0_[i];
-    const double dy = periodic ? minimum_image(p_.y[i] - y0_[i], w) : p_.y[i] - y0_[i];
-    const double dz = p_.z[i] - z0_[i];
+    const double a = half * im[i];
+    const double b = half * ii[i];
+    double ux = vx[i], uy = vy[i], uz = vz[i];
+    double ox = wx[i], oy = wy[i], oz = wz[i];
+    auto half_kick = [&] {
+      ux += a * fx[i];
+      uy += a * fy[i];
+      uz += a * fz[i];
+      ox += b * tx[i];
+      oy += b * ty[i];
+      oz += b * tz[i];
+    };
+    if constexpr (kClosingKick) half_kick();  // the previous step's
+    half_kick();
+    vx[i] = ux;
+    vy[i] = uy;
+    vz[i] = uz;
+    wx[i] = ox;
+    wy[i] = oy;
+    wz[i] = oz;
+    const double xn = x[i] + dt * ux;
+    double yn = y[i] + dt * uy;
+    const double zn = z[i] + dt * uz;
+    if constexpr (kPeriodic) yn = yn < 0.0 ? yn + w : (yn >= w ? yn - w : yn);
+    x[i] = xn;
+    y[i] = yn;
+    z[i] = zn;
+    const double dx = xn - x0[i];
+    const double dy = kPeriodic ? minimum_image(yn - y0[i], w) : yn - y0[i];
+    const double dz = zn - z0[i];
     max_d2 = std::max(max_d2, dx * dx + dy * dy + dz * dz);
-    const double x = p_.x[i], z = p_.z[i];
     // Negated tests so that NaN counts as lost.
-    if (!(z >= 0.0 && z <= t.height && x >= 0.0 && x <= t.length)) lost = true;
-    if (!periodic && !(p_.y[i] >= 0.0 && p_.y[i] <= w)) lost = true;
+    const bool inside =
+        (zn >= 0.0) & (zn <= height) & (xn >= 0.0) & (xn <= length) & (kPeriodic | ((yn >= 0.0) & (yn <= w)));
+    lost |= inside ? 0U : 1U;
   }
   time_ += dt;
-  if (lost) check_domain();  // throws ParticleLostError naming the first lost grain
+  if (lost != 0U) check_domain();  // throws ParticleLostError naming the first lost grain
+  max_displacement_sq_ = max_d2;
+}
+
+void Engine::finish_step() {
   const double half_skin = 0.5 * cfg_.skin;
-  if (force_rebuild_ || max_d2 > half_skin * half_skin) {
+  if (force_rebuild_ || max_displacement_sq_ > half_skin * half_skin) {
     const bool reorder =
         force_rebuild_ ||
         (cfg_.reorder_every > 0 && builds_since_reorder_ >= static_cast<std::uint64_t>(cfg_.reorder_every));
     rebuild(reorder);
   }
   compute_forces();
-#pragma omp parallel for simd schedule(static) num_threads(threads())
-  for (std::size_t i = 0; i < n; ++i) kick(p_, i, half);
   ++stats_.steps;
-}
-
-void Engine::run(std::uint64_t steps) {
-  for (std::uint64_t s = 0; s < steps; ++s) step();
 }
 
 void Engine::compute_forces() {
@@ -313,22 +386,25 @@ void Engine::compute_forces_impl() {
   double* ttz = p_.tz.data();
   const int nt = threads();
 
-  // Body forces first: F_i = m_i g + external, T_i = 0; the pairs and walls are added to them below.
-#pragma omp parallel for schedule(static) num_threads(nt)
-  for (std::size_t i = 0; i < n; ++i) {
-    ffx[i] = mass[i] * g.x + p_.ex[i];
-    ffy[i] = mass[i] * g.y + p_.ey[i];
-    ffz[i] = mass[i] * g.z + p_.ez[i];
-    ttx[i] = 0.0;
-    tty[i] = 0.0;
-    ttz[i] = 0.0;
-  }
-
   // Half list (neighbor_list.hpp): each pair once, in the row of its lower slot, the reaction written to the
   // partner. Chunk c of K rows writes only into chunks c and c + 1, so the even chunks run in parallel, then
   // the odd ones: no two threads write the same grain, no atomics. The cut depends on the list alone, and
   // within a chunk the rows run in order, so every grain's sums are the same additions in the same order for
   // any thread count and any schedule.
+  // Body forces first: F_i = m_i g + external, T_i = 0; the pairs and walls are added to them. Even chunk c
+  // sets them for its rows and those of chunk c + 1 before it writes there: in the even pass nothing else
+  // touches either chunk, and the odd pass comes after (one parallel region and one pass over the forces
+  // fewer than a loop of its own).
+  auto body_forces = [&](std::size_t i0, std::size_t i1) {
+    for (std::size_t i = i0; i < i1; ++i) {
+      ffx[i] = mass[i] * g.x + p_.ex[i];
+      ffy[i] = mass[i] * g.y + p_.ey[i];
+      ffz[i] = mass[i] * g.z + p_.ez[i];
+      ttx[i] = 0.0;
+      tty[i] = 0.0;
+      ttz[i] = 0.0;
+    }
+  };
   const std::size_t chunk = nl_.chunk_rows();
   const std::size_t nchunks = n == 0 ? 0 : (n + chunk - 1) / chunk;
   if (batches_.size() < static_cast<std::size_t>(nt)) batches_.resize(static_cast<std::size_t>(nt));
@@ -343,21 +419,33 @@ void Engine::compute_forces_impl() {
   std::uint8_t* const tch = nl_.touching_data();
   ShearHistory* const shr = nl_.shear_data();
   RollHistory* const rol = kRolling ? nl_.roll_data() : nullptr;
+  // d = x_i - x_j (minimum image in a periodic slab) and |d|^2: the same operations in both passes.
+  struct Separation {
+    double dx, dy, dz, rsq;
+  };
+  auto separation = [=](double xi, double yi, double zi, std::uint32_t j) {
+    Separation d;
+    d.dx = xi - px[j];
+    d.dy = kPeriodic ? minimum_image(yi - py[j], period) : yi - py[j];
+    d.dz = zi - pz[j];
+    d.rsq = d.dx * d.dx + d.dy * d.dy + d.dz * d.dz;
+    return d;
+  };
+  // schedule(static): thread t takes the t-th contiguous run of chunks in both passes, the same run each
+  // step, so a chunk's list, histories and forces stay in the cache of the core that works on them (a
+  // dynamic schedule moved them between cores: 2 threads gave 1.4x of 1). Which thread runs a chunk never
+  // changes a result.
   for (std::size_t parity = 0; parity < 2; ++parity) {
-#pragma omp parallel for schedule(dynamic, 1) num_threads(nt) reduction(max : max_ratio)
+#pragma omp parallel for schedule(static) num_threads(nt) reduction(max : max_ratio)
     for (std::size_t c = parity; c < nchunks; c += 2) {
       PairBatch& b = batches_[static_cast<std::size_t>(omp_get_thread_num())];
       const std::size_t row_end = std::min(n, (c + 1) * chunk);
+      if (parity == 0) body_forces(c * chunk, std::min(n, (c + 2) * chunk));
       // Blocks of rows whose list entries fit the batch (pair_batch.hpp: gather, evaluate, scatter).
       for (std::size_t i0 = c * chunk, i1 = i0; i0 < row_end; i0 = i1) {
         b.clear();
         std::vector<std::uint32_t>& first = b.row_first();
         first.clear();
-        double* bdx = b.field(PairBatch::kDx);
-        double* bdy = b.field(PairBatch::kDy);
-        double* bdz = b.field(PairBatch::kDz);
-        double* brsq = b.field(PairBatch::kRsq);
-        double* brj = b.field(PairBatch::kRj);
         std::uint32_t* bk = b.entry();
         std::uint32_t* bj = b.partner();
         std::uint32_t* bi = b.row();
@@ -372,11 +460,6 @@ void Engine::compute_forces_impl() {
           if (block_entries + len > b.capacity() || first.size() >= b.capacity()) {
             if (i1 > i0) break;
             b.reserve(2 * len);  // an empty block: a row longer than the batch grows it
-            bdx = b.field(PairBatch::kDx);
-            bdy = b.field(PairBatch::kDy);
-            bdz = b.field(PairBatch::kDz);
-            brsq = b.field(PairBatch::kRsq);
-            brj = b.field(PairBatch::kRj);
             bk = b.entry();
             bj = b.partner();
             bi = b.row();
@@ -387,12 +470,8 @@ void Engine::compute_forces_impl() {
           const double xi = px[i1], yi = py[i1], zi = pz[i1], ri = rad[i1];
           for (std::uint32_t k = off[i1], ke = off[i1 + 1]; k < ke; ++k) {
             const std::uint32_t j = nbr[k];
-            const double dx = xi - px[j];
-            const double dy = kPeriodic ? minimum_image(yi - py[j], period) : yi - py[j];
-            const double dz = zi - pz[j];
-            const double rsq = dx * dx + dy * dy + dz * dz;
-            const double rj = rad[j];
-            const double radsum = ri + rj;
+            const double rsq = separation(xi, yi, zi, j).rsq;
+            const double radsum = ri + rad[j];
             const bool touch = rsq < radsum * radsum;
             // LIGGGHTS surfacesClose: the history is reset when the pair comes apart. The entries that came
             // apart are listed without a branch and cleared after the loop: a branch on `touch` would be
@@ -418,11 +497,8 @@ void Engine::compute_forces_impl() {
               __builtin_prefetch(tty + j, 1);
               __builtin_prefetch(ttz + j, 1);
             }
-            bdx[m] = dx;
-            bdy[m] = dy;
-            bdz[m] = dz;
-            brsq[m] = rsq;
-            brj[m] = rj;
+            // Only the indices: pass 1b recomputes the separation of the touching pairs (the same operations,
+            // so the same values) from arrays still in L1. Fewer live pointers here: no spills.
             bk[m] = k;
             bj[m] = j;
             bi[m] = static_cast<std::uint32_t>(i1);
@@ -434,6 +510,11 @@ void Engine::compute_forces_impl() {
         first.push_back(static_cast<std::uint32_t>(b.size()));
         // Pass 1b: the rest of each touching pair's inputs.
         {
+          double* const bdx = b.field(PairBatch::kDx);
+          double* const bdy = b.field(PairBatch::kDy);
+          double* const bdz = b.field(PairBatch::kDz);
+          double* const brsq = b.field(PairBatch::kRsq);
+          double* const brj = b.field(PairBatch::kRj);
           double* const bri = b.field(PairBatch::kRi);
           double* const bmi = b.field(PairBatch::kMi);
           double* const bmj = b.field(PairBatch::kMj);
@@ -465,6 +546,12 @@ void Engine::compute_forces_impl() {
           for (std::size_t m = 0, me = b.size(); m < me; ++m) {
             const std::uint32_t i = brow[m];
             const std::uint32_t j = bj[m];
+            const Separation d = separation(px[i], py[i], pz[i], j);
+            bdx[m] = d.dx;
+            bdy[m] = d.dy;
+            bdz[m] = d.dz;
+            brsq[m] = d.rsq;
+            brj[m] = rad[j];
             bri[m] = rad[i];
             bmi[m] = mass[i];
             bmj[m] = mass[j];

@@ -115,6 +115,11 @@ class Engine {
 
  private:
   void rebuild(bool reorder);
+  // One step is kick_drift(), finish_step() (rebuild if due, forces), then the closing kick: run().
+  void kick_drift(bool closing_kick);
+  template <bool kClosingKick, bool kPeriodic>
+  void kick_drift_impl();
+  void finish_step();
   void compute_forces();
   template <bool kRolling, bool kPeriodic>
   void compute_forces_impl();
@@ -138,6 +143,7 @@ class Engine {
   std::size_t wall_slots_ = 0;
   std::vector<PairBatch> batches_;  // one per OpenMP thread: the force loop's scratch (pair_batch.hpp)
   double time_ = 0.0;
+  double max_displacement_sq_ = 0.0;  // since the last build, from the last kick_drift()
   bool force_rebuild_ = false;
   bool compute_forces_setup_ = false;  // setup evaluation: no shear update (LIGGGHTS setupflag)
   bool rolling_ = false;
