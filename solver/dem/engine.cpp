@@ -539,11 +539,13 @@ void Engine::compute_forces_impl() {
           double* const bm0 = b.field(PairBatch::kM0);
           double* const bm1 = b.field(PairBatch::kM1);
           double* const bm2 = b.field(PairBatch::kM2);
-          // One flat loop over the pairs (the row's values are re-read per pair from L1): no per-row loop
-          // with a data-dependent trip count to mispredict.
+          // Flat loops over the pairs (the row's values are re-read per pair from L1): no per-row loop with a
+          // data-dependent trip count to mispredict. Several short loops rather than one: each keeps its few
+          // arrays' pointers in registers (one loop over all 30 arrays spilled and reloaded them per pair).
           const std::uint32_t* const brow = b.row();
+          const std::size_t np = b.size();
           if (ntypes == 1) b.fill_uniform_constants(table_.grain(0, 0));
-          for (std::size_t m = 0, me = b.size(); m < me; ++m) {
+          for (std::size_t m = 0; m < np; ++m) {
             const std::uint32_t i = brow[m];
             const std::uint32_t j = bj[m];
             const Separation d = separation(px[i], py[i], pz[i], j);
@@ -551,21 +553,35 @@ void Engine::compute_forces_impl() {
             bdy[m] = d.dy;
             bdz[m] = d.dz;
             brsq[m] = d.rsq;
+          }
+          for (std::size_t m = 0; m < np; ++m) {
+            const std::uint32_t i = brow[m];
+            const std::uint32_t j = bj[m];
             brj[m] = rad[j];
             bri[m] = rad[i];
             bmi[m] = mass[i];
             bmj[m] = mass[j];
+          }
+          for (std::size_t m = 0; m < np; ++m) {
+            const std::uint32_t i = brow[m];
+            const std::uint32_t j = bj[m];
             bvx[m] = pvx[i] - pvx[j];
             bvy[m] = pvy[i] - pvy[j];
             bvz[m] = pvz[i] - pvz[j];
+          }
+          for (std::size_t m = 0; m < np; ++m) {
+            const std::uint32_t i = brow[m];
+            const std::uint32_t j = bj[m];
             bwix[m] = pwx[i];
             bwiy[m] = pwy[i];
             bwiz[m] = pwz[i];
             bwjx[m] = pwx[j];
             bwjy[m] = pwy[j];
             bwjz[m] = pwz[j];
-            if (ntypes != 1) {
-              const PairConstants& pc = table_.grain(type[i], type[j]);
+          }
+          if (ntypes != 1) {
+            for (std::size_t m = 0; m < np; ++m) {
+              const PairConstants& pc = table_.grain(type[brow[m]], type[bj[m]]);
               bkn[m] = pc.kn_coef;
               bkt[m] = pc.kt_coef;
               bgn[m] = pc.gn_coef;
@@ -573,11 +589,15 @@ void Engine::compute_forces_impl() {
               bmu[m] = pc.friction;
               bmur[m] = pc.rolling_friction;
             }
+          }
+          for (std::size_t m = 0; m < np; ++m) {
             const ShearHistory& h = shr[bk[m]];
             bs0[m] = h.shear[0];
             bs1[m] = h.shear[1];
             bs2[m] = h.shear[2];
-            if constexpr (kRolling) {
+          }
+          if constexpr (kRolling) {
+            for (std::size_t m = 0; m < np; ++m) {
               const RollHistory& hr = rol[bk[m]];
               bm0[m] = hr.roll[0];
               bm1[m] = hr.roll[1];
@@ -605,6 +625,22 @@ void Engine::compute_forces_impl() {
         const double* const bm0 = b.field(PairBatch::kM0);
         const double* const bm1 = b.field(PairBatch::kM1);
         const double* const bm2 = b.field(PairBatch::kM2);
+        // The histories back (each entry once: any order) and the largest overlap (max: exact in any order).
+        for (std::size_t m = 0, me = b.size(); m < me; ++m) {
+          ShearHistory& h = shr[bk[m]];
+          h.shear[0] = bs0[m];
+          h.shear[1] = bs1[m];
+          h.shear[2] = bs2[m];
+          max_ratio = std::max(max_ratio, bratio[m]);
+        }
+        if constexpr (kRolling) {
+          for (std::size_t m = 0, me = b.size(); m < me; ++m) {
+            RollHistory& hr = rol[bk[m]];
+            hr.roll[0] = bm0[m];
+            hr.roll[1] = bm1[m];
+            hr.roll[2] = bm2[m];
+          }
+        }
         for (std::size_t i = i0; i < i1; ++i) {
           const double ri = rad[i], mi = mass[i];
           const Vec3 vi{pvx[i], pvy[i], pvz[i]};
@@ -629,20 +665,11 @@ void Engine::compute_forces_impl() {
               ttx[j] += -crj * bex[m] + bm0[m];
               tty[j] += -crj * bey[m] + bm1[m];
               ttz[j] += -crj * bez[m] + bm2[m];
-              RollHistory& hr = rol[bk[m]];
-              hr.roll[0] = bm0[m];
-              hr.roll[1] = bm1[m];
-              hr.roll[2] = bm2[m];
             } else {
               ttx[j] -= crj * bex[m];
               tty[j] -= crj * bey[m];
               ttz[j] -= crj * bez[m];
             }
-            ShearHistory& h = shr[bk[m]];
-            h.shear[0] = bs0[m];
-            h.shear[1] = bs1[m];
-            h.shear[2] = bs2[m];
-            max_ratio = std::max(max_ratio, bratio[m]);
           }
           Vec3 f{ffx[i] + fx, ffy[i] + fy, ffz[i] + fz};
           Vec3 tq{ttx[i] + tx, tty[i] + ty, ttz[i] + tz};
