@@ -19,14 +19,20 @@ trap 'rm -rf "$WORK"' EXIT
 "$BENCH" dem --case reference --threads 1 --steps "$STEPS" --export-liggghts "$WORK/packing.data" > "$WORK/ours1.csv"
 "$BENCH" dem --case reference --threads 2 --steps "$STEPS" > "$WORK/ours2.csv"
 
-sed -e "s#@DATA@#$WORK/packing.data#" -e "s#@STEPS@#$STEPS#" "$HERE/in.reference.template" > "$WORK/in.reference"
 MPIRUN=(mpirun --oversubscribe)
 [ "$(id -u)" = 0 ] && MPIRUN+=(--allow-run-as-root)
-for np in 1 2; do
-  # each rank's peak RSS (kB) is appended to rss.$np by /usr/bin/time
-  (cd "$WORK" && OMP_NUM_THREADS=1 "${MPIRUN[@]}" -np "$np" /usr/bin/time -a -o "rss.$np" -f "%M" \
-      liggghts -in in.reference -log "log.$np" > "out.$np" 2>&1) || {
-    echo "LIGGGHTS failed on $np ranks:" >&2; tail -20 "$WORK/out.$np" >&2; exit 1; }
+# LIGGGHTS splits its box into equal slabs. Split in x ("2 1 1", its default for this box) the second rank
+# owns x > 0.15 m and the column (x < 0.0975 m) holds no grain there: 2 ranks then run at about 1 rank's
+# speed. Split in y (the slab's periodic width, "1 2 1") each rank holds half the grains. Both 2-rank layouts
+# are run and the best is LIGGGHTS's best.
+for run in "1:1 1 1" "2:2 1 1" "2:1 2 1"; do
+  np="${run%%:*}"; layout="${run#*:}"; tag="$np.${layout// /}"
+  sed -e "s#@DATA@#$WORK/packing.data#" -e "s#@STEPS@#$STEPS#" -e "s#@PROCS@#$layout#" \
+      "$HERE/in.reference.template" > "$WORK/in.$tag"
+  # each rank's peak RSS (kB) is appended to rss.$tag by /usr/bin/time
+  (cd "$WORK" && OMP_NUM_THREADS=1 "${MPIRUN[@]}" -np "$np" /usr/bin/time -a -o "rss.$tag" -f "%M" \
+      liggghts -in "in.$tag" -log "log.$tag" > "out.$tag" 2>&1) || {
+    echo "LIGGGHTS failed on $np ranks ($layout):" >&2; tail -20 "$WORK/out.$tag" >&2; exit 1; }
 done
 
 python3 - "$WORK" "$STEPS" <<'PY'
@@ -38,20 +44,21 @@ for t in (1, 2):
         r = list(csv.DictReader(f))[0]
     rows.append(("grainflow", t, int(r["particles"]), float(r["particle_steps_per_s"]),
                  float(r["peak_rss_bytes_per_particle"])))
-for np in (1, 2):
-    log = open(f"{work}/log.{np}").read()
+for np, layout in ((1, "111"), (2, "211"), (2, "121")):
+    tag = f"{np}.{layout}"
+    log = open(f"{work}/log.{tag}").read()
     loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", log)
     t, p, s, n = loops[-1]
-    rss_kb = sum(int(x) for x in open(f"{work}/rss.{np}").read().split())  # all ranks
-    rows.append(("liggghts", np, int(n), int(n) * int(s) / float(t), rss_kb * 1024.0 / int(n)))
+    rss_kb = sum(int(x) for x in open(f"{work}/rss.{tag}").read().split())  # all ranks
+    rows.append((f"liggghts({' x '.join(layout)})", np, int(n), int(n) * int(s) / float(t), rss_kb * 1024.0 / int(n)))
 print("code,cores,particles,particle_steps_per_s,bytes_per_particle")
 for r in rows:
     print(f"{r[0]},{r[1]},{r[2]},{r[3]:.6g},{r[4]:.1f}")
 ours = max(r[3] for r in rows if r[0] == "grainflow")
-theirs = max(r[3] for r in rows if r[0] == "liggghts")
+theirs = max(r[3] for r in rows if r[0].startswith("liggghts"))
 print(f"ratio (grainflow best / LIGGGHTS best) = {ours / theirs:.2f}  (goal >= 3)")
 ours_mem = min(r[4] for r in rows if r[0] == "grainflow")
-theirs_mem = min(r[4] for r in rows if r[0] == "liggghts")
+theirs_mem = min(r[4] for r in rows if r[0].startswith("liggghts"))
 print(f"memory per particle (grainflow best / LIGGGHTS best) = {ours_mem / theirs_mem:.2f}  (goal <= 0.5)")
 print("memory = peak RSS of the whole process (grainflow) / summed over MPI ranks (LIGGGHTS), divided by N")
 PY

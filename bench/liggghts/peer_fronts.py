@@ -8,6 +8,13 @@ furthest x where the deposit is at least one grain diameter thick: along x, bins
 each bin the equivalent thickness is the grains' volume over (bin width x slab width x phi0); the front is the
 right edge of the furthest bin at least d thick (robust to isolated grains). Prints a CSV row per dump time
 and the relative difference of the runouts (x_f - l0), which issue 3 wants within 5 % at T = 1 and 2.
+
+Without rolling resistance, grains keep rolling out of the deposit until they reach the end wall, where they
+pile up: from then on the furthest bin at least d thick is the one at the wall. So two more measures:
+the bulk front, the right edge of the last bin of the unbroken run of bins at least d thick that starts at the
+back wall x = 0 (the deposit itself), its runout difference, the share of the grains beyond it (rolled out),
+and the share of the grains that moved more than d/2 since the previous dump (the bulk is at rest when the
+bulk front stays put and this share is small).
 """
 import argparse
 import glob
@@ -21,13 +28,14 @@ def read_dump(path):
         lines = f.read().split("\n")
     start = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
     cols = lines[start - 1].split()[2:]
-    ix, iz, ir = cols.index("x"), cols.index("z"), cols.index("radius")
-    grains = []
+    ii, ix, iy, iz, ir = (cols.index(c) for c in ("id", "x", "y", "z", "radius"))
+    grains, pos = [], {}
     for l in lines[start:]:
         v = l.split()
         if len(v) == len(cols):
             grains.append((float(v[ix]), float(v[iz]), float(v[ir])))
-    return grains
+            pos[int(v[ii])] = (float(v[ix]), float(v[iy]), float(v[iz]))
+    return grains, pos
 
 
 def front(grains, width, phi0, length):
@@ -38,11 +46,27 @@ def front(grains, width, phi0, length):
     for x, _, r in grains:
         k = min(nbins - 1, max(0, int(x / bin_w)))
         vol[k] += 4.0 / 3.0 * math.pi * r ** 3
-    last = -1
-    for k in range(nbins):
-        if vol[k] / (bin_w * width * phi0) >= d:
-            last = k
-    return (last + 1) * bin_w, max(x + r for x, _, r in grains)
+    thick = [vol[k] / (bin_w * width * phi0) >= d for k in range(nbins)]
+    last = max((k for k in range(nbins) if thick[k]), default=-1)
+    bulk = 0
+    while bulk < nbins and thick[bulk]:
+        bulk += 1
+    bulk_x = bulk * bin_w
+    outside = sum(1 for x, _, _ in grains if x > bulk_x) / len(grains)
+    return (last + 1) * bin_w, max(x + r for x, _, r in grains), bulk_x, outside
+
+
+def moved_share(pos, prev, d, width):
+    """Share of the grains displaced by more than d/2 between two dumps (minimum image in y)."""
+    if prev is None:
+        return float("nan")
+    n = 0
+    for i, (x, y, z) in pos.items():
+        px, py, pz = prev[i]
+        dy = y - py
+        dy -= width * round(dy / width)
+        n += (x - px) ** 2 + dy ** 2 + (z - pz) ** 2 > (0.5 * d) ** 2
+    return n / len(pos)
 
 
 def dumps(directory):
@@ -67,15 +91,24 @@ def main():
     a = ap.parse_args()
     ours, theirs = dumps(a.ours), dumps(a.liggghts)
     print("step,T,front_grainflow_m,front_liggghts_m,runout_grainflow_over_l0,runout_liggghts_over_l0,"
-          "runout_difference,furthest_grain_grainflow_m,furthest_grain_liggghts_m")
+          "runout_difference,furthest_grain_grainflow_m,furthest_grain_liggghts_m,"
+          "bulk_front_grainflow_m,bulk_front_liggghts_m,bulk_runout_difference,"
+          "rolled_out_grainflow,rolled_out_liggghts,moved_grainflow,moved_liggghts")
+    prev_o = prev_l = None
     for step in sorted(set(ours) & set(theirs)):
-        fo, go = front(read_dump(ours[step]), a.width, a.phi0, a.length)
-        fl, gl = front(read_dump(theirs[step]), a.width, a.phi0, a.length)
+        go_, po = read_dump(ours[step])
+        gl_, pl = read_dump(theirs[step])
+        d = 2.0 * sum(g[2] for g in go_) / len(go_)
+        fo, go, bo, oo = front(go_, a.width, a.phi0, a.length)
+        fl, gl, bl, ol = front(gl_, a.width, a.phi0, a.length)
         T = step * a.dt / math.sqrt(a.h0 / 9.81)
         ro, rl = (fo - a.l0) / a.l0, (fl - a.l0) / a.l0
         diff = (ro / rl - 1.0) if rl > 0 else float("nan")
-        print(f"{step},{T:.3f},{fo:.5f},{fl:.5f},{ro:.4f},{rl:.4f},{diff:+.4f},{go:.5f},{gl:.5f}")
-
+        bdiff = ((bo - a.l0) / (bl - a.l0) - 1.0) if bl > a.l0 else float("nan")
+        mo, ml = moved_share(po, prev_o, d, a.width), moved_share(pl, prev_l, d, a.width)
+        prev_o, prev_l = po, pl
+        print(f"{step},{T:.3f},{fo:.5f},{fl:.5f},{ro:.4f},{rl:.4f},{diff:+.4f},{go:.5f},{gl:.5f},"
+              f"{bo:.5f},{bl:.5f},{bdiff:+.4f},{oo:.4f},{ol:.4f},{mo:.4f},{ml:.4f}")
 
 if __name__ == "__main__":
     main()
