@@ -432,9 +432,9 @@ void Engine::compute_forces_impl() {
     return d;
   };
   // schedule(static): thread t takes the t-th contiguous run of chunks in both passes, the same run each
-  // step, so a chunk's list, histories and forces stay in the cache of the core that works on them (a
-  // dynamic schedule moved them between cores: 2 threads gave 1.4x of 1). Which thread runs a chunk never
-  // changes a result.
+  // step, so a chunk's list, histories and forces stay in the cache of the core that works on them (against
+  // `dynamic, 1`: 1.18x on 2 threads with the default OpenMP wait policy, no change with a passive one).
+  // Which thread runs a chunk never changes a result.
   for (std::size_t parity = 0; parity < 2; ++parity) {
 #pragma omp parallel for schedule(static) num_threads(nt) reduction(max : max_ratio)
     for (std::size_t c = parity; c < nchunks; c += 2) {
