@@ -101,6 +101,8 @@ Engine::Engine(const EngineConfig& cfg, const MaterialSet& mats, ParticleStore p
   planes_ = tank_planes(cfg_.tank);
   wall_slots_ = planes_.size() + 1;
   wall_shear_.assign(p_.size() * wall_slots_, ShearHistory{});
+  if (wall_slots_ > 8) throw std::logic_error("DEM engine: more than 8 wall slots per grain");
+  wall_held_.assign(p_.size(), 0);
   double rmax = 0.0;
   for (double r : p_.radius) rmax = std::max(rmax, r);
   grid_ = CellGrid(cfg_.tank, std::max(2.0 * rmax + cfg_.skin, 1e-12));
@@ -131,6 +133,16 @@ void Engine::enable_rolling_history() {
 void Engine::set_gate(const GateConfig& gate) {
   cfg_.gate = gate;
   gate_ = Gate(gate);
+}
+
+void Engine::mark_held_walls() {
+  wall_held_.assign(p_.size(), 0);
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    for (std::size_t s = 0; s < wall_slots_; ++s) {
+      const std::size_t k = i * wall_slots_ + s;
+      if (!wall_shear_[k].empty() || (!wall_roll_.empty() && !wall_roll_[k].empty()))
+        wall_held_[i] |= static_cast<std::uint8_t>(1U << s);
+    }
 }
 
 ContactHistory Engine::wall_history(std::uint32_t pid, std::size_t plane) const {
@@ -198,6 +210,9 @@ void Engine::rebuild(bool reorder) {
     };
     permute_walls(wall_shear_);
     if (!wall_roll_.empty()) permute_walls(wall_roll_);
+    std::vector<std::uint8_t> held(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) held[k] = wall_held_[order[k]];
+    wall_held_.swap(held);
     ++stats_.reorders;
     builds_since_reorder_ = 0;
   }
@@ -377,6 +392,7 @@ void Engine::compute_forces_impl() {
   const double* rad = p_.radius.data();
   const double* mass = p_.mass.data();
   const std::uint16_t* type = p_.type.data();
+  const GrainArrays grains{px, py, pz, pvx, pvy, pvz, pwx, pwy, pwz, rad, mass};
   const bool drag = p_.fluid_drag_enabled() && !compute_forces_setup_;
   double* ffx = p_.fx.data();
   double* ffy = p_.fy.data();
@@ -384,6 +400,7 @@ void Engine::compute_forces_impl() {
   double* ttx = p_.tx.data();
   double* tty = p_.ty.data();
   double* ttz = p_.tz.data();
+  std::uint8_t* const wall_held = wall_held_.data();
   const int nt = threads();
 
   // Half list (neighbor_list.hpp): each pair once, in the row of its lower slot, the reaction written to the
@@ -508,103 +525,28 @@ void Engine::compute_forces_impl() {
         b.set_size(m);
         for (std::size_t q = 0; q < nbroken; ++q) nl_.clear_history(broken[q]);
         first.push_back(static_cast<std::uint32_t>(b.size()));
-        // Pass 1b: the rest of each touching pair's inputs.
-        {
-          double* const bdx = b.field(PairBatch::kDx);
-          double* const bdy = b.field(PairBatch::kDy);
-          double* const bdz = b.field(PairBatch::kDz);
-          double* const brsq = b.field(PairBatch::kRsq);
-          double* const brj = b.field(PairBatch::kRj);
-          double* const bri = b.field(PairBatch::kRi);
-          double* const bmi = b.field(PairBatch::kMi);
-          double* const bmj = b.field(PairBatch::kMj);
-          double* const bvx = b.field(PairBatch::kVrx);
-          double* const bvy = b.field(PairBatch::kVry);
-          double* const bvz = b.field(PairBatch::kVrz);
-          double* const bwix = b.field(PairBatch::kWix);
-          double* const bwiy = b.field(PairBatch::kWiy);
-          double* const bwiz = b.field(PairBatch::kWiz);
-          double* const bwjx = b.field(PairBatch::kWjx);
-          double* const bwjy = b.field(PairBatch::kWjy);
-          double* const bwjz = b.field(PairBatch::kWjz);
+        // Pass 1b: the rest of each touching pair's inputs (pair_batch.cpp).
+        if (ntypes == 1) {
+          b.fill_uniform_constants(table_.grain(0, 0));
+        } else {
+          const std::uint32_t* const brow = b.row();
           double* const bkn = b.field(PairBatch::kKn);
           double* const bkt = b.field(PairBatch::kKt);
           double* const bgn = b.field(PairBatch::kGn);
           double* const bgt = b.field(PairBatch::kGt);
           double* const bmu = b.field(PairBatch::kMu);
           double* const bmur = b.field(PairBatch::kMuRoll);
-          double* const bs0 = b.field(PairBatch::kS0);
-          double* const bs1 = b.field(PairBatch::kS1);
-          double* const bs2 = b.field(PairBatch::kS2);
-          double* const bm0 = b.field(PairBatch::kM0);
-          double* const bm1 = b.field(PairBatch::kM1);
-          double* const bm2 = b.field(PairBatch::kM2);
-          // Flat loops over the pairs (the row's values are re-read per pair from L1): no per-row loop with a
-          // data-dependent trip count to mispredict. Several short loops rather than one: each keeps its few
-          // arrays' pointers in registers (one loop over all 30 arrays spilled and reloaded them per pair).
-          const std::uint32_t* const brow = b.row();
-          const std::size_t np = b.size();
-          if (ntypes == 1) b.fill_uniform_constants(table_.grain(0, 0));
-          for (std::size_t m = 0; m < np; ++m) {
-            const std::uint32_t i = brow[m];
-            const std::uint32_t j = bj[m];
-            const Separation d = separation(px[i], py[i], pz[i], j);
-            bdx[m] = d.dx;
-            bdy[m] = d.dy;
-            bdz[m] = d.dz;
-            brsq[m] = d.rsq;
-          }
-          for (std::size_t m = 0; m < np; ++m) {
-            const std::uint32_t i = brow[m];
-            const std::uint32_t j = bj[m];
-            brj[m] = rad[j];
-            bri[m] = rad[i];
-            bmi[m] = mass[i];
-            bmj[m] = mass[j];
-          }
-          for (std::size_t m = 0; m < np; ++m) {
-            const std::uint32_t i = brow[m];
-            const std::uint32_t j = bj[m];
-            bvx[m] = pvx[i] - pvx[j];
-            bvy[m] = pvy[i] - pvy[j];
-            bvz[m] = pvz[i] - pvz[j];
-          }
-          for (std::size_t m = 0; m < np; ++m) {
-            const std::uint32_t i = brow[m];
-            const std::uint32_t j = bj[m];
-            bwix[m] = pwx[i];
-            bwiy[m] = pwy[i];
-            bwiz[m] = pwz[i];
-            bwjx[m] = pwx[j];
-            bwjy[m] = pwy[j];
-            bwjz[m] = pwz[j];
-          }
-          if (ntypes != 1) {
-            for (std::size_t m = 0; m < np; ++m) {
-              const PairConstants& pc = table_.grain(type[brow[m]], type[bj[m]]);
-              bkn[m] = pc.kn_coef;
-              bkt[m] = pc.kt_coef;
-              bgn[m] = pc.gn_coef;
-              bgt[m] = pc.gt_coef;
-              bmu[m] = pc.friction;
-              bmur[m] = pc.rolling_friction;
-            }
-          }
-          for (std::size_t m = 0; m < np; ++m) {
-            const ShearHistory& h = shr[bk[m]];
-            bs0[m] = h.shear[0];
-            bs1[m] = h.shear[1];
-            bs2[m] = h.shear[2];
-          }
-          if constexpr (kRolling) {
-            for (std::size_t m = 0; m < np; ++m) {
-              const RollHistory& hr = rol[bk[m]];
-              bm0[m] = hr.roll[0];
-              bm1[m] = hr.roll[1];
-              bm2[m] = hr.roll[2];
-            }
+          for (std::size_t m = 0, me = b.size(); m < me; ++m) {
+            const PairConstants& pc = table_.grain(type[brow[m]], type[bj[m]]);
+            bkn[m] = pc.kn_coef;
+            bkt[m] = pc.kt_coef;
+            bgn[m] = pc.gn_coef;
+            bgt[m] = pc.gt_coef;
+            bmu[m] = pc.friction;
+            bmur[m] = pc.rolling_friction;
           }
         }
+        gather_pair_fields<kPeriodic>(b, grains, period, shr, rol);
         // Pass 2: the law on the whole block.
         evaluate_pair_batch(b, dt, kRolling, limit, update);
         // Pass 3: row by row, in list order, the same additions as a one-pass loop; then the walls.
@@ -641,49 +583,86 @@ void Engine::compute_forces_impl() {
             hr.roll[2] = bm2[m];
           }
         }
+        // The partners, flat over the block's pairs in list order: -F, and the torque -crj (en x Ft) + M_r
+        // (seen from j, en and Ft change sign). A partner j lies in a later row than its pair's row, so all
+        // of a grain's partner terms are in before its own row is finished below, in the order of a
+        // row-by-row loop: the same sums.
+        const std::size_t np = b.size();
+        for (std::size_t m = 0; m < np; ++m) {
+          const std::uint32_t j = bj[m];
+          ffx[j] -= bfx[m];
+          ffy[j] -= bfy[m];
+          ffz[j] -= bfz[m];
+          const double crj = bcrj[m];
+          if constexpr (kRolling) {
+            ttx[j] += -crj * bex[m] + bm0[m];
+            tty[j] += -crj * bey[m] + bm1[m];
+            ttz[j] += -crj * bez[m] + bm2[m];
+          } else {
+            ttx[j] -= crj * bex[m];
+            tty[j] -= crj * bey[m];
+            ttz[j] -= crj * bez[m];
+          }
+        }
+        // Each row's own pairs summed from zero in list order (flat: no per-row loop whose trip count of 0
+        // to ~6 is mispredicted at every row), then added to what the grain holds, as the row loop did.
+        const std::size_t nrows = i1 - i0;
+        {
+          double* const rfx = b.row_sum(0);
+          double* const rfy = b.row_sum(1);
+          double* const rfz = b.row_sum(2);
+          double* const rtx = b.row_sum(3);
+          double* const rty = b.row_sum(4);
+          double* const rtz = b.row_sum(5);
+          for (std::size_t c = 0; c < 6; ++c) std::fill_n(b.row_sum(c), nrows, 0.0);
+          for (std::size_t m = 0; m < np; ++m) {
+            const std::size_t r = bi[m] - i0;
+            rfx[r] += bfx[m];
+            rfy[r] += bfy[m];
+            rfz[r] += bfz[m];
+            rtx[r] += btx[m];
+            rty[r] += bty[m];
+            rtz[r] += btz[m];
+          }
+          for (std::size_t r = 0; r < nrows; ++r) {
+            const std::size_t i = i0 + r;
+            ffx[i] += rfx[r];
+            ffy[i] += rfy[r];
+            ffz[i] += rfz[r];
+            ttx[i] += rtx[r];
+            tty[i] += rty[r];
+            ttz[i] += rtz[r];
+          }
+        }
+        // Walls, gate and drag, after the pairs as before. The test first, without a branch; only grains
+        // that touch a wall or the gate, or held a wall history, take the law (a few per cent of them).
         for (std::size_t i = i0; i < i1; ++i) {
-          const double ri = rad[i], mi = mass[i];
+          const Vec3 xi{px[i], py[i], pz[i]};
+          const double ri = rad[i];
+          unsigned near = wall_held[i];
+          for (std::size_t s = 0; s < nplanes; ++s)
+            near |= dot(xi - planes[s].point, planes[s].normal) < ri ? 1U : 0U;
+          near |= (gate_on & (xi.x + ri > gate_x0) & (xi.x - ri < gate_x1)) ? 1U : 0U;
+          if (near == 0U && !drag) continue;
+          const double mi = mass[i];
           const Vec3 vi{pvx[i], pvy[i], pvz[i]};
           const Vec3 wi{pwx[i], pwy[i], pwz[i]};
           const std::size_t ti = type[i];
-          double fx = 0.0, fy = 0.0, fz = 0.0;
-          double tx = 0.0, ty = 0.0, tz = 0.0;
-          for (std::size_t m = first[i - i0], me = first[i - i0 + 1]; m < me; ++m) {
-            const std::uint32_t j = bj[m];
-            fx += bfx[m];
-            fy += bfy[m];
-            fz += bfz[m];
-            tx += btx[m];
-            ty += bty[m];
-            tz += btz[m];
-            // The partner: -F, and the torque -crj (en x Ft) + M_r (seen from j, en and Ft change sign).
-            ffx[j] -= bfx[m];
-            ffy[j] -= bfy[m];
-            ffz[j] -= bfz[m];
-            const double crj = bcrj[m];
-            if constexpr (kRolling) {
-              ttx[j] += -crj * bex[m] + bm0[m];
-              tty[j] += -crj * bey[m] + bm1[m];
-              ttz[j] += -crj * bez[m] + bm2[m];
-            } else {
-              ttx[j] -= crj * bex[m];
-              tty[j] -= crj * bey[m];
-              ttz[j] -= crj * bez[m];
-            }
-          }
-          Vec3 f{ffx[i] + fx, ffy[i] + fy, ffz[i] + fz};
-          Vec3 tq{ttx[i] + tx, tty[i] + ty, ttz[i] + tz};
+          Vec3 f{ffx[i], ffy[i], ffz[i]};
+          Vec3 tq{ttx[i], tty[i], ttz[i]};
           // Walls and gate: same law, R* = r_i, m* = m_i. LIGGGHTS surface model for walls:
           // wr = cr w_i / r_c (r_c = centre-to-wall distance), vtr = vt + en x (cr w_i).
-          const Vec3 xi{px[i], py[i], pz[i]};
           const PairConstants& wpc = table_.wall(ti);
           ShearHistory* wh = &wall_shear_[i * slots];
           RollHistory* whr = wall_roll_.empty() ? nullptr : &wall_roll_[i * slots];  // non-null when kRolling
-          // clear a slot's history unless empty (the test on the combined record)
+          // Clear a slot's history where it may be non-zero (wall_held_: elsewhere it is zero already).
+          unsigned held = wall_held[i];
           auto clear_wall = [&](std::size_t s) {
-            if (!wh[s].empty() || (whr && !whr[s].empty())) {
+            const unsigned bit = 1U << s;
+            if (held & bit) {
               wh[s].clear();
               if (whr) whr[s].clear();
+              held &= ~bit;
             }
           };
           auto wall_contact = [&](Vec3 en, double dist, Vec3 vwall, std::size_t s) {
@@ -701,6 +680,7 @@ void Engine::compute_forces_impl() {
             f += cf.force;
             tq += cf.torque;
             max_ratio = std::max(max_ratio, 0.5 * geo.deltan / ri);
+            held |= 1U << s;
           };
           for (std::size_t s = 0; s < nplanes; ++s) {
             const double dist = dot(xi - planes[s].point, planes[s].normal);
@@ -729,6 +709,7 @@ void Engine::compute_forces_impl() {
             p_.drag_impulse_y[i] += fd.y * dt;
             p_.drag_impulse_z[i] += fd.z * dt;
           }
+          wall_held[i] = static_cast<std::uint8_t>(held);
           ffx[i] = f.x;
           ffy[i] = f.y;
           ffz[i] = f.z;
@@ -790,7 +771,7 @@ std::size_t Engine::memory_bytes() const {
         &p_.fx,     &p_.fy,   &p_.fz,       &p_.tx,          &p_.ty, &p_.tz, &p_.ex, &p_.ey, &p_.ez,
         &p_.radius, &p_.mass, &p_.inv_mass, &p_.inv_inertia, &x0_,   &y0_,   &z0_})
     b += v->capacity() * sizeof(double);
-  b += p_.id.capacity() * 4 + p_.type.capacity() * 2 + p_.color.capacity() * 4;
+  b += p_.id.capacity() * 4 + p_.type.capacity() * 2 + p_.color.capacity() * 4 + wall_held_.capacity();
   b += wall_shear_.capacity() * sizeof(ShearHistory) + wall_roll_.capacity() * sizeof(RollHistory) +
        nl_.bytes();
   return b;

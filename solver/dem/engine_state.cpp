@@ -233,6 +233,7 @@ void Engine::restore_state(const EngineState& s) {
     for (std::size_t k = 0; k < s.wall_history.size(); ++k)
       for (int c = 0; c < 3; ++c) wall_roll_[k].roll[c] = s.wall_history[k].roll[c];
   }
+  mark_held_walls();
   x0_ = s.x0;
   y0_ = s.y0;
   z0_ = s.z0;

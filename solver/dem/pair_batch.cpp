@@ -3,6 +3,15 @@
 #include <cmath>
 
 #include "grainflow/solver/dem/hertz_mindlin.hpp"
+#include "grainflow/solver/dem/walls.hpp"
+
+// The block's fields and the grains' arrays never overlap: ivdep tells GCC so (restrict on local pointers
+// is not enough for its dependence analysis), and -O3 vectorizes the loops.
+#if defined(__GNUC__) && !defined(__clang__)
+#define GF_IVDEP _Pragma("GCC ivdep")
+#else
+#define GF_IVDEP
+#endif
 
 namespace grainflow::dem {
 namespace {
@@ -129,6 +138,122 @@ void evaluate_pair_lanes(PairBatch& b, double dt, bool limit_force, bool shear_u
 }
 
 }  // namespace
+
+template <bool kPeriodic>
+void gather_pair_fields(PairBatch& b, const GrainArrays& g, double period, const ShearHistory* shear,
+                        const RollHistory* roll) {
+  const std::size_t np = b.size();
+  const std::uint32_t* __restrict const bi = b.row();
+  const std::uint32_t* __restrict const bj = b.partner();
+  const std::uint32_t* __restrict const bk = b.entry();
+  // Several short loops rather than one: each keeps its few pointers in registers (one loop over all 30
+  // arrays spilled them). Flat loops over the pairs (a row's values re-read per pair, from L1): no per-row
+  // loop with a data-dependent trip count.
+  {
+    const double* __restrict const x = g.x;
+    const double* __restrict const y = g.y;
+    const double* __restrict const z = g.z;
+    double* __restrict const dx = b.field(PairBatch::kDx);
+    double* __restrict const dy = b.field(PairBatch::kDy);
+    double* __restrict const dz = b.field(PairBatch::kDz);
+    double* __restrict const rsq = b.field(PairBatch::kRsq);
+    GF_IVDEP
+    for (std::size_t m = 0; m < np; ++m) {
+      const std::uint32_t i = bi[m], j = bj[m];
+      // The distance test's operations (engine.cpp, pass 1a): the same values.
+      const double ex = x[i] - x[j];
+      const double ey = kPeriodic ? minimum_image(y[i] - y[j], period) : y[i] - y[j];
+      const double ez = z[i] - z[j];
+      dx[m] = ex;
+      dy[m] = ey;
+      dz[m] = ez;
+      rsq[m] = ex * ex + ey * ey + ez * ez;
+    }
+  }
+  {
+    const double* __restrict const rad = g.radius;
+    const double* __restrict const mass = g.mass;
+    double* __restrict const ri = b.field(PairBatch::kRi);
+    double* __restrict const rj = b.field(PairBatch::kRj);
+    double* __restrict const mi = b.field(PairBatch::kMi);
+    double* __restrict const mj = b.field(PairBatch::kMj);
+    GF_IVDEP
+    for (std::size_t m = 0; m < np; ++m) {
+      const std::uint32_t i = bi[m], j = bj[m];
+      ri[m] = rad[i];
+      rj[m] = rad[j];
+      mi[m] = mass[i];
+      mj[m] = mass[j];
+    }
+  }
+  {
+    const double* __restrict const vx = g.vx;
+    const double* __restrict const vy = g.vy;
+    const double* __restrict const vz = g.vz;
+    double* __restrict const rx = b.field(PairBatch::kVrx);
+    double* __restrict const ry = b.field(PairBatch::kVry);
+    double* __restrict const rz = b.field(PairBatch::kVrz);
+    GF_IVDEP
+    for (std::size_t m = 0; m < np; ++m) {
+      const std::uint32_t i = bi[m], j = bj[m];
+      rx[m] = vx[i] - vx[j];
+      ry[m] = vy[i] - vy[j];
+      rz[m] = vz[i] - vz[j];
+    }
+  }
+  {
+    const double* __restrict const wx = g.wx;
+    const double* __restrict const wy = g.wy;
+    const double* __restrict const wz = g.wz;
+    double* __restrict const wix = b.field(PairBatch::kWix);
+    double* __restrict const wiy = b.field(PairBatch::kWiy);
+    double* __restrict const wiz = b.field(PairBatch::kWiz);
+    double* __restrict const wjx = b.field(PairBatch::kWjx);
+    double* __restrict const wjy = b.field(PairBatch::kWjy);
+    double* __restrict const wjz = b.field(PairBatch::kWjz);
+    GF_IVDEP
+    for (std::size_t m = 0; m < np; ++m) {
+      const std::uint32_t i = bi[m], j = bj[m];
+      wix[m] = wx[i];
+      wiy[m] = wy[i];
+      wiz[m] = wz[i];
+      wjx[m] = wx[j];
+      wjy[m] = wy[j];
+      wjz[m] = wz[j];
+    }
+  }
+  {
+    const ShearHistory* __restrict const h = shear;
+    double* __restrict const s0 = b.field(PairBatch::kS0);
+    double* __restrict const s1 = b.field(PairBatch::kS1);
+    double* __restrict const s2 = b.field(PairBatch::kS2);
+    GF_IVDEP
+    for (std::size_t m = 0; m < np; ++m) {
+      const ShearHistory& e = h[bk[m]];
+      s0[m] = e.shear[0];
+      s1[m] = e.shear[1];
+      s2[m] = e.shear[2];
+    }
+  }
+  if (roll != nullptr) {
+    const RollHistory* __restrict const h = roll;
+    double* __restrict const m0 = b.field(PairBatch::kM0);
+    double* __restrict const m1 = b.field(PairBatch::kM1);
+    double* __restrict const m2 = b.field(PairBatch::kM2);
+    GF_IVDEP
+    for (std::size_t m = 0; m < np; ++m) {
+      const RollHistory& e = h[bk[m]];
+      m0[m] = e.roll[0];
+      m1[m] = e.roll[1];
+      m2[m] = e.roll[2];
+    }
+  }
+}
+
+template void gather_pair_fields<true>(PairBatch&, const GrainArrays&, double, const ShearHistory*,
+                                       const RollHistory*);
+template void gather_pair_fields<false>(PairBatch&, const GrainArrays&, double, const ShearHistory*,
+                                        const RollHistory*);
 
 void evaluate_pair_batch(PairBatch& b, double dt, bool rolling, bool limit_force, bool shear_update) {
   if (rolling)

@@ -141,6 +141,11 @@ class Engine {
   std::vector<ShearHistory> wall_shear_;  // wall_slots_ per particle: planes..., gate
   std::vector<RollHistory> wall_roll_;    // the same layout; empty until enable_rolling_history()
   std::size_t wall_slots_ = 0;
+  // One byte per grain: bit s set where wall slot s may hold a non-zero history (clear: it holds zero). The
+  // force loop reads a slot's history only where its bit is set, not the 4-6 slots of 24-48 B of every
+  // grain every step. A set bit is always safe (the slot is then tested as before).
+  std::vector<std::uint8_t> wall_held_;
+  void mark_held_walls();           // recomputes wall_held_ from the histories (after a restore)
   std::vector<PairBatch> batches_;  // one per OpenMP thread: the force loop's scratch (pair_batch.hpp)
   double time_ = 0.0;
   double max_displacement_sq_ = 0.0;  // since the last build, from the last kick_drift()

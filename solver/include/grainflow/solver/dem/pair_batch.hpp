@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "grainflow/solver/dem/contact_history.hpp"
 #include "grainflow/solver/dem/material.hpp"
 
 namespace grainflow::dem {
@@ -83,6 +84,7 @@ class PairBatch {
     partner_.assign(capacity_, 0);
     row_.assign(capacity_, 0);
     broken_.assign(capacity_ + 1, 0);
+    row_sums_.assign(6 * capacity_, 0.0);
     uniform_valid_ = false;
   }
   // One grain type: the pair-constant fields hold the same values for every pair. They are written over the
@@ -110,6 +112,9 @@ class PairBatch {
   // Entries of the block's rows whose pair came apart (their history is cleared); written without a branch,
   // so one slot more than the block's entries.
   std::uint32_t* broken() { return broken_.data(); }
+  // The scatter's per-row sums of the pairs' force (c = 0, 1, 2) and torque (c = 3, 4, 5) on the row grain:
+  // one slot per row of the block (a block has at most capacity() rows).
+  double* row_sum(std::size_t c) { return row_sums_.data() + c * capacity_; }
   // The block's rows: rows i0 + r has its pairs at [row_first()[r], row_first()[r + 1]).
   std::vector<std::uint32_t>& row_first() { return row_first_; }
   // Pairs are appended without a branch: the gather writes every candidate's fields at the slot after the
@@ -119,11 +124,25 @@ class PairBatch {
  private:
   std::size_t size_ = 0;
   std::size_t capacity_ = 0;
-  std::vector<double> data_;
+  std::vector<double> data_, row_sums_;
   std::vector<std::uint32_t> entry_, partner_, row_, broken_, row_first_;
   PairConstants uniform_;
   bool uniform_valid_ = false;
 };
+
+// The grains' arrays that pass 1b reads (the particle store's, structure of arrays).
+struct GrainArrays {
+  const double *x, *y, *z, *vx, *vy, *vz, *wx, *wy, *wz, *radius, *mass;
+};
+
+// Pass 1b: for the pairs the gather appended (row(), partner(), entry() set, size() set), the separation
+// d = x_i - x_j (minimum image over `period` when kPeriodic: walls.hpp) and |d|^2 with the same operations
+// as the distance test, radii, masses, v_i - v_j, both spins and the histories (roll: null without rolling
+// friction). The pair constants are not touched (fill_uniform_constants() or the caller). In pair_batch.cpp,
+// on __restrict copies of the pointers: the loops become SIMD gathers.
+template <bool kPeriodic>
+void gather_pair_fields(PairBatch& b, const GrainArrays& g, double period, const ShearHistory* shear,
+                        const RollHistory* roll);
 
 // Pass 2: the contact law (hertz_mindlin.hpp) on every pair of the block, the geometry built as the one-pass
 // loop built it: en = d/|d|, dn = r_i + r_j - |d|, R* = r_i r_j/(r_i + r_j), m* = m_i m_j/(m_i + m_j), lever
