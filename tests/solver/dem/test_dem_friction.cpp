@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "dem_test_util.hpp"
+#include "grainflow/solver/dem/engine_state.hpp"
 
 using namespace grainflow::dem;
 using namespace grainflow::dem::test;
@@ -119,6 +120,50 @@ std::pair<double, double> incline(double theta, double mu) {
 }
 
 }  // namespace
+
+// The engine reads a wall slot's history only where a per-grain byte says it may be non-zero
+// (engine.hpp, wall_held_). Exact expectations: the spring is non-zero during a sliding contact and exactly
+// zero once the grain has left the floor (LIGGGHTS clears it when the surfaces part), also in an engine
+// restored from the state of the contact's last step (its first force evaluation has no contact).
+TEST(DemOblique, FloorHistoryIsClearedWhenTheGrainLeavesAlsoAfterARestore) {
+  const double dt = 1e-8, mu = 0.3;
+  EngineConfig cfg = free_space(dt);
+  ParticleStore p;
+  p.add(0, {0.025, 0.025, kR + 1e-5}, kR, 2500.0);
+  p.set_velocity(0, {1.0, 0.0, -0.5});
+  const MaterialSet mats = glass_set(0.9, mu, mu);
+  auto spring = [](const Engine& e) {
+    const ContactHistory h = e.wall_history(0, 0);
+    return std::fabs(h.shear[0]) + std::fabs(h.shear[1]) + std::fabs(h.shear[2]);
+  };
+  // The step after which the grain has left the floor.
+  Engine eng(cfg, mats, ParticleStore(p));
+  int s = 0;
+  bool touched = false;
+  for (; s < 100000; ++s) {
+    eng.step();
+    if (eng.particles().z[0] < kR) {
+      touched = true;
+      EXPECT_GT(spring(eng), 0.0) << "step " << s;
+    } else if (touched) {
+      break;
+    }
+  }
+  ASSERT_TRUE(touched);
+  ASSERT_GE(eng.particles().z[0], kR) << "the grain did not leave the floor";
+  EXPECT_EQ(spring(eng), 0.0);
+  // Again to the contact's last step, through a saved state.
+  Engine before(cfg, mats, ParticleStore(p));
+  before.run(static_cast<std::uint64_t>(s));
+  ASSERT_LT(before.particles().z[0], kR);
+  ASSERT_GT(spring(before), 0.0);
+  Engine restored(cfg, mats, ParticleStore(p));
+  restored.restore_state(before.capture_state());
+  restored.step();
+  EXPECT_GE(restored.particles().z[0], kR);
+  EXPECT_EQ(spring(restored), 0.0);
+  EXPECT_EQ(restored.particles().vx[0], eng.particles().vx[0]);
+}
 
 TEST(DemIncline, RollsWithoutSlipBelowCriticalAngle) {
   const double theta = 20.0 * M_PI / 180.0, mu = 0.4;  // tan(20 deg) = 0.36 < 7 mu / 2 = 1.4
