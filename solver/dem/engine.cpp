@@ -436,18 +436,6 @@ void Engine::compute_forces_impl() {
   std::uint8_t* const tch = nl_.touching_data();
   ShearHistory* const shr = nl_.shear_data();
   RollHistory* const rol = kRolling ? nl_.roll_data() : nullptr;
-  // d = x_i - x_j (minimum image in a periodic slab) and |d|^2: the same operations in both passes.
-  struct Separation {
-    double dx, dy, dz, rsq;
-  };
-  auto separation = [=](double xi, double yi, double zi, std::uint32_t j) {
-    Separation d;
-    d.dx = xi - px[j];
-    d.dy = kPeriodic ? minimum_image(yi - py[j], period) : yi - py[j];
-    d.dz = zi - pz[j];
-    d.rsq = d.dx * d.dx + d.dy * d.dy + d.dz * d.dz;
-    return d;
-  };
   // schedule(static): thread t takes the t-th contiguous run of chunks in both passes, the same run each
   // step, so a chunk's list, histories and forces stay in the cache of the core that works on them (against
   // `dynamic, 1`: 1.18x on 2 threads with the default OpenMP wait policy, no change with a passive one).
@@ -461,8 +449,6 @@ void Engine::compute_forces_impl() {
       // Blocks of rows whose list entries fit the batch (pair_batch.hpp: gather, evaluate, scatter).
       for (std::size_t i0 = c * chunk, i1 = i0; i0 < row_end; i0 = i1) {
         b.clear();
-        std::vector<std::uint32_t>& first = b.row_first();
-        first.clear();
         std::uint32_t* bk = b.entry();
         std::uint32_t* bj = b.partner();
         std::uint32_t* bi = b.row();
@@ -474,7 +460,7 @@ void Engine::compute_forces_impl() {
         for (; i1 < row_end; ++i1) {
           const std::size_t len = off[i1 + 1] - off[i1];
           // The block is cut by list entries (not pairs): the branch-free appends write one slot per entry.
-          if (block_entries + len > b.capacity() || first.size() >= b.capacity()) {
+          if (block_entries + len > b.capacity() || i1 - i0 >= b.capacity()) {
             if (i1 > i0) break;
             b.reserve(2 * len);  // an empty block: a row longer than the batch grows it
             bk = b.entry();
@@ -482,12 +468,15 @@ void Engine::compute_forces_impl() {
             bi = b.row();
             broken = b.broken();
           }
-          first.push_back(static_cast<std::uint32_t>(m));
           block_entries += len;
           const double xi = px[i1], yi = py[i1], zi = pz[i1], ri = rad[i1];
           for (std::uint32_t k = off[i1], ke = off[i1 + 1]; k < ke; ++k) {
             const std::uint32_t j = nbr[k];
-            const double rsq = separation(xi, yi, zi, j).rsq;
+            // |x_i - x_j|^2 (minimum image in a periodic slab): the operations of gather_pair_fields().
+            const double dx = xi - px[j];
+            const double dy = kPeriodic ? minimum_image(yi - py[j], period) : yi - py[j];
+            const double dz = zi - pz[j];
+            const double rsq = dx * dx + dy * dy + dz * dz;
             const double radsum = ri + rad[j];
             const bool touch = rsq < radsum * radsum;
             // LIGGGHTS surfacesClose: the history is reset when the pair comes apart. The entries that came
@@ -524,7 +513,6 @@ void Engine::compute_forces_impl() {
         }
         b.set_size(m);
         for (std::size_t q = 0; q < nbroken; ++q) nl_.clear_history(broken[q]);
-        first.push_back(static_cast<std::uint32_t>(b.size()));
         // Pass 1b: the rest of each touching pair's inputs (pair_batch.cpp).
         if (ntypes == 1) {
           b.fill_uniform_constants(table_.grain(0, 0));

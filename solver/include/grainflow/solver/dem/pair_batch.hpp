@@ -1,17 +1,19 @@
 #pragma once
 // A block of touching grain pairs in structure-of-arrays form, and the contact law applied to all of them in
-// one loop that the compiler turns into SIMD lanes (AVX2: four pairs per instruction).
+// one loop that the compiler turns into SIMD lanes (AVX-512: eight pairs per instruction).
 //
 // The engine's force loop (engine.cpp) works in three passes per block of neighbour-list rows:
-//   1. gather: the distance test on every list entry; a touching pair's separation, velocities, radii,
-//   masses,
-//      spin, pair constants and history are copied into the block (a branch-free append);
-//   2. evaluate_pair_batch(): the law (hertz_mindlin.hpp, branch-free) on every pair of the block;
-//   3. scatter: row by row, in list order, the forces and torques are added to the row's grain and its
-//      partners and the histories written back.
+//   1a. the distance test on every list entry, row by row; a touching pair's indices are appended without a
+//       branch;
+//   1b. gather_pair_fields(): the pair's separation, radii, masses, velocities, spins and history;
+//   2.  evaluate_pair_batch(): the law (hertz_mindlin.hpp, branch-free) on every pair of the block;
+//   3.  scatter, in flat loops over the pairs (no per-row loop, whose short and varying trip count is
+//       mispredicted at every row): the histories written back, the reactions added to the partners, each
+//       row's own pairs summed from zero and added to its grain; then the walls.
 // Pass 3 makes the same additions in the same order as a loop that evaluates each pair where it finds it,
 // and the SIMD lanes make the same IEEE operations as the scalar law (no fused multiply-adds: the build uses
-// -ffp-contract=off), so the results are bit for bit those of the one-pass loop.
+// -ffp-contract=off), so the results are bit for bit those of the one-pass loop. (Pass 1a flat over the
+// entries, with each entry's row from a running sum, measured 3 % slower than row by row.)
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -115,8 +117,6 @@ class PairBatch {
   // The scatter's per-row sums of the pairs' force (c = 0, 1, 2) and torque (c = 3, 4, 5) on the row grain:
   // one slot per row of the block (a block has at most capacity() rows).
   double* row_sum(std::size_t c) { return row_sums_.data() + c * capacity_; }
-  // The block's rows: rows i0 + r has its pairs at [row_first()[r], row_first()[r + 1]).
-  std::vector<std::uint32_t>& row_first() { return row_first_; }
   // Pairs are appended without a branch: the gather writes every candidate's fields at the slot after the
   // last touching pair and advances its own count only when the pair touches, then sets the size.
   void set_size(std::size_t n) { size_ = n; }
@@ -125,7 +125,7 @@ class PairBatch {
   std::size_t size_ = 0;
   std::size_t capacity_ = 0;
   std::vector<double> data_, row_sums_;
-  std::vector<std::uint32_t> entry_, partner_, row_, broken_, row_first_;
+  std::vector<std::uint32_t> entry_, partner_, row_, broken_;
   PairConstants uniform_;
   bool uniform_valid_ = false;
 };
