@@ -401,6 +401,8 @@ void Engine::compute_forces_impl() {
   double* tty = p_.ty.data();
   double* ttz = p_.tz.data();
   std::uint8_t* const wall_held = wall_held_.data();
+  if (wall_near_.size() != n) wall_near_.assign(n, 0);
+  std::uint8_t* const near = wall_near_.data();
   const int nt = threads();
 
   // Half list (neighbor_list.hpp): each pair once, in the row of its lower slot, the reaction written to the
@@ -446,6 +448,29 @@ void Engine::compute_forces_impl() {
       PairBatch& b = batches_[static_cast<std::size_t>(omp_get_thread_num())];
       const std::size_t row_end = std::min(n, (c + 1) * chunk);
       if (parity == 0) body_forces(c * chunk, std::min(n, (c + 2) * chunk));
+      // The chunk's grains that touch a plane or may touch the gate, or hold a wall history: one SIMD loop
+      // per plane, with the distance the wall law computes (the same value, so the same test); the blocks
+      // below run the law for these grains only (a few per cent of them).
+      {
+        const std::size_t r0 = c * chunk;
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC ivdep
+#endif
+        for (std::size_t i = r0; i < row_end; ++i) {
+          const bool gate_near = (px[i] + rad[i] > gate_x0) & (px[i] - rad[i] < gate_x1);
+          near[i] = static_cast<std::uint8_t>(wall_held[i] | ((gate_on & gate_near) ? 1U : 0U));
+        }
+        for (std::size_t s = 0; s < nplanes; ++s) {
+          const Vec3 point = planes[s].point, normal = planes[s].normal;
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC ivdep
+#endif
+          for (std::size_t i = r0; i < row_end; ++i) {
+            const double dist = dot(Vec3{px[i], py[i], pz[i]} - point, normal);
+            near[i] = static_cast<std::uint8_t>(near[i] | (dist < rad[i] ? 1U : 0U));
+          }
+        }
+      }
       // Blocks of rows whose list entries fit the batch (pair_batch.hpp: gather, evaluate, scatter).
       for (std::size_t i0 = c * chunk, i1 = i0; i0 < row_end; i0 = i1) {
         b.clear();
@@ -622,16 +647,11 @@ void Engine::compute_forces_impl() {
             ttz[i] += rtz[r];
           }
         }
-        // Walls, gate and drag, after the pairs as before. The test first, without a branch; only grains
-        // that touch a wall or the gate, or held a wall history, take the law (a few per cent of them).
+        // Walls, gate and drag, after the pairs as before; only the grains marked near above take the law.
         for (std::size_t i = i0; i < i1; ++i) {
+          if (near[i] == 0U && !drag) continue;
           const Vec3 xi{px[i], py[i], pz[i]};
           const double ri = rad[i];
-          unsigned near = wall_held[i];
-          for (std::size_t s = 0; s < nplanes; ++s)
-            near |= dot(xi - planes[s].point, planes[s].normal) < ri ? 1U : 0U;
-          near |= (gate_on & (xi.x + ri > gate_x0) & (xi.x - ri < gate_x1)) ? 1U : 0U;
-          if (near == 0U && !drag) continue;
           const double mi = mass[i];
           const Vec3 vi{pvx[i], pvy[i], pvz[i]};
           const Vec3 wi{pwx[i], pwy[i], pwz[i]};

@@ -145,8 +145,9 @@ class Engine {
   // force loop reads a slot's history only where its bit is set, not the 4-6 slots of 24-48 B of every
   // grain every step. A set bit is always safe (the slot is then tested as before).
   std::vector<std::uint8_t> wall_held_;
-  void mark_held_walls();           // recomputes wall_held_ from the histories (after a restore)
-  std::vector<PairBatch> batches_;  // one per OpenMP thread: the force loop's scratch (pair_batch.hpp)
+  std::vector<std::uint8_t> wall_near_;  // the force loop's scratch: grains that need the wall law this step
+  void mark_held_walls();                // recomputes wall_held_ from the histories (after a restore)
+  std::vector<PairBatch> batches_;       // one per OpenMP thread: the force loop's scratch (pair_batch.hpp)
   double time_ = 0.0;
   double max_displacement_sq_ = 0.0;  // since the last build, from the last kick_drift()
   bool force_rebuild_ = false;
