@@ -103,7 +103,10 @@ ParticleStore reference_packing(int threads) {
   std::cerr << "  reference: " << out.size() << " grains, phi0 = " << phi << " (interior), surface " << h
             << " m, max speed " << eng.max_speed() << " m/s, " << s << " s\n";
   save_packing(path.string(), out, 2500.0);
-  return out;
+  // As a later run reads it (positions, radii, ids and colours; at rest, in file order): the first run then
+  // times and checksums the same state as every later one. (Returning `out` itself, with the settling's
+  // residual velocities and slot order, gave another checksum on the run that packed.)
+  return load_packing(path.string());
 }
 
 // The collapse set-up: tank 0.3 m long, periodic slab of the packing's width, gate removed.
