@@ -10,6 +10,7 @@
 
 #include "grainflow/solver/dem/hertz_mindlin.hpp"
 #include "grainflow/solver/dem/integrator.hpp"
+#include "grainflow/solver/dem/loop_hints.hpp"
 #include "grainflow/solver/dem/pair_batch.hpp"
 
 namespace grainflow::dem {
@@ -453,18 +454,14 @@ void Engine::compute_forces_impl() {
       // below run the law for these grains only (a few per cent of them).
       {
         const std::size_t r0 = c * chunk;
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC ivdep
-#endif
+        GRAINFLOW_IVDEP
         for (std::size_t i = r0; i < row_end; ++i) {
           const bool gate_near = (px[i] + rad[i] > gate_x0) & (px[i] - rad[i] < gate_x1);
           near[i] = static_cast<std::uint8_t>(wall_held[i] | ((gate_on & gate_near) ? 1U : 0U));
         }
         for (std::size_t s = 0; s < nplanes; ++s) {
           const Vec3 point = planes[s].point, normal = planes[s].normal;
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC ivdep
-#endif
+          GRAINFLOW_IVDEP
           for (std::size_t i = r0; i < row_end; ++i) {
             const double dist = dot(Vec3{px[i], py[i], pz[i]} - point, normal);
             near[i] = static_cast<std::uint8_t>(near[i] | (dist < rad[i] ? 1U : 0U));
@@ -562,7 +559,8 @@ void Engine::compute_forces_impl() {
         gather_pair_fields<kPeriodic>(b, grains, period, shr, rol);
         // Pass 2: the law on the whole block.
         evaluate_pair_batch(b, dt, kRolling, limit, update);
-        // Pass 3: row by row, in list order, the same additions as a one-pass loop; then the walls.
+        // Pass 3: the histories back, the reactions, the rows' own sums (flat loops over the pairs: the
+        // additions of a row-by-row loop in its order), then the walls.
         const double* const bfx = b.field(PairBatch::kFx);
         const double* const bfy = b.field(PairBatch::kFy);
         const double* const bfz = b.field(PairBatch::kFz);

@@ -3,15 +3,8 @@
 #include <cmath>
 
 #include "grainflow/solver/dem/hertz_mindlin.hpp"
+#include "grainflow/solver/dem/loop_hints.hpp"
 #include "grainflow/solver/dem/walls.hpp"
-
-// The block's fields and the grains' arrays never overlap: ivdep tells GCC so (restrict on local pointers
-// is not enough for its dependence analysis), and -O3 vectorizes the loops.
-#if defined(__GNUC__) && !defined(__clang__)
-#define GF_IVDEP _Pragma("GCC ivdep")
-#else
-#define GF_IVDEP
-#endif
 
 namespace grainflow::dem {
 namespace {
@@ -63,9 +56,7 @@ void evaluate_pair_lanes(PairBatch& b, double dt) {
   double* ratio = b.field(PairBatch::kRatio);
   // The fields never overlap (disjoint ranges of one allocation): ivdep tells GCC so, and -O3 vectorizes the
   // loop. (Not "omp simd": it turns the law's struct temporaries into per-lane arrays and gives up.)
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC ivdep
-#endif
+  GRAINFLOW_IVDEP
   for (std::size_t m = 0; m < n; ++m) {
     const double r = std::sqrt(rsq[m]);
     const double rinv = 1.0 / r;
@@ -157,7 +148,7 @@ void gather_pair_fields(PairBatch& b, const GrainArrays& g, double period, const
     double* __restrict const dy = b.field(PairBatch::kDy);
     double* __restrict const dz = b.field(PairBatch::kDz);
     double* __restrict const rsq = b.field(PairBatch::kRsq);
-    GF_IVDEP
+    GRAINFLOW_IVDEP
     for (std::size_t m = 0; m < np; ++m) {
       const std::uint32_t i = bi[m], j = bj[m];
       // The distance test's operations (engine.cpp, pass 1a): the same values.
@@ -177,7 +168,7 @@ void gather_pair_fields(PairBatch& b, const GrainArrays& g, double period, const
     double* __restrict const rj = b.field(PairBatch::kRj);
     double* __restrict const mi = b.field(PairBatch::kMi);
     double* __restrict const mj = b.field(PairBatch::kMj);
-    GF_IVDEP
+    GRAINFLOW_IVDEP
     for (std::size_t m = 0; m < np; ++m) {
       const std::uint32_t i = bi[m], j = bj[m];
       ri[m] = rad[i];
@@ -193,7 +184,7 @@ void gather_pair_fields(PairBatch& b, const GrainArrays& g, double period, const
     double* __restrict const rx = b.field(PairBatch::kVrx);
     double* __restrict const ry = b.field(PairBatch::kVry);
     double* __restrict const rz = b.field(PairBatch::kVrz);
-    GF_IVDEP
+    GRAINFLOW_IVDEP
     for (std::size_t m = 0; m < np; ++m) {
       const std::uint32_t i = bi[m], j = bj[m];
       rx[m] = vx[i] - vx[j];
@@ -211,7 +202,7 @@ void gather_pair_fields(PairBatch& b, const GrainArrays& g, double period, const
     double* __restrict const wjx = b.field(PairBatch::kWjx);
     double* __restrict const wjy = b.field(PairBatch::kWjy);
     double* __restrict const wjz = b.field(PairBatch::kWjz);
-    GF_IVDEP
+    GRAINFLOW_IVDEP
     for (std::size_t m = 0; m < np; ++m) {
       const std::uint32_t i = bi[m], j = bj[m];
       wix[m] = wx[i];
@@ -227,7 +218,7 @@ void gather_pair_fields(PairBatch& b, const GrainArrays& g, double period, const
     double* __restrict const s0 = b.field(PairBatch::kS0);
     double* __restrict const s1 = b.field(PairBatch::kS1);
     double* __restrict const s2 = b.field(PairBatch::kS2);
-    GF_IVDEP
+    GRAINFLOW_IVDEP
     for (std::size_t m = 0; m < np; ++m) {
       const ShearHistory& e = h[bk[m]];
       s0[m] = e.shear[0];
@@ -240,7 +231,7 @@ void gather_pair_fields(PairBatch& b, const GrainArrays& g, double period, const
     double* __restrict const m0 = b.field(PairBatch::kM0);
     double* __restrict const m1 = b.field(PairBatch::kM1);
     double* __restrict const m2 = b.field(PairBatch::kM2);
-    GF_IVDEP
+    GRAINFLOW_IVDEP
     for (std::size_t m = 0; m < np; ++m) {
       const RollHistory& e = h[bk[m]];
       m0[m] = e.roll[0];
