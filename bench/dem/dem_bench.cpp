@@ -5,6 +5,12 @@
 //   --case scaling   : the reference packing tiled in y (wider slabs) / cut in x: ~10k, ~100k, ~1M grains.
 //   --threads T      : one row with T threads (default: rows for 1 and all threads)
 //   --steps N        : timed steps per row (default 2000 reference, scaled down for the big scaling rows)
+//   --rows A,B       : only these scaling rows (10k, 100k, 1M; default all), e.g. --rows 10k,1M
+//   --interleave R   : with --case scaling, instead of the rows: R rounds that each time a 10k segment of N
+//                      steps (default 120) and then a 1M segment of N/10 steps (about the same wall time),
+//                      both from the same saved state (after the warm-up); prints each round's two rates
+//                      and their ratio, then the medians. Neighbouring segments share the machine's mood,
+//                      so the ratio is steadier than that of two rows minutes apart.
 //   --export-liggghts FILE : also write the reference packing as a LIGGGHTS/LAMMPS data file (granular style)
 //   --checksum       : after each row, print to stderr an FNV-1a-64 hash of the final state's bits (ids,
 //                      positions, velocities, angular velocities in slot order): a bitwise fingerprint
@@ -33,6 +39,7 @@
 
 #include "bench_registry.hpp"
 #include "grainflow/solver/dem/engine.hpp"
+#include "grainflow/solver/dem/engine_state.hpp"
 #include "grainflow/solver/dem/packing.hpp"
 
 namespace grainflow::bench {
@@ -235,10 +242,50 @@ void export_liggghts(const std::string& path, const ParticleStore& p) {
   if (!f) throw std::runtime_error("cannot write " + path);
 }
 
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t h = v.size() / 2;
+  return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+}
+
+// --interleave: the cost per particle-step at ~1M grains over that at ~10k (issue 3: within 1.3x), from
+// alternating segments restored to the same state each time (see the header).
+void scaling_interleaved(const ParticleStore& base, int threads, std::uint64_t steps, int rounds) {
+  Engine small(collapse_config(kWidth, threads), reference_materials(0.0), cut_x(base, 0.023));
+  Engine large(collapse_config(23 * kWidth, threads), reference_materials(0.0), tile_y(base, 23));
+  small.run(10);  // warm-up, as row()
+  large.run(10);
+  const EngineState small0 = small.capture_state(), large0 = large.capture_state();
+  const std::uint64_t large_steps = std::max<std::uint64_t>(1, steps / 10);
+  auto rate = [](Engine& e, const EngineState& s0, std::uint64_t n) {
+    e.restore_state(s0);
+    const auto t0 = std::chrono::steady_clock::now();
+    e.run(n);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return static_cast<double>(e.particles().size()) * static_cast<double>(n) / s;
+  };
+  std::printf("round,particles_10k,steps_10k,rate_10k,particles_1M,steps_1M,rate_1M,cost_ratio_1M_10k\n");
+  std::vector<double> r10k, r1m, ratio;
+  for (int r = 0; r < rounds; ++r) {
+    r10k.push_back(rate(small, small0, steps));
+    r1m.push_back(rate(large, large0, large_steps));
+    ratio.push_back(r10k.back() / r1m.back());
+    std::printf("%d,%zu,%llu,%.6g,%zu,%llu,%.6g,%.4f\n", r + 1, small.particles().size(),
+                static_cast<unsigned long long>(steps), r10k.back(), large.particles().size(),
+                static_cast<unsigned long long>(large_steps), r1m.back(), ratio.back());
+    std::fflush(stdout);
+  }
+  std::printf("median,%zu,%llu,%.6g,%zu,%llu,%.6g,%.4f\n", small.particles().size(),
+              static_cast<unsigned long long>(steps), median(r10k), large.particles().size(),
+              static_cast<unsigned long long>(large_steps), median(r1m), median(ratio));
+}
+
 int dem_bench(const std::vector<std::string>& args) {
   std::string which = "reference", liggghts_out;
   int threads = 0;
   std::uint64_t steps = 0;
+  std::string rows = "10k,100k,1M";
+  int interleave = 0;
   RowOptions opt;
   for (std::size_t i = 0; i < args.size(); ++i) {
     auto next = [&]() -> std::string {
@@ -251,6 +298,10 @@ int dem_bench(const std::vector<std::string>& args) {
       which = next();
     else if (args[i] == "--steps")
       steps = std::stoull(next());
+    else if (args[i] == "--rows")
+      rows = next();
+    else if (args[i] == "--interleave")
+      interleave = std::stoi(next());
     else if (args[i] == "--export-liggghts")
       liggghts_out = next();
     else if (args[i] == "--rebuild-every")
@@ -270,6 +321,20 @@ int dem_bench(const std::vector<std::string>& args) {
     std::cerr << "grainflow-bench dem: --case must be reference or scaling\n";
     return 2;
   }
+  rows = "," + rows + ",";
+  for (std::size_t a = 1; a < rows.size(); a = rows.find(',', a) + 1) {
+    const std::string item = rows.substr(a, rows.find(',', a) - a);
+    if (item != "10k" && item != "100k" && item != "1M") {
+      std::cerr << "grainflow-bench dem: --rows takes a comma-separated list of 10k, 100k, 1M (got '" << item
+                << "')\n";
+      return 2;
+    }
+  }
+  if (interleave < 0 || (interleave > 0 && which != "scaling")) {
+    std::cerr << "grainflow-bench dem: --interleave takes a round count >= 1, with --case scaling\n";
+    return 2;
+  }
+  auto wanted = [&rows](const std::string& size) { return rows.find("," + size + ",") != std::string::npos; };
   std::vector<int> thread_rows;
   if (threads > 0)
     thread_rows = {threads};
@@ -282,6 +347,10 @@ int dem_bench(const std::vector<std::string>& args) {
                  status_kb("VmRSS:"));
   ParticleStore base = reference_packing(thread_rows.back());
   if (!liggghts_out.empty()) export_liggghts(liggghts_out, base);
+  if (interleave > 0) {
+    scaling_interleaved(base, thread_rows.front(), steps ? steps : 120, interleave);
+    return 0;
+  }
   std::printf("case,particles,threads,steps,particle_steps_per_s,peak_rss_bytes_per_particle\n");
   if (which == "reference") {
     // The last row takes the packing itself: the bench keeps no spare copy of the grains (~210 B per grain)
@@ -296,13 +365,15 @@ int dem_bench(const std::vector<std::string>& args) {
   } else {
     // ~10k (x-cut), ~100k (2 tiles + ...), ~1M (23 tiles): cost per particle-step vs N
     struct S {
+      const char* size;
       const char* name;
       int tiles;
       double xcut;
       std::uint64_t steps;
     };
-    for (const S s :
-         {S{"scaling_10k", 1, 0.023, 4000}, S{"scaling_100k", 2, 0.2, 400}, S{"scaling_1M", 23, 0.2, 40}}) {
+    for (const S s : {S{"10k", "scaling_10k", 1, 0.023, 4000}, S{"100k", "scaling_100k", 2, 0.2, 400},
+                      S{"1M", "scaling_1M", 23, 0.2, 40}}) {
+      if (!wanted(s.size)) continue;
       ParticleStore p = s.tiles == 1 ? cut_x(base, s.xcut) : tile_y(base, s.tiles);
       if (s.tiles == 2) {  // 2 tiles of 43k -> ~87k; add a third, x-cut, for ~100k
         ParticleStore extra = cut_x(base, 0.032);
@@ -318,10 +389,12 @@ int dem_bench(const std::vector<std::string>& args) {
   return 0;
 }
 
-BenchRegistration reg{"dem", dem_bench,
-                      "[--threads T] [--case reference|scaling] [--steps N] [--export-liggghts FILE] "
-                      "[--checksum] [--memory] [--rebuild-every N] "
-                      "[--rolling-friction MU_R]  DEM throughput CSV"};
+BenchRegistration reg{
+    "dem", dem_bench,
+    "[--threads T] [--case reference|scaling] [--steps N] [--rows 10k,100k,1M] [--interleave R] "
+    "[--export-liggghts FILE] "
+    "[--checksum] [--memory] [--rebuild-every N] "
+    "[--rolling-friction MU_R]  DEM throughput CSV"};
 
 }  // namespace
 }  // namespace grainflow::bench

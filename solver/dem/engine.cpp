@@ -231,44 +231,53 @@ void Engine::step() {
 }
 
 // Velocity Verlet as LIGGGHTS fix nve/sphere (integrator.hpp): kick, drift, (rebuild), forces, kick. Within
-// run(), the closing kick of one step and the opening kick and drift of the next are one pass over the grains
-// (`closing_kick`): the same two additions per velocity in the same order as two passes, so bitwise the same
-// state, with one pass over 14 arrays fewer per step. run() ends with the last closing kick.
+// run(), the closing kick of one step and the opening kick and drift of the next are one pass over the
+// grains, and that pass runs inside the force loop (compute_forces_impl, `drift_next`): a chunk of grains is
+// kicked and drifted as soon as its forces are complete, while its arrays are still in cache, and its body
+// forces for the next step are set there too. Each grain takes the same additions in the same order as in
+// separate passes, so the state is bitwise the same. run() ends with the last closing kick.
 void Engine::run(std::uint64_t steps) {
-  for (std::uint64_t s = 0; s < steps; ++s) {
-    kick_drift(s > 0);
-    finish_step();
-  }
   if (steps == 0) return;
+  kick_drift();
+  for (std::uint64_t s = 0; s < steps; ++s) finish_step(s + 1 < steps);
   const double half = 0.5 * cfg_.dt;
   const std::size_t n = p_.size();
 #pragma omp parallel for simd schedule(static) num_threads(threads())
   for (std::size_t i = 0; i < n; ++i) kick(p_, i, half);
 }
 
-void Engine::kick_drift(bool closing_kick) {
-  if (cfg_.tank.periodic_y) {
-    if (closing_kick)
-      kick_drift_impl<true, true>();
+void Engine::kick_drift() {
+  const std::size_t n = p_.size();
+  double max_d2 = 0.0;
+  unsigned lost = 0;
+  // A fixed cut of [0, n) per thread; max and | are exact in any order.
+#pragma omp parallel num_threads(threads()) reduction(max : max_d2) reduction(| : lost)
+  {
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+    if (cfg_.tank.periodic_y)
+      kick_drift_range<false, true, false>(n * t / nt, n * (t + 1) / nt, max_d2, lost);
     else
-      kick_drift_impl<false, true>();
-  } else {
-    if (closing_kick)
-      kick_drift_impl<true, false>();
-    else
-      kick_drift_impl<false, false>();
+      kick_drift_range<false, false, false>(n * t / nt, n * (t + 1) / nt, max_d2, lost);
   }
+  end_drift(max_d2, lost);
+}
+
+void Engine::end_drift(double max_d2, unsigned lost) {
+  time_ += cfg_.dt;
+  if (lost != 0U) check_domain();  // throws ParticleLostError naming the first lost grain
+  max_displacement_sq_ = max_d2;
 }
 
 // The loop on raw pointers and selects (no branch): GCC vectorizes it. Through the store's vectors and with
 // if/else, or a bool read inside the loop, it stayed scalar, reloading each array's pointer per grain.
-template <bool kClosingKick, bool kPeriodic>
-void Engine::kick_drift_impl() {
+template <bool kClosingKick, bool kPeriodic, bool kBodyForces>
+void Engine::kick_drift_range(std::size_t i0, std::size_t i1, double& max_d2_out, unsigned& lost_out) {
   const double dt = cfg_.dt;
   const double half = 0.5 * dt;
-  const std::size_t n = p_.size();
   const TankConfig& t = cfg_.tank;
   const double w = t.width, height = t.height, length = t.length;
+  const Vec3 g = cfg_.gravity;
   double* const __restrict x = p_.x.data();
   double* const __restrict y = p_.y.data();
   double* const __restrict z = p_.z.data();
@@ -278,12 +287,16 @@ void Engine::kick_drift_impl() {
   double* const __restrict wx = p_.wx.data();
   double* const __restrict wy = p_.wy.data();
   double* const __restrict wz = p_.wz.data();
-  const double* const __restrict fx = p_.fx.data();
-  const double* const __restrict fy = p_.fy.data();
-  const double* const __restrict fz = p_.fz.data();
-  const double* const __restrict tx = p_.tx.data();
-  const double* const __restrict ty = p_.ty.data();
-  const double* const __restrict tz = p_.tz.data();
+  double* const __restrict fx = p_.fx.data();
+  double* const __restrict fy = p_.fy.data();
+  double* const __restrict fz = p_.fz.data();
+  double* const __restrict tx = p_.tx.data();
+  double* const __restrict ty = p_.ty.data();
+  double* const __restrict tz = p_.tz.data();
+  const double* const __restrict ex = p_.ex.data();
+  const double* const __restrict ey = p_.ey.data();
+  const double* const __restrict ez = p_.ez.data();
+  const double* const __restrict mass = p_.mass.data();
   const double* const __restrict im = p_.inv_mass.data();
   const double* const __restrict ii = p_.inv_inertia.data();
   const double* const __restrict x0 = x0_.data();
@@ -292,11 +305,10 @@ void Engine::kick_drift_impl() {
   double max_d2 = 0.0;
   unsigned lost = 0;
   // Each grain's arithmetic is that of kick(), drift() (integrator.hpp) and the wrap, in the same order (the
-  // closing kick is a second identical addition); max and | are exact in any order.
-#pragma omp parallel for simd schedule(static) num_threads(threads()) reduction(max                   \
-                                                                                : max_d2) reduction(| \
-                                                                                                    : lost)
-  for (std::size_t i = 0; i < n; ++i) {
+  // closing kick is a second identical addition); then, with kBodyForces, the next evaluation's starting
+  // values F = m g + external, T = 0 (as body_forces in compute_forces_impl).
+#pragma omp simd reduction(max : max_d2) reduction(| : lost)
+  for (std::size_t i = i0; i < i1; ++i) {
     const double a = half * im[i];
     const double b = half * ii[i];
     double ux = vx[i], uy = vy[i], uz = vz[i];
@@ -332,13 +344,20 @@ void Engine::kick_drift_impl() {
     const bool inside =
         (zn >= 0.0) & (zn <= height) & (xn >= 0.0) & (xn <= length) & (kPeriodic | ((yn >= 0.0) & (yn <= w)));
     lost |= inside ? 0U : 1U;
+    if constexpr (kBodyForces) {
+      fx[i] = mass[i] * g.x + ex[i];
+      fy[i] = mass[i] * g.y + ey[i];
+      fz[i] = mass[i] * g.z + ez[i];
+      tx[i] = 0.0;
+      ty[i] = 0.0;
+      tz[i] = 0.0;
+    }
   }
-  time_ += dt;
-  if (lost != 0U) check_domain();  // throws ParticleLostError naming the first lost grain
-  max_displacement_sq_ = max_d2;
+  max_d2_out = std::max(max_d2_out, max_d2);
+  lost_out |= lost;
 }
 
-void Engine::finish_step() {
+void Engine::finish_step(bool drift_next) {
   const double half_skin = 0.5 * cfg_.skin;
   if (force_rebuild_ || max_displacement_sq_ > half_skin * half_skin) {
     const bool reorder =
@@ -346,26 +365,35 @@ void Engine::finish_step() {
         (cfg_.reorder_every > 0 && builds_since_reorder_ >= static_cast<std::uint64_t>(cfg_.reorder_every));
     rebuild(reorder);
   }
-  compute_forces();
+  double max_d2 = 0.0;
+  unsigned lost = 0;
+  compute_forces(drift_next, max_d2, lost);
   ++stats_.steps;
+  if (drift_next) end_drift(max_d2, lost);
 }
 
 void Engine::compute_forces() {
+  double max_d2 = 0.0;
+  unsigned lost = 0;
+  compute_forces(false, max_d2, lost);
+}
+
+void Engine::compute_forces(bool drift_next, double& max_d2, unsigned& lost) {
   if (rolling_) {
     if (cfg_.tank.periodic_y)
-      compute_forces_impl<true, true>();
+      compute_forces_impl<true, true>(drift_next, max_d2, lost);
     else
-      compute_forces_impl<true, false>();
+      compute_forces_impl<true, false>(drift_next, max_d2, lost);
   } else {
     if (cfg_.tank.periodic_y)
-      compute_forces_impl<false, true>();
+      compute_forces_impl<false, true>(drift_next, max_d2, lost);
     else
-      compute_forces_impl<false, false>();
+      compute_forces_impl<false, false>(drift_next, max_d2, lost);
   }
 }
 
 template <bool kRolling, bool kPeriodic>
-void Engine::compute_forces_impl() {
+void Engine::compute_forces_impl(bool drift_next, double& max_d2, unsigned& lost) {
   const std::size_t n = p_.size();
   const double dt = cfg_.dt;
   const bool limit = cfg_.limit_normal_force;
@@ -414,7 +442,8 @@ void Engine::compute_forces_impl() {
   // Body forces first: F_i = m_i g + external, T_i = 0; the pairs and walls are added to them. Even chunk c
   // sets them for its rows and those of chunk c + 1 before it writes there: in the even pass nothing else
   // touches either chunk, and the odd pass comes after (one parallel region and one pass over the forces
-  // fewer than a loop of its own).
+  // fewer than a loop of its own). Within run() the previous step's fused drift has set them already.
+  const bool body_set = body_forces_set_;
   auto body_forces = [&](std::size_t i0, std::size_t i1) {
     for (std::size_t i = i0; i < i1; ++i) {
       ffx[i] = mass[i] * g.x + p_.ex[i];
@@ -444,11 +473,13 @@ void Engine::compute_forces_impl() {
   // `dynamic, 1`: 1.18x on 2 threads with the default OpenMP wait policy, no change with a passive one).
   // Which thread runs a chunk never changes a result.
   for (std::size_t parity = 0; parity < 2; ++parity) {
-#pragma omp parallel for schedule(static) num_threads(nt) reduction(max : max_ratio)
+#pragma omp parallel for schedule(static) num_threads(nt) reduction(max                              \
+                                                                    : max_ratio, max_d2) reduction(| \
+                                                                                                   : lost)
     for (std::size_t c = parity; c < nchunks; c += 2) {
       PairBatch& b = batches_[static_cast<std::size_t>(omp_get_thread_num())];
       const std::size_t row_end = std::min(n, (c + 1) * chunk);
-      if (parity == 0) body_forces(c * chunk, std::min(n, (c + 2) * chunk));
+      if (parity == 0 && !body_set) body_forces(c * chunk, std::min(n, (c + 2) * chunk));
       // The chunk's grains that touch a plane or may touch the gate, or hold a wall history: one SIMD loop
       // per plane, with the distance the wall law computes (the same value, so the same test); the blocks
       // below run the law for these grains only (a few per cent of them).
@@ -724,8 +755,16 @@ void Engine::compute_forces_impl() {
           ttz[i] = tq.z;
         }
       }
+      // The next step's kick and drift (run()): after odd chunk c, chunks c and c + 1 are complete (no later
+      // chunk writes into them) and no other chunk of this pass reads them. Chunk 0 is complete after the
+      // even pass; chunk 1 takes it.
+      if (drift_next && parity == 1)
+        kick_drift_range<true, kPeriodic, true>(c == 1 ? 0 : c * chunk, std::min(n, (c + 2) * chunk), max_d2,
+                                                lost);
     }
   }
+  if (drift_next && nchunks == 1) kick_drift_range<true, kPeriodic, true>(0, n, max_d2, lost);
+  body_forces_set_ = drift_next;
   stats_.max_overlap_ratio = max_ratio;
 }
 

@@ -14,8 +14,9 @@ using namespace grainflow::dem::test;
 namespace {
 
 // A small jittered lattice column (1296 grains, l0 = 15.1 mm), gate released at t = 0, thrown towards +x at
-// ~0.3 m/s under gravity: a dense, collisional, rebuilding run. Returns the engine after `steps`.
-Engine column_run(int threads, int steps) {
+// ~0.3 m/s under gravity: a dense, collisional, rebuilding run. Returns the engine after `steps`, taken as
+// one run() unless `single_steps` (then step() after step()).
+Engine column_run(int threads, int steps, bool single_steps = false) {
   EngineConfig cfg;
   cfg.dt = 2e-6;
   cfg.skin = 2e-4;
@@ -37,7 +38,10 @@ Engine column_run(int threads, int steps) {
         p.set_velocity(s, {0.3 + 1e4 * j(rng), 1e4 * j(rng), 1e4 * j(rng)});
       }
   Engine eng(cfg, glass_set(0.9, 0.4, 0.4, 0.05), std::move(p));
-  eng.run(static_cast<std::uint64_t>(steps));
+  if (single_steps)
+    for (int s = 0; s < steps; ++s) eng.step();
+  else
+    eng.run(static_cast<std::uint64_t>(steps));
   return eng;
 }
 
@@ -73,4 +77,21 @@ TEST(DemThreads, OneAndTwoThreadsAgreeAndTwoThreadRunsAreBitwiseIdentical) {
   // Full neighbour list, per-particle sums in list order, only max/or reductions: thread-count independent.
   EXPECT_TRUE(bitwise_equal(one, two_a)) << "1 and 2 threads differ bitwise";
   EXPECT_GT(one.stats().rebuilds, 5u);
+}
+
+// run(N) kicks and drifts each chunk of grains inside the force loop of the step before (engine.cpp,
+// "Velocity Verlet"); step() takes the separate passes. The state must be bitwise the same (same additions in
+// the same order), here over several force-loop chunks, rebuilds and reorders, on 1 and 2 threads.
+TEST(DemThreads, RunOfManyStepsIsBitwiseTheSameAsSingleSteps) {
+  const int steps = 1500;
+  for (int threads : {1, 2}) {
+    const Engine whole = column_run(threads, steps);
+    const Engine single = column_run(threads, steps, true);
+    ASSERT_GT(whole.particles().size(), 3 * std::size_t{whole.neighbors().chunk_rows()})
+        << "the column should span several force-loop chunks";
+    EXPECT_GT(whole.stats().rebuilds, 2u);
+    EXPECT_EQ(whole.stats().steps, single.stats().steps);
+    EXPECT_EQ(whole.time(), single.time());
+    EXPECT_TRUE(bitwise_equal(whole, single)) << threads << " thread(s): run(N) and N step() calls differ";
+  }
 }

@@ -115,14 +115,20 @@ class Engine {
 
  private:
   void rebuild(bool reorder);
-  // One step is kick_drift(), finish_step() (rebuild if due, forces), then the closing kick: run().
-  void kick_drift(bool closing_kick);
-  template <bool kClosingKick, bool kPeriodic>
-  void kick_drift_impl();
-  void finish_step();
+  // One step is kick_drift(), finish_step() (rebuild if due, forces), then the closing kick: run(). Within
+  // run(), finish_step(true) also does the closing kick and the next step's kick and drift, chunk by chunk
+  // inside the force loop.
+  void kick_drift();
+  // Kick(s) and drift of grains [i0, i1); folds the largest squared displacement since the last build into
+  // max_d2 and sets lost when a grain left the domain. kBodyForces: then sets F = m g + external, T = 0.
+  template <bool kClosingKick, bool kPeriodic, bool kBodyForces>
+  void kick_drift_range(std::size_t i0, std::size_t i1, double& max_d2, unsigned& lost);
+  void end_drift(double max_d2, unsigned lost);  // time, lost-grain check and displacement after a drift
+  void finish_step(bool drift_next);
   void compute_forces();
+  void compute_forces(bool drift_next, double& max_d2, unsigned& lost);
   template <bool kRolling, bool kPeriodic>
-  void compute_forces_impl();
+  void compute_forces_impl(bool drift_next, double& max_d2, unsigned& lost);
   void check_domain();
   int threads() const;
   // Allocates the rolling histories (pairs and walls, zero-filled) once rolling friction is first on; they
@@ -151,6 +157,7 @@ class Engine {
   double time_ = 0.0;
   double max_displacement_sq_ = 0.0;  // since the last build, from the last kick_drift()
   bool force_rebuild_ = false;
+  bool body_forces_set_ = false;  // the fused drift has set the next evaluation's F = m g + external, T = 0
   bool compute_forces_setup_ = false;  // setup evaluation: no shear update (LIGGGHTS setupflag)
   bool rolling_ = false;
   Preflight preflight_;
