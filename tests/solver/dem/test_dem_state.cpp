@@ -186,3 +186,27 @@ TEST(DemState, RollingHistoryIsStoredOnlyWithRollingFriction) {
 }
 
 }  // namespace
+
+// Within run() the force loop leaves the next step's body forces in the force arrays (engine.cpp, fused
+// drift). A grain lost in the middle of a run() must not leave that mark behind: an engine restored after the
+// error continues bitwise like a fresh engine restored from the same state.
+TEST(DemState, RestoreAfterALostGrainContinuesLikeAFreshEngine) {
+  ParticleStore grains = column_particles();
+  const std::size_t flier = grains.add(1000, {0.02, 0.002, 0.028}, 4e-4, 2500.0);
+  grains.set_velocity(flier, {0.0, 0.0, 2.0});  // leaves the top (z = 0.03) after ~500 steps
+  Engine a(column_config(1), glass_set(0.9, 0.4, 0.4, 0.05), grains);
+  a.run(50);
+  const EngineState saved = a.capture_state();
+  std::size_t in_contact = 0;  // grains whose saved force is more than their weight: the restored forces
+  for (std::size_t i = 0; i < saved.particles.size(); ++i)  // differ from the body forces
+    in_contact += saved.particles.fz[i] != saved.particles.mass[i] * -9.81 ? 1 : 0;
+  EXPECT_GT(in_contact, 100u);
+  EXPECT_THROW(a.run(2000), ParticleLostError);
+  a.restore_state(saved);
+  a.run(20);
+  Engine b = restored(saved, 1);
+  b.run(20);
+  const ParticleStore &p = a.particles(), &q = b.particles();
+  for (const auto& [u, v] : {std::pair{&p.x, &q.x}, {&p.vx, &q.vx}, {&p.vz, &q.vz}, {&p.fz, &q.fz}})
+    EXPECT_EQ(std::memcmp(u->data(), v->data(), u->size() * sizeof(double)), 0);
+}

@@ -77,6 +77,8 @@ class Engine {
   Engine(const EngineConfig& cfg, const MaterialSet& mats, ParticleStore particles);
 
   void step();
+  // Throws ParticleLostError when a grain leaves the domain; the force arrays may then hold the next step's
+  // starting values (body forces) instead of the last evaluation's.
   void run(std::uint64_t steps);
 
   double time() const { return time_; }
