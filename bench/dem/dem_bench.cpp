@@ -9,8 +9,9 @@
 //   --interleave R   : with --case scaling, instead of the rows: R rounds that each time a 10k segment of N
 //                      steps (default 120) and then a 1M segment of N/10 steps (about the same wall time),
 //                      both from the same saved state (after the warm-up); prints each round's two rates
-//                      and their ratio, then the medians. Neighbouring segments share the machine's mood,
-//                      so the ratio is steadier than that of two rows minutes apart.
+//                      and their ratio, then the medians, on --threads T (default 1). Neighbouring
+//                      segments share the machine's mood, so the ratio is steadier than that of two rows
+//                      minutes apart.
 //   --export-liggghts FILE : also write the reference packing as a LIGGGHTS/LAMMPS data file (granular style)
 //   --checksum       : after each row, print to stderr an FNV-1a-64 hash of the final state's bits (ids,
 //                      positions, velocities, angular velocities in slot order): a bitwise fingerprint
