@@ -243,6 +243,11 @@ void export_liggghts(const std::string& path, const ParticleStore& p) {
   if (!f) throw std::runtime_error("cannot write " + path);
 }
 
+// The scaling cases: ~10k grains = the reference column cut at x < kCut10k; ~1M = kTiles1M copies side by
+// side in y (the rows' table and --interleave).
+constexpr double kCut10k = 0.023;
+constexpr int kTiles1M = 23;
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t h = v.size() / 2;
@@ -252,8 +257,8 @@ double median(std::vector<double> v) {
 // --interleave: the cost per particle-step at ~1M grains over that at ~10k (issue 3: within 1.3x), from
 // alternating segments restored to the same state each time (see the header).
 void scaling_interleaved(const ParticleStore& base, int threads, std::uint64_t steps, int rounds) {
-  Engine small(collapse_config(kWidth, threads), reference_materials(0.0), cut_x(base, 0.023));
-  Engine large(collapse_config(23 * kWidth, threads), reference_materials(0.0), tile_y(base, 23));
+  Engine small(collapse_config(kWidth, threads), reference_materials(0.0), cut_x(base, kCut10k));
+  Engine large(collapse_config(kTiles1M * kWidth, threads), reference_materials(0.0), tile_y(base, kTiles1M));
   small.run(10);  // warm-up, as row()
   large.run(10);
   const EngineState small0 = small.capture_state(), large0 = large.capture_state();
@@ -372,8 +377,8 @@ int dem_bench(const std::vector<std::string>& args) {
       double xcut;
       std::uint64_t steps;
     };
-    for (const S s : {S{"10k", "scaling_10k", 1, 0.023, 4000}, S{"100k", "scaling_100k", 2, 0.2, 400},
-                      S{"1M", "scaling_1M", 23, 0.2, 40}}) {
+    for (const S s : {S{"10k", "scaling_10k", 1, kCut10k, 4000}, S{"100k", "scaling_100k", 2, 0.2, 400},
+                      S{"1M", "scaling_1M", kTiles1M, 0.2, 40}}) {
       if (!wanted(s.size)) continue;
       ParticleStore p = s.tiles == 1 ? cut_x(base, s.xcut) : tile_y(base, s.tiles);
       if (s.tiles == 2) {  // 2 tiles of 43k -> ~87k; add a third, x-cut, for ~100k

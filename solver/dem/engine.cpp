@@ -238,7 +238,9 @@ void Engine::step() {
 // separate passes, so the state is bitwise the same. run() ends with the last closing kick.
 void Engine::run(std::uint64_t steps) {
   if (steps == 0) return;
-  body_forces_set_ = false;  // only a fused drift within this run() may set them (not one an exception cut)
+  // Only a fused drift within this run() may have set them: not one in a run() an exception cut short, and
+  // not before a restore_state() (the one place that reads the flag is this run()'s force loop).
+  body_forces_set_ = false;
   kick_drift();
   for (std::uint64_t s = 0; s < steps; ++s) finish_step(s + 1 < steps);
   const double half = 0.5 * cfg_.dt;
@@ -266,10 +268,7 @@ void Engine::kick_drift() {
 
 void Engine::end_drift(double max_d2, unsigned lost) {
   time_ += cfg_.dt;
-  if (lost != 0U) {
-    body_forces_set_ = false;
-    check_domain();  // throws ParticleLostError naming the first lost grain
-  }
+  if (lost != 0U) check_domain();  // throws ParticleLostError naming the first lost grain
   max_displacement_sq_ = max_d2;
 }
 

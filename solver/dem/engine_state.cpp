@@ -240,7 +240,6 @@ void Engine::restore_state(const EngineState& s) {
   set_gate(s.gate);
   time_ = s.time;
   force_rebuild_ = s.force_rebuild;
-  body_forces_set_ = false;  // the restored forces are the last evaluation's, not the next one's start
   stats_ = s.stats;
   builds_since_reorder_ = s.builds_since_reorder;
 }
