@@ -218,10 +218,11 @@ void row(const std::string& name, ParticleStore p, double width, int threads, st
     std::fprintf(stderr,
                  "memory %s threads %d: %llu rebuilds, engine accounting %.1f B/grain, %.2f list "
                  "entries/grain (%.2f with a "
-                 "non-empty history), RSS now %.1f B/grain, peak %.1f B/grain\n",
+                 "non-empty history), partner window %u rows, RSS now %.1f B/grain, peak %.1f B/grain\n",
                  name.c_str(), threads, static_cast<unsigned long long>(eng.stats().rebuilds),
                  static_cast<double>(eng.memory_bytes()) / dn, static_cast<double>(nl.entries()) / dn,
-                 static_cast<double>(touching) / dn, static_cast<double>(status_kb("VmRSS:")) * 1024.0 / dn,
+                 static_cast<double>(touching) / dn, nl.chunk_rows(),
+                 static_cast<double>(status_kb("VmRSS:")) * 1024.0 / dn,
                  static_cast<double>(peak_rss_bytes()) / dn);
   }
   if (opt.checksum)

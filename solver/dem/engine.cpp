@@ -460,12 +460,17 @@ void Engine::compute_forces_impl(bool drift_next, double& max_d2, unsigned& lost
   const std::size_t chunk = nl_.chunk_rows();
   const std::size_t nchunks = n == 0 ? 0 : (n + chunk - 1) / chunk;
   if (batches_.size() < static_cast<std::size_t>(nt)) batches_.resize(static_cast<std::size_t>(nt));
-  // Partners lie up to K = chunk_rows() slots from their row. The passes read or write about 20 arrays of
-  // 8 B at a partner's slot, so the partners' window is about 2 K x 20 x 8 B. Where that exceeds a typical
-  // L2 cache (1 MiB, K > ~3000: wide slabs, ~1M grains), the gather prefetches each partner's velocity,
-  // spin, mass, force and torque, which the later passes then find in cache (1M grains: 1.21-1.32x). Where
-  // the window fits, the prefetches only cost issue slots (reference slab, K ~ 900: 0.88x), so they are off.
-  const bool prefetch_partners = 2.0 * static_cast<double>(nl_.chunk_rows()) * 20.0 * 8.0 > 1024.0 * 1024.0;
+  // Partners lie up to K = chunk_rows() slots from their row. A grain's arrays are first touched when it is
+  // the farthest partner of a row about K rows earlier (the next x slice of cells), and that stream runs
+  // ahead of the rows through some 17 arrays. Where the window is wide (K >= kPrefetchWindow rows: slabs a
+  // few times the reference width, 100k-1M grains), each row prefetches those arrays just past its farthest
+  // partner: one prefetch per array and row, and the next rows' far partners then hit in cache (docs/dem.md,
+  // "Session 11": 1M grains 1.10-1.13x, 100k 1.13-1.16x). In a narrow slab (10k grains and the reference, K ~
+  // 515 and 553) the whole window stays in cache and the prefetches only cost issue slots (10k: 0.95x), so
+  // they are off.
+  constexpr std::uint32_t kPrefetchWindow = 1024;
+  constexpr std::uint32_t kPrefetchAhead = 16;  // slots past the farthest partner (two lines of doubles)
+  const bool prefetch_partners = nl_.chunk_rows() >= kPrefetchWindow;
   const std::uint32_t* const off = nl_.offsets_data();
   const std::uint32_t* const nbr = nl_.neighbors_data();
   std::uint8_t* const tch = nl_.touching_data();
@@ -482,6 +487,7 @@ void Engine::compute_forces_impl(bool drift_next, double& max_d2, unsigned& lost
     for (std::size_t c = parity; c < nchunks; c += 2) {
       PairBatch& b = batches_[static_cast<std::size_t>(omp_get_thread_num())];
       const std::size_t row_end = std::min(n, (c + 1) * chunk);
+      const std::size_t last_slot = n - 1;  // a local copy: the prefetch below would reload the shared n
       if (parity == 0 && !body_set) body_forces(c * chunk, std::min(n, (c + 2) * chunk));
       // The chunk's grains that touch a plane or may touch the gate, or hold a wall history: one SIMD loop
       // per plane, with the distance the wall law computes (the same value, so the same test); the blocks
@@ -526,6 +532,7 @@ void Engine::compute_forces_impl(bool drift_next, double& max_d2, unsigned& lost
           }
           block_entries += len;
           const double xi = px[i1], yi = py[i1], zi = pz[i1], ri = rad[i1];
+          std::uint32_t farthest = static_cast<std::uint32_t>(i1);  // the row's farthest partner slot
           for (std::uint32_t k = off[i1], ke = off[i1 + 1]; k < ke; ++k) {
             const std::uint32_t j = nbr[k];
             // |x_i - x_j|^2 (minimum image in a periodic slab): the operations of gather_pair_fields().
@@ -544,27 +551,19 @@ void Engine::compute_forces_impl(bool drift_next, double& max_d2, unsigned& lost
             tch[k] = static_cast<std::uint8_t>(now);
             // The history array streams through memory (24 B per entry): ask for it now, pass 1b reads it.
             __builtin_prefetch(shr + k);
-            if (prefetch_partners) {  // the same for the whole loop: predicted
-              __builtin_prefetch(pvx + j);
-              __builtin_prefetch(pvy + j);
-              __builtin_prefetch(pvz + j);
-              __builtin_prefetch(pwx + j);
-              __builtin_prefetch(pwy + j);
-              __builtin_prefetch(pwz + j);
-              __builtin_prefetch(mass + j);
-              __builtin_prefetch(ffx + j, 1);
-              __builtin_prefetch(ffy + j, 1);
-              __builtin_prefetch(ffz + j, 1);
-              __builtin_prefetch(ttx + j, 1);
-              __builtin_prefetch(tty + j, 1);
-              __builtin_prefetch(ttz + j, 1);
-            }
+            farthest = std::max(farthest, j);
             // Only the indices: pass 1b recomputes the separation of the touching pairs (the same operations,
             // so the same values) from arrays still in L1. Fewer live pointers here: no spills.
             bk[m] = k;
             bj[m] = j;
             bi[m] = static_cast<std::uint32_t>(i1);
             m += now;
+          }
+          if (prefetch_partners) {  // the same for the whole loop: predicted
+            const std::size_t ahead = std::min<std::size_t>(farthest + kPrefetchAhead, last_slot);
+            for (const double* a : {px, py, pz, rad, pvx, pvy, pvz, pwx, pwy, pwz, mass})
+              __builtin_prefetch(a + ahead);
+            for (const double* a : {ffx, ffy, ffz, ttx, tty, ttz}) __builtin_prefetch(a + ahead, 1);
           }
         }
         b.set_size(m);

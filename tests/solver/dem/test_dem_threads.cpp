@@ -95,3 +95,41 @@ TEST(DemThreads, RunOfManyStepsIsBitwiseTheSameAsSingleSteps) {
     EXPECT_TRUE(bitwise_equal(whole, single)) << threads << " thread(s): run(N) and N step() calls differ";
   }
 }
+
+// A slab wide enough that the partner window is at least 1024 rows (the force loop's per-row partner
+// prefetch is on: engine.cpp, kPrefetchWindow): 1 and 2 threads give the bitwise same state, as in the narrow
+// column above. A lattice of 8 x 40 x 32 grains (d = 0.8 mm, 0.84 mm apart), jittered and thrown at random.
+TEST(DemThreads, WideSlabWithThePartnerPrefetchIsBitwiseTheSameOnOneAndTwoThreads) {
+  auto wide_run = [](int threads) {
+    EngineConfig cfg;
+    cfg.dt = 2e-6;
+    cfg.skin = 2e-4;
+    cfg.threads = threads;
+    cfg.reorder_every = 2;
+    const double a = 8.4e-4;
+    cfg.tank = TankConfig{0.02, 40 * a, 0.04, true, true, true};
+    cfg.gate.mode = GateMode::absent;
+    ParticleStore p;
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> j(-1.5e-5, 1.5e-5);
+    std::uint32_t id = 0;
+    for (int i = 0; i < 8; ++i)
+      for (int k = 0; k < 32; ++k)
+        for (int jy = 0; jy < 40; ++jy) {
+          const std::size_t s =
+              p.add(id++, {0.002 + a * (i + 0.5) + j(rng), a * (jy + 0.5) + j(rng), a * (k + 0.5) + j(rng)},
+                    4e-4, 2500.0);
+          p.set_velocity(s, {2e4 * j(rng), 2e4 * j(rng), 2e4 * j(rng)});
+        }
+    Engine eng(cfg, glass_set(0.9, 0.4, 0.4), std::move(p));
+    eng.run(200);
+    return eng;
+  };
+  const Engine one = wide_run(1);
+  const Engine two = wide_run(2);
+  std::printf("wide slab: %zu grains, partner window %u rows, %llu rebuilds\n", one.particles().size(),
+              one.neighbors().chunk_rows(), static_cast<unsigned long long>(one.stats().rebuilds));
+  ASSERT_GE(one.neighbors().chunk_rows(), 1024u) << "the slab no longer reaches the prefetch's window";
+  EXPECT_GT(one.stats().rebuilds, 1u);
+  EXPECT_TRUE(bitwise_equal(one, two)) << "1 and 2 threads differ bitwise on the wide slab";
+}
