@@ -14,11 +14,23 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(GRAINFLOW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(GRAINFLOW_TSAN "Build with ThreadSanitizer" OFF)
 option(GRAINFLOW_WERROR "Treat warnings as errors" ON)
+option(GRAINFLOW_FUZZ "Build only the libFuzzer targets of tests/fuzz and what they link (clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GrainflowWarnings)
 include(GrainflowArch)
+
+# The fuzz build (preset "fuzz") needs neither the solver nor the service's storage: tests/fuzz adds the api
+# library and the few server sources its targets link, with the fuzzer and sanitizer flags.
+if(GRAINFLOW_FUZZ)
+  find_package(nlohmann_json 3.10 REQUIRED)
+  find_package(Boost 1.74 REQUIRED)
+  find_package(Threads REQUIRED)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(nlohmann_json 3.10 REQUIRED)

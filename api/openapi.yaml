@@ -4,9 +4,19 @@ info:
   version: 0.1.0
   description: >
     The grainflow job service. JSON over HTTP; errors are {"error": message, "errors": [{field, message}]}.
-    With a token configured, every route but /healthz needs "Authorization: Bearer <token>".
+    With a token configured, every route needs "Authorization: Bearer <token>" (/metrics included) but
+    /healthz and the dashboard's files (/ and /assets/...).
     Query strings are application/x-www-form-urlencoded ("+" is a space, %XX a byte, in names and values);
     a malformed escape ("%" not followed by two hex digits) or %00 is a 400 naming the parameter.
+    Any route can also answer, before it runs: 400 for a path that is not in canonical form (an empty
+    segment as in "//" or a trailing "/", a "." or ".." segment, a byte outside printable ASCII; path
+    segments are never %-decoded), for malformed HTTP, or for JSON nested deeper than 64 levels or holding
+    a number outside the double range; 413 for a body over --body-limit or a message whose framing (chunks,
+    trailers) exceeds body + header + 64 KiB; 415 for a Content-Encoding other than identity or a
+    Content-Type other than application/json (any case, with parameters) where JSON is read; 431 for a
+    request line and headers over 16 KiB or a header or trailer field of 64 KiB; 501 for a
+    Transfer-Encoding other than chunked; 503 with Retry-After when --max-connections connections are open.
+    A 5xx other than 503 and 507 is a fault of the server.
 paths:
   /healthz:
     get:
@@ -46,10 +56,18 @@ paths:
     post:
       summary: Submit a job (201), or validate and cost it with ?dry_run=1 (200)
       description: >
-        A spec whose hash already has a succeeded result returns that job (200, "reused": true) unless ?force=1.
+        A spec whose hash already has a succeeded result returns that job (200, "reused": true), and one
+        whose identical twin is queued or running returns that job (200, "attached": true), unless ?force=1.
+        With an Idempotency-Key, a retry of the same request (same key, same JSON body, same ?force) returns
+        the job the first one created (200, "replayed": true, header Idempotent-Replayed: true). Keys are kept
+        24 h. Dry runs ignore the key.
       parameters:
         - {name: dry_run, in: query, schema: {type: string, enum: ["1"]}}
         - {name: force, in: query, schema: {type: string, enum: ["1"]}}
+        - name: Idempotency-Key
+          in: header
+          description: 1 to 128 printable ASCII characters chosen by the client, one per logical request
+          schema: {type: string, minLength: 1, maxLength: 128, pattern: "^[\\x20-\\x7e]+$"}
       requestBody:
         required: true
         content:
@@ -65,15 +83,15 @@ paths:
                     set: {type: object, description: '{"group.name": value} overrides'}
                     spec: {$ref: "job.schema.json"}
       responses:
-        "200": {description: 'dry run: {valid, spec, spec_hash, estimate, warnings}; or the reused job'}
+        "200": {description: 'dry run: {valid, spec, spec_hash, estimate, warnings}; or an existing job, flagged "reused", "attached" or "replayed"'}
         "201": {description: '{id, status, spec_hash, warnings}; Location: /api/v1/jobs/{id}'}
-        "400": {description: Invalid JSON or spec; every field error listed}
+        "400": {description: Invalid JSON or spec (every field error listed), or a malformed Idempotency-Key}
         "401": {description: Missing or wrong token}
         "413": {description: Body larger than the limit}
         "415": {description: Not application/json}
-        "422": {description: A valid spec this build cannot run yet (named in the message)}
+        "422": {description: 'A valid spec this build cannot run yet (named in the message), or an Idempotency-Key already used with another request'}
         "429": {description: The queue is full}
-        "507": {description: The disk quota (--disk-quota-gb) is used up}
+        "507": {description: 'The disk quota (--disk-quota-gb) is used up, or the data directory''s filesystem has less free space than --min-free-mb (the message gives the free bytes)'}
     get:
       summary: List jobs, newest first, from the SQLite index
       parameters:
@@ -210,6 +228,16 @@ paths:
   /api/v1/sweeps:
     post:
       summary: An aspect-ratio sweep, one job per ratio and seed (?dry_run=1 validates and costs it)
+      description: >
+        Every field is type-checked (400 naming the field and the expected type). With an Idempotency-Key, a
+        retry of the same request returns the sweep the first one created (200, "replayed": true, header
+        Idempotent-Replayed: true); keys are kept 24 h.
+      parameters:
+        - {name: dry_run, in: query, schema: {type: string, enum: ["1"]}}
+        - name: Idempotency-Key
+          in: header
+          description: 1 to 128 printable ASCII characters chosen by the client, one per logical request
+          schema: {type: string, minLength: 1, maxLength: 128, pattern: "^[\\x20-\\x7e]+$"}
       requestBody:
         required: true
         content:
@@ -226,16 +254,17 @@ paths:
                   oneOf:
                     - {type: array, items: {type: number, exclusiveMinimum: 0, maximum: 50}}
                     - type: object
+                      additionalProperties: false
                       properties: {from: {type: number}, to: {type: number}, count: {type: integer}}
                 keep: {type: string, enum: [volume, l0], default: volume}
                 seeds: {type: integer, minimum: 1, maximum: 20, default: 1}
       responses:
-        "200": {description: 'dry run: {valid, request, jobs: [{aspect_ratio, seed, l0, h0, spec_hash, estimate}]}'}
+        "200": {description: 'dry run: {valid, request, jobs: [{aspect_ratio, seed, l0, h0, spec_hash, estimate}]}; or, for a replayed Idempotency-Key, {id, jobs: [ids], replayed: true}'}
         "201": {description: '{id, jobs: [ids]}'}
-        "400": {description: Invalid sweep; every error names the ratio and field}
-        "422": {description: A job this build cannot run}
+        "400": {description: Invalid sweep (every error names the ratio and field), or a malformed Idempotency-Key}
+        "422": {description: 'A job this build cannot run, or an Idempotency-Key already used with another request'}
         "429": {description: The queue cannot take the sweep}
-        "507": {description: The disk quota (--disk-quota-gb) is used up}
+        "507": {description: 'The disk quota (--disk-quota-gb) is used up, or the data directory''s filesystem has less free space than --min-free-mb'}
   /api/v1/sweeps/{id}:
     get:
       summary: A sweep's jobs and its summary table (a, seed, final runout over l0 and h0, height, T at rest)

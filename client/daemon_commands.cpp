@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <charconv>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +12,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <random>
 #include <sstream>
 #include <thread>
 
@@ -312,6 +314,34 @@ void print_job(const json& job) {
   }
 }
 
+// A random Idempotency-Key: one per submit or sweep invocation, sent again with each of its retries, so
+// that a POST whose response was lost does not create a second job or sweep.
+std::string idempotency_key() {
+  std::random_device device;
+  std::string key = "gfcli-";
+  for (int i = 0; i < 4; ++i) {
+    char part[9];
+    std::snprintf(part, sizeof part, "%08x", static_cast<unsigned>(device()));
+    key += part;
+  }
+  return key;
+}
+
+// POST with the invocation's Idempotency-Key; a transport failure (timeout, dropped connection) is retried
+// twice with the same key, after 1 s and 2 s.
+HttpReply post_once(HttpClient& client, const std::string& target, const std::string& body,
+                    const std::string& key) {
+  for (int attempt = 0;; ++attempt) {
+    try {
+      return client.request("POST", target, body, "application/json", {{"Idempotency-Key", key}});
+    } catch (const TransportError& e) {
+      if (attempt >= 2) throw;
+      std::cerr << "warning: " << e.what() << "; retrying with the same Idempotency-Key\n";
+      std::this_thread::sleep_for(std::chrono::seconds(attempt + 1));
+    }
+  }
+}
+
 // --- the commands ---
 
 struct SpecArgs {
@@ -360,7 +390,7 @@ int submit(HttpClient& client, const SubmitArgs& a, const ConnectionOptions& o) 
   else if (a.force)
     target += "?force=1";
   int code = 0;
-  const auto reply = expect_json(client.request("POST", target, body.dump()), {200, 201}, code);
+  const auto reply = expect_json(post_once(client, target, body.dump(), idempotency_key()), {200, 201}, code);
   if (!reply) return code;
   print_warnings(*reply);
   if (a.dry_run) {
@@ -377,18 +407,22 @@ int submit(HttpClient& client, const SubmitArgs& a, const ConnectionOptions& o) 
   }
   const std::string id = str(*reply, "id");
   const bool reused = reply->value("reused", false);
+  const bool attached = reply->value("attached", false);
   if (o.json) {
     const auto job = expect_json(client.request("GET", "/api/v1/jobs/" + url_encode(id)), {200}, code);
     if (!job) return code;
     json out = *job;
     out["reused"] = reused;
+    out["attached"] = attached;
     out["warnings"] = reply->value("warnings", json::array());
     std::cout << out.dump(2) << "\n";
   } else {
     std::cout << id << "\n";
     std::cerr << (reused ? "reused the finished job " + id +
                                " with the same spec hash (pass --force to run it again)"
-                         : "submitted " + id + ": " + str(*reply, "status"))
+                  : attached ? "attached to the " + str(*reply, "status") + " job " + id +
+                                   " with the same spec hash (pass --force to run another)"
+                             : "submitted " + id + ": " + str(*reply, "status"))
               << "\n";
   }
   return exit_ok;
@@ -568,9 +602,9 @@ int sweep(HttpClient& client, const SweepArgs& a, const ConnectionOptions& o) {
   if (!bad.empty()) return exit_invalid_spec;
   if (!set.empty()) body["set"] = set;
   int code = 0;
-  const auto reply = expect_json(
-      client.request("POST", a.dry_run ? "/api/v1/sweeps?dry_run=1" : "/api/v1/sweeps", body.dump()),
-      {200, 201}, code);
+  const auto reply = expect_json(post_once(client, a.dry_run ? "/api/v1/sweeps?dry_run=1" : "/api/v1/sweeps",
+                                           body.dump(), idempotency_key()),
+                                 {200, 201}, code);
   if (!reply) return code;
   print_warnings(*reply);
   if (a.dry_run) {

@@ -148,7 +148,8 @@ void HttpClient::connect() {
 }
 
 HttpReply HttpClient::request(std::string_view method, const std::string& target, const std::string& body,
-                              const std::string& content_type) {
+                              const std::string& content_type,
+                              const std::vector<std::pair<std::string, std::string>>& headers) {
   const http::verb verb = http::string_to_verb(beast::string_view(method.data(), method.size()));
   if (verb == http::verb::unknown) throw std::invalid_argument("unknown HTTP method " + std::string(method));
   for (int attempt = 0;; ++attempt) {
@@ -160,6 +161,7 @@ HttpReply HttpClient::request(std::string_view method, const std::string& target
     req.set(http::field::user_agent, "grainflow-cli");
     req.set(http::field::accept, "application/json");
     if (!token_.empty()) req.set(http::field::authorization, "Bearer " + token_);
+    for (const auto& [name, value] : headers) req.set(name, value);
     if (!body.empty() || verb == http::verb::post) {
       req.set(http::field::content_type, content_type);
       req.body() = body;

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace grainflow::cli {
@@ -43,9 +44,11 @@ class HttpClient {
 
   const ServerUrl& url() const { return url_; }
 
-  // One request with a string body; the whole reply in memory. Throws TransportError.
+  // One request with a string body and any further header fields; the whole reply in memory. Throws
+  // TransportError.
   HttpReply request(std::string_view method, const std::string& target, const std::string& body = "",
-                    const std::string& content_type = "application/json");
+                    const std::string& content_type = "application/json",
+                    const std::vector<std::pair<std::string, std::string>>& headers = {});
 
   // A GET whose body is handed over in pieces as it arrives. `on_header(status, content_type)` is called
   // first; when it returns false the body is collected into the returned reply instead of `on_data`.

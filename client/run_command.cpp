@@ -30,6 +30,7 @@ struct RunOptionsCli {
   bool progress_json = false, no_cache = false;
   std::string checkpoint_dir;         // --checkpoint-dir
   double checkpoint_interval_s = -1;  // --checkpoint-interval-s (< 0: the runner's default, 60 s)
+  double progress_interval_s = 1.0;   // --progress-interval-s
   bool resume = false;                // --resume
 };
 
@@ -78,6 +79,7 @@ int run_local(const RunOptionsCli& o) {
   run::RunOptions options;
   options.checkpoint_dir = o.checkpoint_dir;
   options.checkpoint_interval_s = o.checkpoint_interval_s;
+  options.progress_interval_s = o.progress_interval_s;
   options.resume = o.resume;
   options.on_notice = [](const std::string& m) { std::cerr << "checkpoint: " << m << "\n"; };
   options.output = o.out;
@@ -148,6 +150,10 @@ void add_run_command(CLI::App& app) {
       ->check(CLI::Range(0, 1024));
   run->add_flag("--progress-json", o->progress_json,
                 "One JSON progress object per line on stdout (for executors)");
+  run->add_option("--progress-interval-s", o->progress_interval_s,
+                  "Wall-clock seconds between progress reports")
+      ->check(CLI::Range(0.01, 3600.0))
+      ->capture_default_str();
   run->add_option("--packing-cache", o->packing_cache,
                   "Directory of cached packings (default ~/.cache/grainflow)");
   run->add_flag("--no-packing-cache", o->no_cache, "Always pack anew");

@@ -3,12 +3,14 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <iterator>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "daemon_commands.hpp"
 #include "grainflow/api/estimate.hpp"
+#include "grainflow/api/json_input.hpp"
 #include "grainflow/api/parameter.hpp"
 #include "grainflow/api/presets.hpp"
 #include "grainflow/api/schema.hpp"
@@ -45,9 +47,10 @@ bool read_json_file(const std::string& path, json& out, std::string& error) {
     error = "cannot read " + path;
     return false;
   }
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   try {
-    out = json::parse(in);
-  } catch (const json::parse_error& e) {
+    out = api::parse_json_input(text);
+  } catch (const api::JsonInputError& e) {
     error = path + ": not valid JSON: " + e.what();
     return false;
   }

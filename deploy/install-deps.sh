@@ -7,6 +7,8 @@ packages=(
   # toolchain
   build-essential g++ cmake ninja-build pkg-config git ca-certificates
   clang-format
+  # the libFuzzer targets (tests/fuzz/run_fuzzers.sh): clang with its fuzzer and sanitizer runtimes
+  clang libclang-rt-14-dev
   # libraries (design card: Boost.Asio/Beast, nlohmann-json, SQLite, HDF5, Eigen, OpenMP, CLI11)
   libboost-dev libboost-system-dev
   nlohmann-json3-dev

@@ -1,15 +1,26 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds, checks the formatting and runs the full test suite:
 #   release build: every test except the `slow` label (unit, verification, integration);
-#   debug-asan build (AddressSanitizer + UBSan): the `unit` tests.
+#   debug-asan build (AddressSanitizer + UBSan): the `unit` tests and the daemon's tests (suites Daemon*);
+#   debug-tsan build (ThreadSanitizer): the daemon's tests;
+#   fuzz build (clang, libFuzzer + ASan/UBSan): each fuzz target for FUZZ_SECONDS (default 60) from its seed
+#   corpus in tests/fuzz/corpus/.
 # The `slow` validation runs: deploy/test.sh --slow  (or: ctest --preset slow after a release build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 start=$(date +%s)
+stage_start=$start
+stage() {  # prints how long the previous stage took
+  local now
+  now=$(date +%s)
+  echo "deploy/test.sh: $1 done in $((now - stage_start)) s"
+  stage_start=$now
+}
 
 deploy/install-deps.sh
 deploy/build.sh release
 cmake --build --preset release --target format-check
+stage "release build"
 
 if [ "${1:-}" = "--slow" ]; then
   ctest --preset slow
@@ -17,6 +28,14 @@ if [ "${1:-}" = "--slow" ]; then
 fi
 
 ctest --preset release --parallel 2
-deploy/build.sh debug-asan unit-tests  # only what the unit label runs
+stage "release tests"
+deploy/build.sh debug-asan unit-tests service-tests  # only what the debug-asan test preset runs
 ctest --preset debug-asan --parallel 2
-echo "deploy/test.sh: all suites passed in $(( $(date +%s) - start )) s"
+ctest --preset debug-asan-service --parallel 2
+stage "debug-asan build and tests"
+deploy/build.sh debug-tsan service-tests
+ctest --preset debug-tsan --parallel 2
+stage "debug-tsan build and tests"
+tests/fuzz/run_fuzzers.sh "${FUZZ_SECONDS:-60}"
+stage "fuzzers"
+echo "deploy/test.sh: all suites passed in $(($(date +%s) - start)) s"

@@ -5,15 +5,18 @@ add_library(grainflow_server STATIC
   service_api.cpp
   http/message.cpp
   http/router.cpp
+  http/request_reader.cpp
   http/server.cpp
   http/stream.cpp
   routes/spec_routes.cpp
+  routes/idempotency.cpp
   routes/job_routes.cpp
   routes/sweep_routes.cpp
   routes/event_routes.cpp
   routes/result_routes.cpp
   routes/static_routes.cpp
   jobs/data_layout.cpp
+  jobs/disk_space.cpp
   jobs/worker_pool.cpp
   jobs/job_events.cpp
   jobs/slurm_executor.cpp

@@ -82,7 +82,9 @@ void add_options(CLI::App& app, ServerConfig& c) {
       ->envname("GRAINFLOW_THREADS_PER_JOB")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
-  app.add_option("--token-file", c.token_file, "File with the bearer token every request but /healthz needs")
+  app.add_option("--token-file", c.token_file,
+                 "File with the bearer token that every request needs (/metrics and the API included) but "
+                 "/healthz and the dashboard's static files (/, /assets/...)")
       ->envname("GRAINFLOW_TOKEN_FILE");
   app.add_option("--body-limit", c.body_limit_bytes, "Largest request body in bytes")
       ->check(CLI::Range(std::size_t{1024}, std::size_t{64} << 20))
@@ -92,6 +94,12 @@ void add_options(CLI::App& app, ServerConfig& c) {
       ->capture_default_str();
   app.add_option("--idle-timeout", c.idle_timeout_s, "Seconds an idle keep-alive connection stays open")
       ->check(CLI::Range(1, 3600))
+      ->capture_default_str();
+  app.add_option("--max-connections", c.max_connections,
+                 "Open HTTP connections at most, event streams included (one more gets 503 and is closed); "
+                 "also capped at the descriptor limit (ulimit -n) less 64")
+      ->envname("GRAINFLOW_MAX_CONNECTIONS")
+      ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
   app.add_option("--io-threads", c.io_threads, "Threads serving HTTP")
       ->check(CLI::Range(1, 64))
@@ -110,6 +118,22 @@ void add_options(CLI::App& app, ServerConfig& c) {
   app.add_option("--max-cells", c.limits.max_cells, "Largest CFD grid of one job")->capture_default_str();
   app.add_option("--max-simulated-time", c.limits.max_simulated_time_s,
                  "Longest simulated time of one job, s")
+      ->capture_default_str();
+  app.add_option("--max-dem-steps", c.limits.max_dem_steps, "Most DEM time steps of one job")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{1'000'000'000'000}))
+      ->capture_default_str();
+  app.add_option("--max-cfd-steps", c.limits.max_cfd_steps, "Most CFD time steps of one job (estimated)")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{1'000'000'000'000}))
+      ->capture_default_str();
+  app.add_option("--max-snapshots", c.limits.max_snapshots, "Most snapshots in one job's result")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{10'000'000}))
+      ->capture_default_str();
+  app.add_option("--max-series-rows", c.limits.max_series_rows, "Most time-series rows in one job's result")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{1'000'000'000}))
+      ->capture_default_str();
+  app.add_option("--max-output-bytes", c.limits.max_output_bytes,
+                 "Largest estimated result file of one job, bytes")
+      ->check(CLI::Range(1e6, 1e15))
       ->capture_default_str();
   app.add_option("--executor", c.executor,
                  "Where jobs run: local (worker threads) or slurm (one sbatch job each)")
@@ -159,6 +183,18 @@ void add_options(CLI::App& app, ServerConfig& c) {
          "Result files under <data-dir>/jobs at most, GB (1e9 bytes); new jobs get 507 beyond (0 = none)")
       ->envname("GRAINFLOW_DISK_QUOTA_GB")
       ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  app.add_option("--min-free-mb", c.min_free_mb,
+                 "Free space the data directory's filesystem keeps, MiB (1 MiB = 2^20 bytes); below it new "
+                 "jobs and sweeps get 507 and workers start no queued job (0 = no check)")
+      ->envname("GRAINFLOW_MIN_FREE_MB")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 30))
+      ->capture_default_str();
+  app.add_option("--max-attempts", c.max_attempts,
+                 "Starts of one job at most: a job left running by a process that died is queued again at "
+                 "start-up only while it was started fewer times, else it fails")
+      ->envname("GRAINFLOW_MAX_ATTEMPTS")
+      ->check(CLI::Range(1, 1000))
       ->capture_default_str();
 }
 

@@ -36,6 +36,7 @@ struct ServerConfig {
   int read_timeout_s = 30;  // a request must arrive completely within this time
   int idle_timeout_s = 60;  // keep-alive connections idle longer than this are closed
   int io_threads = 2;
+  int max_connections = 1000;                           // open HTTP connections at most (see HttpLimits)
   std::int64_t max_queued = 1000;                       // 429 beyond
   std::string packing_cache;                            // "" = <data-dir>/cache/packings
   std::string dashboard_dir = default_dashboard_dir();  // the dashboard's static files (GET /)
@@ -47,6 +48,8 @@ struct ServerConfig {
   std::size_t event_replay = 4096;              // events kept for Last-Event-ID resumption
   std::int64_t max_snapshot_grains = 200000;    // GET .../snapshots/{k} answers 413 above
   double disk_quota_gb = 0.0;      // result files under <data-dir>/jobs, GB = 1e9 B (0 = no quota)
+  std::int64_t min_free_mb = 256;  // free space on the data directory's filesystem, MiB (0 = no check)
+  int max_attempts = 3;            // starts of one job before a restart stops requeueing it
   std::string executor = "local";  // local (worker threads) or slurm (sbatch jobs)
   SlurmSettings slurm;
 };

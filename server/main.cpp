@@ -1,6 +1,10 @@
 // grainflowd: the grainflow job service.
+#include <sys/resource.h>
+
+#include <algorithm>
 #include <chrono>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -18,6 +22,40 @@
 #include "jobs/worker_pool.hpp"
 #include "service_api.hpp"
 #include "store/job_store.hpp"
+
+namespace {
+
+// The connection cap, lowered where the process's descriptor limit would be reached first: 64
+// descriptors stay for the index, result files, logs and the Slurm executor's pipes.
+int effective_max_connections(int configured) {
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_NOFILE, &limit) != 0 || limit.rlim_cur == RLIM_INFINITY) return configured;
+  const auto available = static_cast<long long>(limit.rlim_cur) - 64;
+  if (available >= configured) return configured;
+  const int lowered = static_cast<int>(std::max(1LL, available));
+  std::cout << "grainflowd: --max-connections " << configured << " lowered to " << lowered
+            << " (the descriptor limit is " << limit.rlim_cur << ")" << std::endl;
+  return lowered;
+}
+
+// Runs the I/O loop until it is stopped. Every connection handler catches its own failures; should an
+// exception still come out of one, it ends that handler only, is logged, and the loop goes on.
+void run_io(boost::asio::io_context& io) {
+  for (;;) {
+    try {
+      io.run();
+      return;
+    } catch (const std::exception& e) {
+      std::cerr << "grainflowd: error in a connection handler (the connection is dropped): " << e.what()
+                << std::endl;
+    } catch (...) {
+      std::cerr << "grainflowd: unknown error in a connection handler (the connection is dropped)"
+                << std::endl;
+    }
+  }
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace grainflow::server;
@@ -52,10 +90,15 @@ int main(int argc, char** argv) {
     if (config.executor == "slurm") {
       executor = std::make_unique<SlurmExecutor>(store, layout, config.slurm, config.threads_per_job);
     } else {
-      if (const int requeued = store.requeue_running(); requeued > 0)
+      int gave_up = 0;
+      if (const int requeued = store.requeue_running(config.max_attempts, &gave_up); requeued > 0)
         std::cout << "grainflowd: " << requeued << " job(s) left running by the last process are queued again"
                   << std::endl;
-      executor = std::make_unique<WorkerPool>(store, layout, config.workers, config.threads_per_job);
+      if (gave_up > 0)
+        std::cout << "grainflowd: " << gave_up << " job(s) left running by the last process failed: started "
+                  << config.max_attempts << " times without finishing (--max-attempts)" << std::endl;
+      executor = std::make_unique<WorkerPool>(store, layout, config.workers, config.threads_per_job,
+                                              WorkerPool::EventSink{}, config.min_free_mb);
     }
     Executor& pool = *executor;
     events.attach(store);
@@ -67,7 +110,8 @@ int main(int argc, char** argv) {
         boost::asio::ip::make_address(config.bind == "localhost" ? "127.0.0.1" : config.bind);
     HttpServer server(
         io, {address, config.port}, [&service](const Request& r) { return service.dispatch(r); },
-        HttpLimits{config.body_limit_bytes, config.read_timeout_s, config.idle_timeout_s});
+        HttpLimits{config.body_limit_bytes, config.read_timeout_s, config.idle_timeout_s, 16 * 1024,
+                   effective_max_connections(config.max_connections)});
     server.start();
 
     // SIGINT/SIGTERM: stop accepting, let the open requests finish, then leave.
@@ -87,13 +131,17 @@ int main(int argc, char** argv) {
               << config.threads_per_job << " thread(s), executor " << pool.name() << ")" << std::endl;
 
     std::vector<std::thread> threads;
-    for (int i = 1; i < config.io_threads; ++i) threads.emplace_back([&io] { io.run(); });
-    io.run();
+    for (int i = 1; i < config.io_threads; ++i) threads.emplace_back([&io] { run_io(io); });
+    run_io(io);
     for (auto& t : threads) t.join();
   } catch (const std::exception& e) {
     std::cerr << "grainflowd: " << e.what() << "\n";
     return 1;
   }
   std::cout << "grainflowd: stopped" << std::endl;
-  return 0;
+  std::cerr.flush();
+  // Everything is closed: the index, the workers and their result files. A result file whose close
+  // failed for lack of space stays half-open inside HDF5, and HDF5's exit handler crashes on it; the
+  // process therefore ends here without running exit handlers.
+  std::_Exit(0);
 }

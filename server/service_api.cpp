@@ -3,6 +3,7 @@
 #include <chrono>
 #include <sstream>
 
+#include "jobs/disk_space.hpp"
 #include "routes/event_routes.hpp"
 #include "routes/result_routes.hpp"
 #include "routes/spec_routes.hpp"
@@ -90,8 +91,21 @@ bool ServiceApi::authorized(const Request& request) const {
 }
 
 Reply ServiceApi::dispatch(const Request& request) const {
-  // The dashboard's files hold no data (the page asks for the token and sends it with its API calls).
+  Reply reply = serve(request);
+  answer_head(request, reply);
+  return reply;
+}
+
+Reply ServiceApi::serve(const Request& request) const {
+  // One spelling per resource, before any policy looks at the path: "/api/v1/jobs/" or "//api/v1/jobs"
+  // would otherwise route like /api/v1/jobs while the quota and token checks compare the exact text.
   const std::string_view path = request_path(request);
+  if (const std::string problem = non_canonical_path(path); !problem.empty()) {
+    Response r = error_response(request, http::status::bad_request, problem);
+    metrics_.record(r.result_int(), 0.0);
+    return {std::move(r), nullptr};
+  }
+  // The dashboard's files hold no data (the page asks for the token and sends it with its API calls).
   const bool public_path = path == "/healthz" || path == "/" || path.rfind("/assets/", 0) == 0;
   if (!public_path && !authorized(request)) {
     Response r = error_response(request, http::status::unauthorized,
@@ -106,11 +120,16 @@ Reply ServiceApi::dispatch(const Request& request) const {
     metrics_.record(r.result_int(), 0.0);
     return {std::move(r), nullptr};
   }
-  // Disk quota: new jobs and sweeps are refused while the result files take more than --disk-quota-gb.
-  if (request.method() == http::verb::post && !results_dir_.empty() && config_.disk_quota_gb > 0.0 &&
+  // Disk space: new jobs and sweeps are refused while the result files take more than --disk-quota-gb
+  // or the data directory's filesystem has less than --min-free-mb free. Reads go on.
+  if (request.method() == http::verb::post && !results_dir_.empty() &&
       (path == "/api/v1/jobs" || path == "/api/v1/sweeps") && query_parameter(request, "dry_run") != "1") {
-    if (const auto message = quota_exceeded(directory_bytes(results_dir_), config_.disk_quota_gb);
-        !message.empty()) {
+    std::string message;
+    if (config_.disk_quota_gb > 0.0)
+      message = quota_exceeded(directory_bytes(results_dir_), config_.disk_quota_gb);
+    if (message.empty() && config_.min_free_mb > 0)
+      if (const auto free = free_bytes(results_dir_)) message = low_space_message(*free, config_.min_free_mb);
+    if (!message.empty()) {
       Response r = error_response(request, http::status::insufficient_storage, message);
       metrics_.record(r.result_int(), 0.0);
       return {std::move(r), nullptr};

@@ -29,6 +29,7 @@ class ServiceApi {
 
  private:
   bool authorized(const Request& request) const;
+  Reply serve(const Request& request) const;  // dispatch() before answer_head()
 
   const ServerConfig& config_;
   StaticFiles static_files_;  // the dashboard, listed once at start-up

@@ -14,12 +14,24 @@ namespace {
 // Per CFD cell ~40 doubles (velocities, fluxes, pressure, VOF fields, solver work vectors).
 constexpr double bytes_per_grain = 1024.0;
 constexpr double bytes_per_cell = 40.0 * 8.0;
+// Result file: a snapshot stores per grain position, velocity, radius and strip (8 doubles) and per cell
+// the solid fraction, its ratio to phi0, the velocity, pressure and VOF fields (8 doubles); a series row
+// about 16 doubles.
+constexpr double snapshot_bytes_per_grain = 8.0 * 8.0;
+constexpr double snapshot_bytes_per_cell = 8.0 * 8.0;
+constexpr double bytes_per_series_row = 16.0 * 8.0;
 
-std::int64_t cells_along(double length, double cell) {
-  return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::llround(length / cell)));
+double cells_along(double length, double cell) {
+  return std::max(1.0, std::round(length / cell));
 }
 
 }  // namespace
+
+std::int64_t saturating_count(double x) {
+  if (std::isnan(x) || x >= count_cap) return static_cast<std::int64_t>(count_cap);
+  if (x <= 0.0) return 0;
+  return static_cast<std::int64_t>(std::ceil(x));
+}
 
 double rayleigh_time(double radius, double density, double youngs_modulus, double poisson_ratio) {
   const double shear_modulus = youngs_modulus / (2.0 * (1.0 + poisson_ratio));
@@ -44,8 +56,8 @@ SpecEstimate estimate(const JobSpec& s) {
     const double spread = s.grains.size_spread;
     const double mean_volume =
         std::numbers::pi / 6.0 * std::pow(s.grains.diameter, 3) * (1.0 + spread * spread);
-    e.grains = static_cast<std::int64_t>(
-        std::llround(s.column.phi0 * s.column.l0 * s.column.h0 * s.tank.width / mean_volume));
+    e.grains =
+        saturating_count(std::round(s.column.phi0 * s.column.l0 * s.column.h0 * s.tank.width / mean_volume));
   } else if (kind == "settling") {
     e.grains = 1;
   }
@@ -55,14 +67,22 @@ SpecEstimate estimate(const JobSpec& s) {
         rayleigh_time(0.5 * e.d_min, s.grains.density, s.grains.youngs_modulus, s.grains.poisson_ratio);
     e.dem_dt = s.numerics.dem_dt ? *s.numerics.dem_dt : s.numerics.dem_dt_rayleigh_fraction * e.rayleigh_time;
     e.dem_dt_over_rayleigh = e.dem_dt / e.rayleigh_time;
-    e.dem_steps = static_cast<std::int64_t>(std::ceil(e.end_time / e.dem_dt));
+    e.dem_steps = saturating_count(e.end_time / e.dem_dt);
   }
 
   e.solves_fluid = kind != "collapse" || s.fluid.depth > 0.0 || s.fluid.air_in_dry_runs;
   if (e.solves_fluid) {
     const double h = s.numerics.cell_size;
-    e.cells = {cells_along(s.tank.length, h), cells_along(s.tank.width, h), cells_along(s.tank.height, h)};
-    e.cell_count = e.cells[0] * e.cells[1] * e.cells[2];
+    const double nx = cells_along(s.tank.length, h), ny = cells_along(s.tank.width, h),
+                 nz = cells_along(s.tank.height, h);
+    e.cells = {saturating_count(nx), saturating_count(ny), saturating_count(nz)};
+    e.cell_count = saturating_count(nx * ny * nz);
+    // The adaptive step obeys dt <= max_courant h / |u|; the free-fall speed from the reference height
+    // is the speed the collapse or the dam break reaches, so fewer steps than this cannot be taken.
+    const double free_fall_speed = std::sqrt(2.0 * gravity * e.reference_height);
+    const double cfd_dt = s.numerics.coupling_interval ? *s.numerics.coupling_interval
+                                                       : s.numerics.max_courant * h / free_fall_speed;
+    e.cfd_steps = saturating_count(e.end_time / cfd_dt);
     if (e.grains > 0) {
       e.cell_over_d = h / e.d_max;
       e.particle_relaxation_time =
@@ -71,6 +91,13 @@ SpecEstimate estimate(const JobSpec& s) {
   }
   e.memory_bytes =
       bytes_per_grain * static_cast<double>(e.grains) + bytes_per_cell * static_cast<double>(e.cell_count);
+  const double end_T = e.end_time / e.time_scale;
+  e.snapshots = saturating_count(std::floor(end_T / s.output.snapshot_interval_T) + 1.0);
+  e.series_rows = saturating_count(std::floor(end_T / s.output.series_interval_T) + 1.0);
+  e.output_bytes =
+      static_cast<double>(e.snapshots) * (snapshot_bytes_per_grain * static_cast<double>(e.grains) +
+                                          snapshot_bytes_per_cell * static_cast<double>(e.cell_count)) +
+      bytes_per_series_row * static_cast<double>(e.series_rows);
   return e;
 }
 
@@ -91,7 +118,11 @@ nlohmann::json to_json(const SpecEstimate& e) {
           {"solves_fluid", e.solves_fluid},
           {"cell_over_d", e.cell_over_d},
           {"particle_relaxation_time_s", e.particle_relaxation_time},
-          {"memory_bytes", e.memory_bytes}};
+          {"memory_bytes", e.memory_bytes},
+          {"cfd_steps", e.cfd_steps},
+          {"snapshots", e.snapshots},
+          {"series_rows", e.series_rows},
+          {"output_bytes", e.output_bytes}};
 }
 
 }  // namespace grainflow::api

@@ -106,8 +106,9 @@ void check_numerics(const JobSpec& s, const SpecEstimate& e, const ValidationLim
       r.warn(field, field + ": the DEM step " + num(e.dem_dt) + " s is " + ratio + " of the Rayleigh time " +
                         num(e.rayleigh_time) + " s; above 20% contacts may be under-resolved");
     if (e.grains > limits.max_grains)
-      r.error("grains.diameter", "grains.diameter: the column holds about " + std::to_string(e.grains) +
-                                     " grains, more than the limit of " + std::to_string(limits.max_grains) +
+      r.error("grains.diameter", "grains.diameter: the column holds about " +
+                                     num(static_cast<double>(e.grains)) + " grains, more than the limit of " +
+                                     std::to_string(limits.max_grains) +
                                      "; use larger grains, a narrower slab or a smaller column");
   }
   if (e.solves_fluid) {
@@ -126,7 +127,8 @@ void check_numerics(const JobSpec& s, const SpecEstimate& e, const ValidationLim
                                         " leaves fewer than 4 cells across the tank (" + m(shortest) +
                                         "); use at most " + m(shortest / 4.0));
     if (e.cell_count > limits.max_cells)
-      r.error("numerics.cell_size", "numerics.cell_size: the grid has " + std::to_string(e.cell_count) +
+      r.error("numerics.cell_size", "numerics.cell_size: the grid has " +
+                                        num(static_cast<double>(e.cell_count)) +
                                         " cells, more than the limit of " + std::to_string(limits.max_cells));
     if (s.numerics.coupling_interval && e.dem_dt > 0.0 && *s.numerics.coupling_interval < e.dem_dt)
       r.error("numerics.coupling_interval",
@@ -138,6 +140,33 @@ void check_numerics(const JobSpec& s, const SpecEstimate& e, const ValidationLim
             std::string(s.numerics.end_time ? "numerics.end_time" : "numerics.end_T") +
                 ": the run would simulate " + num(e.end_time) + " s, more than the limit of " +
                 num(limits.max_simulated_time_s) + " s");
+  const std::string step_field = s.numerics.dem_dt ? "numerics.dem_dt" : "numerics.dem_dt_rayleigh_fraction";
+  if (e.grains > 0 && e.dem_steps > limits.max_dem_steps)
+    r.error(step_field, step_field + ": the run would take " + num(static_cast<double>(e.dem_steps)) +
+                            " DEM steps, more than the limit of " +
+                            num(static_cast<double>(limits.max_dem_steps)) +
+                            "; use a longer step or a shorter run");
+  if (e.solves_fluid && e.cfd_steps > limits.max_cfd_steps) {
+    const std::string field =
+        s.numerics.coupling_interval ? "numerics.coupling_interval" : "numerics.cell_size";
+    r.error(field, field + ": the run would take at least " + num(static_cast<double>(e.cfd_steps)) +
+                       " CFD steps, more than the limit of " +
+                       num(static_cast<double>(limits.max_cfd_steps)) +
+                       "; use larger cells, a longer coupling interval or a shorter run");
+  }
+  if (e.snapshots > limits.max_snapshots)
+    r.error("output.snapshot_interval_T",
+            "output.snapshot_interval_T: the run would write " + num(static_cast<double>(e.snapshots)) +
+                " snapshots, more than the limit of " + num(static_cast<double>(limits.max_snapshots)));
+  if (e.series_rows > limits.max_series_rows)
+    r.error("output.series_interval_T",
+            "output.series_interval_T: the run would write " + num(static_cast<double>(e.series_rows)) +
+                " series rows, more than the limit of " + num(static_cast<double>(limits.max_series_rows)));
+  if (e.output_bytes > limits.max_output_bytes)
+    r.error("output.snapshot_interval_T", "output.snapshot_interval_T: the result file would take about " +
+                                              num(e.output_bytes / 1e9) + " GB, more than the limit of " +
+                                              num(limits.max_output_bytes / 1e9) +
+                                              " GB; write fewer snapshots or run a smaller case");
   if (e.memory_bytes > limits.max_memory_bytes)
     r.error("", "the job would need about " + num(e.memory_bytes / (1024.0 * 1024 * 1024)) +
                     " GiB, more than the limit of " + num(limits.max_memory_bytes / (1024.0 * 1024 * 1024)) +

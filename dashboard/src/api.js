@@ -36,9 +36,9 @@ export class ApiError extends Error {
 }
 
 // fetch + JSON; throws ApiError (with the server's {"error", "errors": [{field, message}]}) unless 2xx.
-export async function api(path, { method = 'GET', body } = {}) {
+export async function api(path, { method = 'GET', body, headers: extra = {} } = {}) {
   for (let attempt = 0; ; ++attempt) {
-    const headers = { Accept: 'application/json' };
+    const headers = { Accept: 'application/json', ...extra };
     if (body !== undefined) headers['Content-Type'] = 'application/json';
     if (token()) headers.Authorization = `Bearer ${token()}`;
     const response = await fetch(path, {
@@ -56,6 +56,13 @@ export async function api(path, { method = 'GET', body } = {}) {
     if (!response.ok) throw new ApiError(response.status, data);
     return data;
   }
+}
+
+// A random Idempotency-Key (128 bits, hex): a POST sent again with the same key and body gets the
+// resource the first one created instead of a second one.
+export function idempotencyKey() {
+  const bytes = crypto.getRandomValues(new Uint8Array(16));
+  return 'gfdash-' + Array.from(bytes, (b) => b.toString(16).padStart(2, '0')).join('');
 }
 
 // Like api(), but null for a 404 (a route this daemon does not have yet, or no such resource).

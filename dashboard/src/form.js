@@ -2,7 +2,7 @@
 // unit, preset value, range or choices and doc, grouped as in the schema. The server's dry run
 // (POST /api/v1/sweeps?dry_run=1) gives the estimate before submitting and the field errors, shown next to
 // the field they name.
-import { api, ApiError, live } from './api.js';
+import { api, ApiError, idempotencyKey, live } from './api.js';
 
 const GROUPS = ['column', 'grains', 'fluid', 'gate', 'tank', 'numerics', 'output'];
 let fastestRate = 0;  // particle-steps/s seen on this daemon (live feed), for the expected time
@@ -320,6 +320,7 @@ export async function renderNewSweep(main) {
     if (e.target === presetSelect || e.target === resSelect) presetValues();
     schedule();
   });
+  let pendingKey = null; // { body, key } of a sweep submitted without a confirmed answer
   form.addEventListener('submit', async (e) => {
     e.preventDefault();
     clearTimeout(timer);
@@ -331,8 +332,17 @@ export async function renderNewSweep(main) {
       return;
     }
     submit.disabled = true;
+    // One key per sweep: submitting the same sweep again after a failed attempt (a lost response)
+    // sends the same key, so the daemon returns the sweep it may have created instead of a second one.
+    const text = JSON.stringify(b);
+    if (!pendingKey || pendingKey.body !== text) pendingKey = { body: text, key: idempotencyKey() };
     try {
-      const created = await api('/api/v1/sweeps', { method: 'POST', body: b });
+      const created = await api('/api/v1/sweeps', {
+        method: 'POST',
+        body: b,
+        headers: { 'Idempotency-Key': pendingKey.key },
+      });
+      pendingKey = null;
       location.hash = `#/sweep/${created.id}`;
     } catch (err) {
       const f = showServerErrors(err);

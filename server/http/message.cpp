@@ -1,5 +1,10 @@
 #include "http/message.hpp"
 
+#include <algorithm>
+#include <cctype>
+
+#include "grainflow/api/json_input.hpp"
+
 namespace grainflow::server {
 
 Response json_response(const Request& request, http::status status, const nlohmann::json& body) {
@@ -8,7 +13,9 @@ Response json_response(const Request& request, http::status status, const nlohma
   response.set(http::field::content_type, "application/json");
   response.set(http::field::cache_control, "no-store");
   response.keep_alive(request.keep_alive());
-  response.body() = body.dump() + "\n";
+  // Client text (a query value, a field name) can be invalid UTF-8: it is written with U+FFFD in its
+  // place rather than making dump() throw.
+  response.body() = body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
   response.prepare_payload();
   return response;
 }
@@ -20,15 +27,24 @@ Response error_response(const Request& request, http::status status, std::string
   return json_response(request, status, body);
 }
 
+bool is_json_media_type(std::string_view content_type) {
+  std::string_view type = content_type.substr(0, content_type.find(';'));
+  while (!type.empty() && (type.back() == ' ' || type.back() == '\t')) type.remove_suffix(1);
+  while (!type.empty() && (type.front() == ' ' || type.front() == '\t')) type.remove_prefix(1);
+  constexpr std::string_view json = "application/json";
+  return type.size() == json.size() && std::equal(type.begin(), type.end(), json.begin(), [](char a, char b) {
+           return std::tolower(static_cast<unsigned char>(a)) == b;
+         });
+}
+
 std::optional<Response> parse_json_body(const Request& request, nlohmann::json& body) {
   const auto type = request[http::field::content_type];
-  const std::string_view value(type.data(), type.size());
-  if (value.substr(0, value.find(';')) != "application/json")
+  if (!is_json_media_type(std::string_view(type.data(), type.size())))
     return error_response(request, http::status::unsupported_media_type,
                           "the request body must be JSON (Content-Type: application/json)");
   try {
-    body = nlohmann::json::parse(request.body());
-  } catch (const nlohmann::json::parse_error& e) {
+    body = api::parse_json_input(request.body());
+  } catch (const api::JsonInputError& e) {
     return error_response(request, http::status::bad_request,
                           std::string("the request body is not valid JSON: ") + e.what());
   }
@@ -38,6 +54,46 @@ std::optional<Response> parse_json_body(const Request& request, nlohmann::json& 
 std::string_view request_path(const Request& request) {
   const std::string_view target(request.target().data(), request.target().size());
   return target.substr(0, target.find('?'));
+}
+
+namespace {
+
+// The path with empty and "." segments dropped: what the client probably meant, for the message.
+std::string suggested_path(std::string_view path) {
+  std::string out;
+  std::size_t start = 0;
+  while (start <= path.size()) {
+    const std::size_t end = std::min(path.find('/', start), path.size());
+    const std::string_view segment = path.substr(start, end - start);
+    if (!segment.empty() && segment != ".") out += "/" + std::string(segment);
+    start = end + 1;
+  }
+  return out.empty() ? "/" : out;
+}
+
+}  // namespace
+
+std::string non_canonical_path(std::string_view path) {
+  constexpr std::size_t max_shown = 128;
+  if (path.empty() || path.front() != '/')
+    return "the request target must be a path starting with \"/\" (origin form)";
+  for (const char c : path)
+    if (static_cast<unsigned char>(c) <= 0x20 || static_cast<unsigned char>(c) >= 0x7f)
+      return "the path holds a byte outside printable ASCII; escapes and such bytes are not used by any "
+             "route";
+  if (path == "/") return "";
+  bool problem = path.back() == '/' || path.find("//") != std::string_view::npos;
+  for (std::size_t start = 1; !problem && start <= path.size();) {
+    const std::size_t end = std::min(path.find('/', start), path.size());
+    const std::string_view segment = path.substr(start, end - start);
+    problem = segment == "." || segment == "..";
+    start = end + 1;
+  }
+  if (!problem) return "";
+  if (path.find("..") != std::string_view::npos) return "the path holds a \"..\" segment";
+  const std::string suggestion = suggested_path(path);
+  return "the path is not in canonical form (an empty or \".\" segment, or a trailing \"/\"); did you mean " +
+         (suggestion.size() <= max_shown ? suggestion : suggestion.substr(0, max_shown) + "...") + "?";
 }
 
 namespace {

@@ -21,12 +21,25 @@ Response json_response(const Request& request, http::status status, const nlohma
 Response error_response(const Request& request, http::status status, std::string_view message,
                         const nlohmann::json& extra = nlohmann::json::object());
 
-// Reads a JSON request body: 415 unless Content-Type is application/json, 400 when it does not parse.
+// True for "application/json" in any case, with or without parameters ("; charset=utf-8"): media types
+// are case-insensitive (RFC 9110 8.3.1).
+bool is_json_media_type(std::string_view content_type);
+
+// Reads a JSON request body: 415 unless Content-Type is application/json, 400 when it does not parse,
+// nests deeper than api::JsonInputLimits allows, or holds a number outside the double range.
 // Returns the error response, or std::nullopt with `body` filled.
 std::optional<Response> parse_json_body(const Request& request, nlohmann::json& body);
 
 // Path without the query string.
 std::string_view request_path(const Request& request);
+
+// "" when `path` is in the one form that routing and every policy check (token, quota, space) compare
+// against: it starts with "/", has no empty segment ("//", a trailing "/" after anything but the root), no
+// "." or ".." segment and only printable ASCII. Otherwise what is wrong with it, for a 400: two spellings
+// of one resource could otherwise be treated differently. Path segments are never %-decoded (the router
+// compares them as sent and every path parameter is checked against its server-made form), so an escape
+// names no other resource: "/api/v1/%6aobs" is 404, and "/api/v1/jobs/..%2Fx" is not a job id.
+std::string non_canonical_path(std::string_view path);
 
 // Query strings (application/x-www-form-urlencoded): "+" is a space and %XX a byte (hex digits of either
 // case), in names and values alike. A malformed escape ("%" not followed by two hex digits) or an escaped

@@ -48,6 +48,15 @@ void Router::add_stream(http::verb method, std::string pattern, StreamHandler ha
 }
 
 Reply Router::dispatch(const Request& request) const {
+  Reply reply = route(request);
+  answer_head(request, reply);
+  return reply;
+}
+
+Reply Router::route(const Request& request) const {
+  // split_path() skips empty segments: only a canonical path may reach the matching below.
+  if (const std::string problem = non_canonical_path(request_path(request)); !problem.empty())
+    return {error_response(request, http::status::bad_request, problem), nullptr};
   // Every route reads its parameters through query_parameter(): a malformed query is refused here, once.
   if (const std::string error = query_error(request); !error.empty())
     return {error_response(request, http::status::bad_request, error), nullptr};
@@ -57,15 +66,8 @@ Reply Router::dispatch(const Request& request) const {
     PathParams params;
     if (!match(route.segments, path, params)) continue;
     if (route.method == request.method() ||
-        (request.method() == http::verb::head && route.method == http::verb::get)) {
-      Reply reply = route.handler(request, params);
-      if (request.method() == http::verb::head) {
-        reply.response.body().clear();  // Content-Length stays: HEAD describes the GET
-        if (reply.stream) reply.stream->abort();
-        reply.stream.reset();
-      }
-      return reply;
-    }
+        (request.method() == http::verb::head && route.method == http::verb::get))
+      return route.handler(request, params);
     allowed += (allowed.empty() ? "" : ", ") + std::string(http::to_string(route.method));
   }
   if (!allowed.empty()) {

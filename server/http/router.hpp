@@ -34,6 +34,7 @@ class Router {
     std::vector<std::string> segments;
     StreamHandler handler;
   };
+  Reply route(const Request& request) const;  // dispatch() before answer_head()
   std::vector<Route> routes_;
 };
 

@@ -1,6 +1,10 @@
 #include "http/server.hpp"
 
+#include "http/request_reader.hpp"
+
 #include <array>
+#include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <iostream>
 
@@ -24,10 +28,24 @@ void fail(beast::error_code ec, const char* what) {
   std::cerr << "grainflowd: " << what << ": " << ec.message() << "\n";
 }
 
+// Held by each open connection: the listener's count of them goes down when the connection is gone.
+class ConnectionSlot {
+ public:
+  explicit ConnectionSlot(std::shared_ptr<std::atomic<int>> count) : count_(std::move(count)) { ++*count_; }
+  ~ConnectionSlot() { --*count_; }
+  ConnectionSlot(const ConnectionSlot&) = delete;
+  ConnectionSlot& operator=(const ConnectionSlot&) = delete;
+
+ private:
+  std::shared_ptr<std::atomic<int>> count_;
+};
+
 class Session : public std::enable_shared_from_this<Session> {
  public:
-  Session(tcp::socket&& socket, std::shared_ptr<const RequestHandler> handler, HttpLimits limits)
-      : stream_(std::move(socket)),
+  Session(tcp::socket&& socket, std::shared_ptr<const RequestHandler> handler, HttpLimits limits,
+          std::shared_ptr<std::atomic<int>> connections)
+      : slot_(std::move(connections)),
+        stream_(std::move(socket)),
         handler_(std::move(handler)),
         limits_(limits),
         timer_(stream_.get_executor()) {}
@@ -40,41 +58,64 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
  private:
+  // One request: the idle timeout before its first byte (the first request of a connection gets the read
+  // timeout), then the whole request must arrive within that time (a slow client cannot hold a connection
+  // forever). Bytes left over from a pipelined request are parsed first.
   void read() {
-    parser_.emplace();
-    parser_->body_limit(limits_.body_limit_bytes);
-    // Before the first byte of a request: the idle timeout; the whole request must then arrive within the
-    // read timeout (a slow client cannot hold a connection forever).
+    reader_.emplace(RequestLimits{limits_.header_limit_bytes, limits_.body_limit_bytes});
     stream_.expires_after(
         std::chrono::seconds(first_request_ ? limits_.read_timeout_s : limits_.idle_timeout_s));
-    http::async_read(stream_, buffer_, *parser_,
-                     beast::bind_front_handler(&Session::on_read, shared_from_this()));
+    first_request_ = false;
+    if (buffer_.size() > 0) return parse_buffered();
+    read_some();
   }
 
-  void on_read(beast::error_code ec, std::size_t) {
-    first_request_ = false;
-    if (ec == http::error::body_limit) {
-      Request unparsed;  // no request was parsed: answer as HTTP/1.1 and close
-      unparsed.version(11);
-      unparsed.keep_alive(false);
-      return send(error_response(unparsed, http::status::payload_too_large,
-                                 "the request body is larger than the limit of " +
-                                     std::to_string(limits_.body_limit_bytes) + " bytes"));
+  void read_some() {
+    stream_.async_read_some(buffer_.prepare(read_chunk_bytes),
+                            beast::bind_front_handler(&Session::on_read_some, shared_from_this()));
+  }
+
+  void on_read_some(beast::error_code ec, std::size_t bytes) {
+    if (ec == asio::error::eof) {
+      const auto outcome = reader_->finish_at_eof();
+      if (outcome.state == RequestReader::State::done) return handle(reader_->release(), true);
+      if (outcome.state == RequestReader::State::failed && buffer_.size() > 0) return refuse(outcome);
+      return close();
     }
-    if (ec == http::error::end_of_stream) return close();
     if (ec) {
-      if (ec != beast::error::timeout &&
-          ec.category() == http::make_error_code(http::error::bad_target).category()) {
-        Request unparsed;  // no request was parsed: answer as HTTP/1.1 and close
-        unparsed.version(11);
-        unparsed.keep_alive(false);
-        return send(
-            error_response(unparsed, http::status::bad_request, "malformed HTTP request: " + ec.message()));
-      }
       fail(ec, "read");
       return close();
     }
-    Request request = parser_->release();
+    buffer_.commit(bytes);
+    parse_buffered();
+  }
+
+  void parse_buffered() {
+    const auto data = buffer_.data();
+    const auto outcome = reader_->feed(std::string_view(static_cast<const char*>(data.data()), data.size()));
+    buffer_.consume(outcome.consumed);
+    switch (outcome.state) {
+      case RequestReader::State::need_more:
+        return read_some();
+      case RequestReader::State::failed:
+        return refuse(outcome);
+      case RequestReader::State::done:
+        return handle(reader_->release(), false);
+    }
+  }
+
+  // A request that cannot be read: answered as HTTP/1.1 with the reader's status, then the connection is
+  // closed (what follows in the stream cannot be trusted to start a request).
+  void refuse(const RequestReader::Outcome& outcome) {
+    Request unparsed;
+    unparsed.version(11);
+    unparsed.keep_alive(false);
+    buffer_.consume(buffer_.size());
+    send(error_response(unparsed, outcome.status, outcome.message));
+  }
+
+  void handle(Request request, bool peer_closed) {
+    if (peer_closed) request.keep_alive(false);
     Reply reply;
     try {
       reply = (*handler_)(request);
@@ -82,7 +123,11 @@ class Session : public std::enable_shared_from_this<Session> {
       reply.response = error_response(request, http::status::internal_server_error,
                                       std::string("internal error: ") + e.what());
       reply.stream.reset();
+    } catch (...) {
+      reply.response = error_response(request, http::status::internal_server_error, "internal error");
+      reply.stream.reset();
     }
+    answer_head(request, reply);
     if (reply.stream) return start_stream(std::move(reply));
     send(std::move(reply.response));
   }
@@ -224,9 +269,11 @@ class Session : public std::enable_shared_from_this<Session> {
                             });
   }
 
+  static constexpr std::size_t read_chunk_bytes = 16 * 1024;
+  ConnectionSlot slot_;
   beast::tcp_stream stream_;
   beast::flat_buffer buffer_;
-  std::optional<http::request_parser<http::string_body>> parser_;
+  std::optional<RequestReader> reader_;
   std::shared_ptr<Response> response_;
   std::shared_ptr<const RequestHandler> handler_;
   HttpLimits limits_;
@@ -241,12 +288,34 @@ class Session : public std::enable_shared_from_this<Session> {
   std::array<char, 4096> discard_{};
 };
 
+bool out_of_resources(const beast::error_code& ec) {
+  return ec == asio::error::no_descriptors || ec == asio::error::no_buffer_space ||
+         ec == asio::error::no_memory || ec == beast::error_code(ENFILE, beast::system_category());
+}
+
+// Answers a connection over the cap with 503 and closes it, without waiting on the client: the reply is
+// one small write into an empty socket buffer, and whatever cannot be written at once is dropped.
+void turn_away(tcp::socket& socket, int max_connections) {
+  const std::string body = "{\"error\":\"too many open connections (the limit is " +
+                           std::to_string(max_connections) + "); retry later\"}\n";
+  const std::string reply =
+      "HTTP/1.1 503 Service Unavailable\r\nServer: grainflowd\r\nContent-Type: "
+      "application/json\r\nRetry-After: 1\r\nConnection: close\r\nContent-Length: " +
+      std::to_string(body.size()) + "\r\n\r\n" + body;
+  beast::error_code ec;
+  socket.non_blocking(true, ec);
+  socket.write_some(asio::buffer(reply), ec);
+  socket.shutdown(tcp::socket::shutdown_both, ec);
+  socket.close(ec);
+}
+
 }  // namespace
 
 struct HttpServer::Listener : std::enable_shared_from_this<HttpServer::Listener> {
   Listener(asio::io_context& io, const tcp::endpoint& endpoint, RequestHandler handler, HttpLimits limits)
       : io(io),
         acceptor(asio::make_strand(io)),
+        backoff_timer(acceptor.get_executor()),
         handler(std::make_shared<const RequestHandler>(std::move(handler))),
         limits(limits) {
     acceptor.open(endpoint.protocol());
@@ -259,20 +328,61 @@ struct HttpServer::Listener : std::enable_shared_from_this<HttpServer::Listener>
     // Each connection gets its own strand: its handlers never run concurrently.
     acceptor.async_accept(asio::make_strand(io),
                           [self = shared_from_this()](beast::error_code ec, tcp::socket s) {
-                            if (ec) {
-                              fail(ec, "accept");
-                              if (ec == asio::error::operation_aborted || !self->acceptor.is_open()) return;
-                            } else {
-                              std::make_shared<Session>(std::move(s), self->handler, self->limits)->run();
-                            }
-                            self->accept();
+                            self->on_accept(ec, std::move(s));
                           });
+  }
+
+  void on_accept(beast::error_code ec, tcp::socket socket) {
+    if (ec == asio::error::operation_aborted || !acceptor.is_open()) return;
+    if (ec) {
+      report_accept_failure(ec);
+      if (out_of_resources(ec)) {
+        // Retrying at once would spin: wait for descriptors to be freed, a little longer each time.
+        backoff =
+            std::min(backoff == std::chrono::milliseconds(0) ? std::chrono::milliseconds(10) : backoff * 2,
+                     std::chrono::milliseconds(1000));
+        backoff_timer.expires_after(backoff);
+        backoff_timer.async_wait([self = shared_from_this()](beast::error_code wait_ec) {
+          if (!wait_ec) self->accept();
+        });
+        return;
+      }
+      return accept();
+    }
+    backoff = std::chrono::milliseconds(0);
+    if (connections->load() >= limits.max_connections) {
+      turn_away(socket, limits.max_connections);
+      ++turned_away;
+    } else {
+      std::make_shared<Session>(std::move(socket), handler, limits, connections)->run();
+    }
+    accept();
+  }
+
+  // At most one line per 10 s, with the count of the failures it stands for (EMFILE floods would
+  // otherwise write megabytes of the same line).
+  void report_accept_failure(const beast::error_code& ec) {
+    ++failures_since_report;
+    const auto now = std::chrono::steady_clock::now();
+    if (last_report.time_since_epoch().count() != 0 && now - last_report < std::chrono::seconds(10)) return;
+    std::cerr << "grainflowd: accept: " << ec.message();
+    if (failures_since_report > 1)
+      std::cerr << " (" << failures_since_report << " failures since the last report)";
+    std::cerr << std::endl;
+    failures_since_report = 0;
+    last_report = now;
   }
 
   asio::io_context& io;
   tcp::acceptor acceptor;
+  asio::steady_timer backoff_timer;
   std::shared_ptr<const RequestHandler> handler;
   HttpLimits limits;
+  std::shared_ptr<std::atomic<int>> connections = std::make_shared<std::atomic<int>>(0);
+  std::chrono::milliseconds backoff{0};
+  std::chrono::steady_clock::time_point last_report{};
+  long failures_since_report = 0;
+  long turned_away = 0;
 };
 
 HttpServer::HttpServer(asio::io_context& io, const tcp::endpoint& endpoint, RequestHandler handler,
@@ -294,6 +404,10 @@ void HttpServer::stop() {
 
 tcp::endpoint HttpServer::local_endpoint() const {
   return listener_->acceptor.local_endpoint();
+}
+
+int HttpServer::open_connections() const {
+  return listener_->connections->load();
 }
 
 }  // namespace grainflow::server

@@ -78,4 +78,11 @@ std::size_t StreamQueue::queued_bytes() const {
   return bytes_;
 }
 
+void answer_head(const Request& request, Reply& reply) {
+  if (request.method() != http::verb::head) return;
+  reply.response.body().clear();
+  if (reply.stream) reply.stream->abort();
+  reply.stream.reset();
+}
+
 }  // namespace grainflow::server

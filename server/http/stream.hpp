@@ -55,4 +55,9 @@ struct Reply {
   int keepalive_s = 15;  // a ": keepalive" comment after this many idle seconds (streams only)
 };
 
+// The answer to a HEAD request is the GET's head alone: the body is dropped (Content-Length stays, as it
+// describes the GET) and a stream is ended. Applied on every path out of the router and the service, error
+// answers included: a body after a HEAD answer would be read as the start of the next response.
+void answer_head(const Request& request, Reply& reply);
+
 }  // namespace grainflow::server

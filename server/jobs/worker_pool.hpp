@@ -3,8 +3,14 @@
 // solver (grainflow_run), one job per worker, each with threads_per_job OpenMP threads. Progress goes to the
 // index (at most once a second). Stopping the pool (SIGTERM) interrupts running jobs and puts them back in
 // the queue, so a restart runs them again; a cancel request stops one job and keeps its partial result.
+// No exception leaves a worker: a job whose writes fail ends failed (for lack of space with an error that
+// says so); where even that cannot be recorded, the worker keeps the outcome and records it later, and
+// claims nothing meanwhile. While the data directory's filesystem has less than min_free_mb MiB free, no
+// queued job is started.
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
@@ -26,7 +32,7 @@ class WorkerPool final : public Executor {
   using EventSink = std::function<void(const std::string& job_id, const nlohmann::json& event)>;
 
   WorkerPool(JobStore& store, const DataLayout& layout, int workers, int threads_per_job,
-             EventSink events = {});
+             EventSink events = {}, std::int64_t min_free_mb = 0);
   ~WorkerPool() override;
   WorkerPool(const WorkerPool&) = delete;
   WorkerPool& operator=(const WorkerPool&) = delete;
@@ -41,13 +47,27 @@ class WorkerPool final : public Executor {
   std::string name() const override { return "local"; }
 
  private:
+  // The outcome of a job, as finish() records it.
+  struct Outcome {
+    std::string id;
+    JobStatus status = JobStatus::failed;
+    nlohmann::json summary;
+    std::string error, result_path;
+  };
   void work();
   void run_one(const JobRecord& job);
+  bool record(const Outcome& outcome);  // finish(); false (logged) when the index cannot be written
+  bool record_pending();                // retries the outcomes not recorded yet; true when none is left
+  bool space_for_new_jobs();            // the --min-free-mb check, logged once a minute
+  void publish(const std::string& id, const nlohmann::json& event) const noexcept;
 
   JobStore& store_;
   const DataLayout& layout_;
   int workers_, threads_per_job_;
   EventSink events_;
+  std::int64_t min_free_mb_;
+  std::vector<Outcome> pending_;  // outcomes finish() could not record yet (guarded by mutex_)
+  std::chrono::steady_clock::time_point last_space_log_{}, last_claim_error_log_{};  // guarded by mutex_
   std::vector<std::thread> threads_;
   mutable std::mutex mutex_;
   std::condition_variable wake_;

@@ -9,17 +9,17 @@
 #include "grainflow/api/spec_io.hpp"
 #include "grainflow/solver/io/result_file.hpp"
 #include "grainflow/solver/run/job_runner.hpp"
+#include "routes/idempotency.hpp"
 
 namespace grainflow::server {
 namespace {
 
 using nlohmann::json;
 
-// Parses and validates a job request body: {preset, resolution, set, spec} or a plain spec.
-std::optional<Response> read_job_request(const Request& request, const api::ValidationLimits& limits,
-                                         api::JobSpec& spec, api::SpecReport& report) {
-  json body;
-  if (auto failure = parse_json_body(request, body)) return failure;
+// Validates a job request body: {preset, resolution, set, spec} or a plain spec.
+std::optional<Response> read_job_request(const Request& request, const json& body,
+                                         const api::ValidationLimits& limits, api::JobSpec& spec,
+                                         api::SpecReport& report) {
   api::SpecRequest spec_request;
   report = api::request_from_json(body, spec_request);
   if (report.ok()) report.merge(api::build_spec(spec_request, spec, limits));
@@ -56,16 +56,41 @@ std::optional<Response> job_or_error(const Request& request, JobStore& store, co
   return std::nullopt;
 }
 
+// 200 with an existing job instead of a new one: `flag` is "reused", "attached" or "replayed".
+Response existing_job_response(const Request& request, const JobRecord& job, const char* flag) {
+  json body = job_summary_json(job);
+  body[flag] = true;
+  Response r = json_response(request, http::status::ok, body);
+  r.set(http::field::location, "/api/v1/jobs/" + job.id);
+  if (std::string_view(flag) == "replayed") r.set(replayed_header, "true");
+  return r;
+}
+
+// The answer to a request whose Idempotency-Key was used before: the first request's job, or 422.
+Response replay_response(const Request& request, JobStore& store, const StoredKey& stored) {
+  if (auto job = store.get(stored.created_id)) return existing_job_response(request, *job, "replayed");
+  return key_reused_response(request, stored);
+}
+
 }  // namespace
 
 void add_job_routes(Router& router, JobServices s) {
   router.add(http::verb::post, "/api/v1/jobs", [s](const Request& request, const PathParams&) {
+    json body;
+    if (auto failure = parse_json_body(request, body)) return *failure;
+    const bool dry_run = query_parameter(request, "dry_run") == "1";
+    IdempotencyCheck key;
+    if (!dry_run) {
+      key = check_idempotency(request, s.store, "jobs", body);
+      if (key.refusal) return *key.refusal;
+      if (key.replay) return replay_response(request, s.store, *key.replay);
+    }
     api::JobSpec spec;
     api::SpecReport report;
-    if (auto failure = read_job_request(request, s.config.limits, spec, report)) return *failure;
+    if (auto failure = read_job_request(request, body, s.config.limits, spec, report)) return *failure;
     const json preflight = run::preflight(spec);
     const std::string hash = api::spec_hash(spec);
-    if (query_parameter(request, "dry_run") == "1")
+    if (dry_run)
       return json_response(request, http::status::ok,
                            {{"valid", true},
                             {"spec", api::to_json(spec)},
@@ -75,11 +100,17 @@ void add_job_routes(Router& router, JobServices s) {
     if (!preflight["runnable"].get<bool>())
       return error_response(request, http::status::unprocessable_entity,
                             preflight["unsupported"].front().get<std::string>());
+    // The same physics finished, queued or running: that job, not a second run (unless ?force=1).
     if (query_parameter(request, "force") != "1") {
-      if (auto existing = s.store.find_succeeded(hash)) {
-        json body = job_summary_json(*existing);
-        body["reused"] = true;
-        return json_response(request, http::status::ok, body);
+      std::optional<JobRecord> existing = s.store.find_succeeded(hash);
+      const char* flag = "reused";
+      if (!existing) {
+        existing = s.store.find_active(hash);
+        flag = "attached";
+      }
+      if (existing) {
+        if (key.key) s.store.remember_key(*key.key, existing->id);
+        return existing_job_response(request, *existing, flag);
       }
     }
     if (s.store.count(JobStatus::queued) >= s.config.max_queued)
@@ -89,7 +120,19 @@ void add_job_routes(Router& router, JobServices s) {
     const auto e = api::estimate(spec);
     NewJob job{api::to_json(spec),     hash, spec.scenario.preset, spec.scenario.resolution, e.aspect_ratio,
                spec.fluid.depth > 0.0, ""};
-    const auto created = s.store.create(job);
+    JobRecord created;
+    try {
+      created = s.store.create(job, key.key ? &*key.key : nullptr);
+    } catch (const std::exception&) {
+      // A concurrent request with the same key stored it first: answer as its retry.
+      if (key.key)
+        if (auto stored = s.store.find_key(key.key->key)) {
+          if (stored->key.request_hash == key.key->request_hash)
+            return replay_response(request, s.store, *stored);
+          return key_reused_response(request, *stored);
+        }
+      throw;
+    }
     if (s.pool) s.pool->wake();
     Response r = json_response(request, http::status::created,
                                {{"id", created.id},
@@ -149,7 +192,14 @@ void add_job_routes(Router& router, JobServices s) {
                             "job " + job.id + " already " + to_string(job.status));
     s.store.request_cancel(job.id);
     if (s.pool) s.pool->cancel(job.id);
-    return json_response(request, http::status::accepted, s.store.get(job.id)->to_json());
+    // A queued job may hold the checkpoints of an interrupted run: a cancelled job is never resumed.
+    // (A running job's worker removes them when it stops.)
+    const auto now = s.store.get(job.id);
+    if (now && now->status == JobStatus::cancelled) {
+      std::error_code ignored;
+      std::filesystem::remove_all(s.layout.checkpoint_dir(job.id), ignored);
+    }
+    return json_response(request, http::status::accepted, now ? now->to_json() : job.to_json());
   });
 
   router.add(http::verb::get, "/api/v1/jobs/{id}/series", [s](const Request& request, const PathParams& p) {

@@ -1,5 +1,6 @@
 #include "routes/sweep_routes.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "grainflow/api/estimate.hpp"
@@ -7,6 +8,7 @@
 #include "grainflow/api/presets.hpp"
 #include "grainflow/api/spec_io.hpp"
 #include "grainflow/solver/run/job_runner.hpp"
+#include "routes/idempotency.hpp"
 
 namespace grainflow::server {
 namespace {
@@ -35,20 +37,62 @@ api::SpecReport plan_sweep(const json& body, const api::ValidationLimits& limits
       report.error(
           key,
           key + ": unknown field of a sweep (allowed: preset, resolution, set, aspect_ratios, keep, seeds)");
+  // Every field is type-checked before it is read: a wrong type is the client's fault (400 naming it).
+  auto type_error = [&report](const std::string& field, const char* expected, const json& got) {
+    report.error(field, field + ": must be " + expected + " (got " + got.type_name() + ")");
+  };
+  auto string_field = [&](const char* field, const char* fallback) {
+    const auto it = body.find(field);
+    if (it == body.end()) return std::string(fallback);
+    if (!it->is_string()) {
+      type_error(field, "a string", *it);
+      return std::string(fallback);
+    }
+    return it->get<std::string>();
+  };
   api::SpecRequest base;
-  base.preset = body.value("preset", "");
-  if (base.preset.empty()) report.error("preset", "preset: a sweep needs a base preset (D1, D2, S1 or S2)");
-  base.resolution = body.value("resolution", "paper");
-  base.set_values = body.contains("set") ? body["set"] : json();
-  const std::string keep = body.value("keep", "volume");
-  if (keep != "volume" && keep != "l0")
+  const bool has_preset = body.contains("preset");
+  base.preset = string_field("preset", "");
+  if (base.preset.empty() && (!has_preset || body["preset"].is_string()))
+    report.error("preset", "preset: a sweep needs a base preset (D1, D2, S1 or S2)");
+  base.resolution = string_field("resolution", "paper");
+  base.set_values = json();
+  if (const auto set = body.find("set"); set != body.end() && !set->is_null()) {
+    if (set->is_object())
+      base.set_values = *set;
+    else
+      type_error("set", "an object {\"path\": value}", *set);
+  }
+  const bool keep_typed = !body.contains("keep") || body["keep"].is_string();
+  const std::string keep = string_field("keep", "volume");
+  if (keep_typed && keep != "volume" && keep != "l0")
     report.error("keep", "keep: \"" + keep + "\" is not one of volume, l0");
-  const std::int64_t seeds = body.value("seeds", std::int64_t{1});
-  if (seeds < 1 || seeds > 20)
-    report.error("seeds", "seeds: " + std::to_string(seeds) + " is outside [1, 20]");
+  std::int64_t seeds = 1;
+  if (const auto it = body.find("seeds"); it != body.end()) {
+    if (!it->is_number_integer()) {
+      type_error("seeds", "an integer", *it);
+    } else {
+      seeds = it->get<std::int64_t>();
+      if (seeds < 1 || seeds > 20)
+        report.error("seeds", "seeds: " + std::to_string(seeds) + " is outside [1, 20]");
+    }
+  }
 
   std::vector<double> ratios;
   const json& a = body.contains("aspect_ratios") ? body["aspect_ratios"] : json();
+  bool range_typed = a.is_object();
+  if (a.is_object()) {
+    for (const auto& [key, value] : a.items()) {
+      if (key != "from" && key != "to" && key != "count") {
+        report.error("aspect_ratios." + key,
+                     "aspect_ratios." + key + ": unknown field of a range (allowed: from, to, count)");
+        range_typed = false;
+      } else if (key == "count" ? !value.is_number_integer() : !value.is_number()) {
+        type_error("aspect_ratios." + key, key == "count" ? "an integer" : "a number", value);
+        range_typed = false;
+      }
+    }
+  }
   if (a.is_array()) {
     for (const auto& v : a) {
       if (!v.is_number() || !(v.get<double>() > 0.0) || v.get<double>() > 50.0)
@@ -57,6 +101,7 @@ api::SpecReport plan_sweep(const json& body, const api::ValidationLimits& limits
         ratios.push_back(v.get<double>());
     }
   } else if (a.is_object()) {
+    if (!range_typed) return report;
     const double from = a.value("from", 0.0), to = a.value("to", 0.0);
     const std::int64_t count = a.value("count", std::int64_t{0});
     if (!(from > 0.0) || !(to >= from) || to > 50.0 || count < 1 || count > 100)
@@ -109,12 +154,36 @@ api::SpecReport plan_sweep(const json& body, const api::ValidationLimits& limits
   return report;
 }
 
+// The answer to a request whose Idempotency-Key was used before: the first request's sweep, or 422.
+Response replay_response(const Request& request, const JobStore& store, const StoredKey& stored) {
+  if (!store.get_sweep(stored.created_id)) return key_reused_response(request, stored);
+  JobFilter f;
+  f.sweep_id = stored.created_id;
+  f.limit = 500;
+  auto page = store.list(f);
+  std::sort(page.jobs.begin(), page.jobs.end(),
+            [](const JobRecord& a, const JobRecord& b) { return a.seq < b.seq; });
+  json ids = json::array();
+  for (const auto& j : page.jobs) ids.push_back(j.id);
+  Response r = json_response(request, http::status::ok,
+                             {{"id", stored.created_id}, {"jobs", ids}, {"replayed", true}});
+  r.set(http::field::location, "/api/v1/sweeps/" + stored.created_id);
+  r.set(replayed_header, "true");
+  return r;
+}
+
 }  // namespace
 
 void add_sweep_routes(Router& router, JobServices s) {
   router.add(http::verb::post, "/api/v1/sweeps", [s](const Request& request, const PathParams&) {
     json body;
     if (auto failure = parse_json_body(request, body)) return *failure;
+    IdempotencyCheck key;
+    if (query_parameter(request, "dry_run") != "1") {
+      key = check_idempotency(request, s.store, "sweeps", body);
+      if (key.refusal) return *key.refusal;
+      if (key.replay) return replay_response(request, s.store, *key.replay);
+    }
     SweepPlan plan;
     const auto report = plan_sweep(body, s.config.limits, plan);
     if (!report.ok())
@@ -150,7 +219,19 @@ void add_sweep_routes(Router& router, JobServices s) {
                                 spec.scenario.resolution, plan.ratios[i], spec.fluid.depth > 0.0, ""});
     }
     std::vector<JobRecord> created;
-    const auto sweep = s.store.create_sweep(plan.request, std::move(new_jobs), created);
+    SweepRecord sweep;
+    try {
+      sweep = s.store.create_sweep(plan.request, std::move(new_jobs), created, key.key ? &*key.key : nullptr);
+    } catch (const std::exception&) {
+      // A concurrent request with the same key stored it first: answer as its retry.
+      if (key.key)
+        if (auto stored = s.store.find_key(key.key->key)) {
+          if (stored->key.request_hash == key.key->request_hash)
+            return replay_response(request, s.store, *stored);
+          return key_reused_response(request, *stored);
+        }
+      throw;
+    }
     if (s.pool) s.pool->wake();
     json ids = json::array();
     for (const auto& j : created) ids.push_back(j.id);

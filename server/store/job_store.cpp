@@ -63,7 +63,7 @@ class Statement {
 
 constexpr const char* job_columns =
     "id, seq, status, spec, spec_hash, preset, resolution, aspect_ratio, submerged, sweep_id, created_at, "
-    "started_at, finished_at, progress, summary, error, result_path, cancel_requested";
+    "started_at, finished_at, progress, summary, error, result_path, cancel_requested, attempts";
 
 JobRecord read_job(const Statement& s) {
   JobRecord r;
@@ -85,6 +85,7 @@ JobRecord read_job(const Statement& s) {
   r.error = s.text(15);
   r.result_path = s.text(16);
   r.cancel_requested = s.integer(17) != 0;
+  r.attempts = s.integer(18);
   return r;
 }
 
@@ -160,7 +161,8 @@ nlohmann::json JobRecord::to_json() const {
           {"progress", progress},
           {"summary", summary},
           {"error", error.empty() ? nlohmann::json() : nlohmann::json(error)},
-          {"cancel_requested", cancel_requested}};
+          {"cancel_requested", cancel_requested},
+          {"attempts", attempts}};
 }
 
 JobStore::JobStore(const std::filesystem::path& database) {
@@ -195,6 +197,18 @@ JobStore::JobStore(const std::filesystem::path& database) {
   exec(
       "CREATE TABLE IF NOT EXISTS sweeps (id TEXT PRIMARY KEY, created_at REAL NOT NULL, request TEXT NOT "
       "NULL)");
+  // Index files written before the retry budget have no attempts column: add it (0 for every old job).
+  bool has_attempts = false;
+  {
+    Statement columns(db_, "PRAGMA table_info(jobs)");
+    while (columns.step())
+      if (columns.text(1) == "attempts") has_attempts = true;
+  }
+  if (!has_attempts) exec("ALTER TABLE jobs ADD COLUMN attempts INTEGER NOT NULL DEFAULT 0");
+  exec(
+      "CREATE TABLE IF NOT EXISTS idempotency_keys (key TEXT PRIMARY KEY, kind TEXT NOT NULL,"
+      " request_hash TEXT NOT NULL, created_id TEXT NOT NULL, created_at REAL NOT NULL)");
+  exec("CREATE INDEX IF NOT EXISTS idempotency_age ON idempotency_keys(created_at)");
 }
 
 JobStore::~JobStore() {
@@ -208,6 +222,18 @@ void JobStore::exec(const std::string& sql) const {
     sqlite3_free(error);
     throw std::runtime_error("SQLite: " + message + " in " + sql);
   }
+}
+
+void JobStore::rollback() const noexcept {
+  // A failed COMMIT or statement (SQLITE_FULL, SQLITE_IOERR) may have rolled the transaction back
+  // already: a second ROLLBACK would fail with "no transaction is active".
+  if (sqlite3_get_autocommit(db_) != 0) return;
+  sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+}
+
+bool JobStore::in_transaction() const {
+  std::lock_guard lock(mutex_);
+  return sqlite3_get_autocommit(db_) == 0;
 }
 
 void JobStore::add_transition(const std::string& id, JobStatus status, double at) {
@@ -273,22 +299,23 @@ void JobStore::notify_locked(const std::string& id) const {
   }
 }
 
-JobRecord JobStore::create(const NewJob& job) {
+JobRecord JobStore::create(const NewJob& job, const IdempotencyKey* key) {
   std::lock_guard lock(mutex_);
   exec("BEGIN IMMEDIATE");
   try {
     JobRecord created = insert_job(job);
+    if (key) insert_key(*key, created.id);
     exec("COMMIT");
     notify_locked(created);
     return created;
   } catch (...) {
-    exec("ROLLBACK");
+    rollback();
     throw;
   }
 }
 
 SweepRecord JobStore::create_sweep(const nlohmann::json& request, std::vector<NewJob> jobs,
-                                   std::vector<JobRecord>& created) {
+                                   std::vector<JobRecord>& created, const IdempotencyKey* key) {
   std::lock_guard lock(mutex_);
   exec("BEGIN IMMEDIATE");
   try {
@@ -307,11 +334,12 @@ SweepRecord JobStore::create_sweep(const nlohmann::json& request, std::vector<Ne
       job.sweep_id = sweep.id;
       created.push_back(insert_job(job));
     }
+    if (key) insert_key(*key, sweep.id);
     exec("COMMIT");
     for (const auto& job : created) notify_locked(job);
     return sweep;
   } catch (...) {
-    exec("ROLLBACK");
+    rollback();
     throw;
   }
 }
@@ -339,6 +367,58 @@ std::optional<JobRecord> JobStore::find_succeeded(const std::string& spec_hash) 
   s.bind(1, spec_hash);
   if (!s.step()) return std::nullopt;
   return read_job(s);
+}
+
+std::optional<JobRecord> JobStore::find_active(const std::string& spec_hash) const {
+  std::lock_guard lock(mutex_);
+  Statement s(db_, std::string("SELECT ") + job_columns +
+                       " FROM jobs WHERE spec_hash = ? AND status IN ('queued', 'running')"
+                       " AND cancel_requested = 0 ORDER BY seq LIMIT 1");
+  s.bind(1, spec_hash);
+  if (!s.step()) return std::nullopt;
+  return read_job(s);
+}
+
+void JobStore::insert_key(const IdempotencyKey& key, const std::string& created_id) {
+  Statement(db_, "DELETE FROM idempotency_keys WHERE created_at < ?")
+      .bind(1, now_seconds() - idempotency_key_lifetime_s)
+      .step();
+  Statement(
+      db_,
+      "INSERT INTO idempotency_keys(key, kind, request_hash, created_id, created_at) VALUES (?, ?, ?, ?, "
+      "?)")
+      .bind(1, key.key)
+      .bind(2, key.kind)
+      .bind(3, key.request_hash)
+      .bind(4, created_id)
+      .bind(5, now_seconds())
+      .step();
+}
+
+std::optional<StoredKey> JobStore::find_key(const std::string& key) const {
+  std::lock_guard lock(mutex_);
+  Statement s(db_,
+              "SELECT kind, request_hash, created_id, created_at FROM idempotency_keys WHERE key = ? AND "
+              "created_at >= ?");
+  s.bind(1, key).bind(2, now_seconds() - idempotency_key_lifetime_s);
+  if (!s.step()) return std::nullopt;
+  return StoredKey{{key, s.text(0), s.text(1)}, s.text(2), s.real(3)};
+}
+
+bool JobStore::remember_key(const IdempotencyKey& key, const std::string& created_id) {
+  std::lock_guard lock(mutex_);
+  exec("BEGIN IMMEDIATE");
+  try {
+    Statement existing(db_, "SELECT 1 FROM idempotency_keys WHERE key = ? AND created_at >= ?");
+    existing.bind(1, key.key).bind(2, now_seconds() - idempotency_key_lifetime_s);
+    const bool taken = existing.step();
+    if (!taken) insert_key(key, created_id);
+    exec("COMMIT");
+    return !taken;
+  } catch (...) {
+    rollback();
+    throw;
+  }
 }
 
 JobPage JobStore::list(const JobFilter& f) const {
@@ -402,7 +482,7 @@ std::optional<JobRecord> JobStore::claim_next() {
     }
     const std::string id = pick.text(0);
     const double at = now_seconds();
-    Statement(db_, "UPDATE jobs SET status = 'running', started_at = ? WHERE id = ?")
+    Statement(db_, "UPDATE jobs SET status = 'running', started_at = ?, attempts = attempts + 1 WHERE id = ?")
         .bind(1, at)
         .bind(2, id)
         .step();
@@ -414,7 +494,7 @@ std::optional<JobRecord> JobStore::claim_next() {
     notify_locked(claimed);
     return claimed;
   } catch (...) {
-    exec("ROLLBACK");
+    rollback();
     throw;
   }
 }
@@ -449,7 +529,7 @@ void JobStore::finish(const std::string& id, JobStatus status, const nlohmann::j
     exec("COMMIT");
     notify_locked(id);
   } catch (...) {
-    exec("ROLLBACK");
+    rollback();
     throw;
   }
 }
@@ -483,30 +563,47 @@ bool JobStore::request_cancel(const std::string& id) {
     if (accepted) notify_locked(id);
     return accepted;
   } catch (...) {
-    exec("ROLLBACK");
+    rollback();
     throw;
   }
 }
 
-int JobStore::requeue_running() {
+int JobStore::requeue_running(int max_attempts, int* gave_up) {
   std::lock_guard lock(mutex_);
   exec("BEGIN IMMEDIATE");
   try {
-    std::vector<std::string> ids;
+    std::vector<std::pair<std::string, std::int64_t>> jobs;
     {
-      Statement s(db_, "SELECT id FROM jobs WHERE status = 'running' ORDER BY seq");
-      while (s.step()) ids.push_back(s.text(0));
+      Statement s(db_, "SELECT id, attempts FROM jobs WHERE status = 'running' ORDER BY seq");
+      while (s.step()) jobs.emplace_back(s.text(0), s.integer(1));
     }
     const double at = now_seconds();
-    for (const auto& id : ids) {
-      Statement(db_, "UPDATE jobs SET status = 'queued' WHERE id = ?").bind(1, id).step();
-      add_transition(id, JobStatus::queued, at);
+    int requeued = 0, failed = 0;
+    for (const auto& [id, attempts] : jobs) {
+      if (max_attempts <= 0 || attempts < max_attempts) {
+        Statement(db_, "UPDATE jobs SET status = 'queued', progress = NULL WHERE id = ?").bind(1, id).step();
+        add_transition(id, JobStatus::queued, at);
+        ++requeued;
+      } else {
+        const std::string error = "started " + std::to_string(attempts) +
+                                  " times without finishing (the daemon stopped each time); not run again "
+                                  "(--max-attempts " +
+                                  std::to_string(max_attempts) + ")";
+        Statement(db_, "UPDATE jobs SET status = 'failed', error = ?, finished_at = ? WHERE id = ?")
+            .bind(1, error)
+            .bind(2, at)
+            .bind(3, id)
+            .step();
+        add_transition(id, JobStatus::failed, at);
+        ++failed;
+      }
     }
     exec("COMMIT");
-    for (const auto& id : ids) notify_locked(id);
-    return static_cast<int>(ids.size());
+    for (const auto& job : jobs) notify_locked(job.first);
+    if (gave_up) *gave_up = failed;
+    return requeued;
   } catch (...) {
-    exec("ROLLBACK");
+    rollback();
     throw;
   }
 }
@@ -515,7 +612,10 @@ void JobStore::requeue(const std::string& id) {
   std::lock_guard lock(mutex_);
   exec("BEGIN IMMEDIATE");
   try {
-    Statement(db_, "UPDATE jobs SET status = 'queued', progress = NULL WHERE id = ? AND status = 'running'")
+    // Stopped by the daemon, not by the job: this start does not count against its retry budget.
+    Statement(db_,
+              "UPDATE jobs SET status = 'queued', progress = NULL, attempts = MAX(attempts - 1, 0)"
+              " WHERE id = ? AND status = 'running'")
         .bind(1, id)
         .step();
     const bool changed = sqlite3_changes(db_) > 0;
@@ -523,7 +623,7 @@ void JobStore::requeue(const std::string& id) {
     exec("COMMIT");
     if (changed) notify_locked(id);
   } catch (...) {
-    exec("ROLLBACK");
+    rollback();
     throw;
   }
 }

@@ -45,6 +45,7 @@ struct JobRecord {
   std::string error;
   std::string result_path;  // relative to the data directory, server-chosen
   bool cancel_requested = false;
+  std::int64_t attempts = 0;  // times a worker claimed it (a daemon's clean stop does not count)
   nlohmann::json to_json() const;
 };
 
@@ -74,6 +75,18 @@ struct SweepRecord {
   nlohmann::json request;  // the sweep as submitted (preset, resolution, ratios, keep, seeds)
 };
 
+// An Idempotency-Key of a POST: the key, the route it was used on ("jobs" or "sweeps") and a hash of the
+// request it came with. Kept idempotency_key_lifetime_s after the request.
+struct IdempotencyKey {
+  std::string key, kind, request_hash;
+};
+struct StoredKey {
+  IdempotencyKey key;
+  std::string created_id;  // the job or sweep the first request created (or was given)
+  double created_at = 0.0;
+};
+constexpr double idempotency_key_lifetime_s = 24 * 3600.0;
+
 class JobStore {
  public:
   explicit JobStore(const std::filesystem::path& database);
@@ -81,10 +94,17 @@ class JobStore {
   JobStore(const JobStore&) = delete;
   JobStore& operator=(const JobStore&) = delete;
 
-  JobRecord create(const NewJob& job);
+  // With a key, the key is stored in the same transaction (a retry finds the job, never a second one).
+  JobRecord create(const NewJob& job, const IdempotencyKey* key = nullptr);
   std::optional<JobRecord> get(const std::string& id) const;
   // The newest succeeded job with this spec hash (result reuse).
   std::optional<JobRecord> find_succeeded(const std::string& spec_hash) const;
+  // The oldest queued or running job with this spec hash that is not being cancelled.
+  std::optional<JobRecord> find_active(const std::string& spec_hash) const;
+  // An Idempotency-Key used in the last idempotency_key_lifetime_s.
+  std::optional<StoredKey> find_key(const std::string& key) const;
+  // Stores a key for an existing job (a reused or attached one); false if the key is already taken.
+  bool remember_key(const IdempotencyKey& key, const std::string& created_id);
   JobPage list(const JobFilter& filter) const;
   std::vector<Transition> transitions(const std::string& id) const;
   std::int64_t count(JobStatus status) const;
@@ -98,7 +118,7 @@ class JobStore {
   bool request_cancel(const std::string& id);
   // A sweep and its jobs, created in one transaction (all or none).
   SweepRecord create_sweep(const nlohmann::json& request, std::vector<NewJob> jobs,
-                           std::vector<JobRecord>& created);
+                           std::vector<JobRecord>& created, const IdempotencyKey* key = nullptr);
   std::optional<SweepRecord> get_sweep(const std::string& id) const;
 
   // Observer hook (the live event bus): called with the job's committed row after every status transition,
@@ -109,14 +129,21 @@ class JobStore {
   using Observer = std::function<void(const JobRecord&)>;
   void set_observer(Observer observer);
 
-  // After a restart: jobs left running go back to the queue (they run again from the start).
-  int requeue_running();
+  // After a restart: jobs left running go back to the queue (they resume from their checkpoint) while
+  // they were claimed fewer than max_attempts times (0 = no limit); the others end failed with an error
+  // that says so, counted in *gave_up. Returns the number requeued.
+  int requeue_running(int max_attempts = 0, int* gave_up = nullptr);
   // One running job back to the queue (its worker was stopped by a shutdown).
   void requeue(const std::string& id);
+  // True while a transaction is open on the connection (after a failure it must not be).
+  bool in_transaction() const;
 
  private:
   void exec(const std::string& sql) const;
-  JobRecord insert_job(const NewJob& job);  // inside a transaction
+  // Ends the open transaction, if any; never throws (a failed COMMIT may have ended it already).
+  void rollback() const noexcept;
+  void insert_key(const IdempotencyKey& key, const std::string& created_id);  // inside a transaction
+  JobRecord insert_job(const NewJob& job);                                    // inside a transaction
   void add_transition(const std::string& id, JobStatus status, double at);
   void notify_locked(const JobRecord& job) const;   // calls the observer, if any
   void notify_locked(const std::string& id) const;  // reads the row, then calls the observer

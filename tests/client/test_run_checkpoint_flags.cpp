@@ -93,11 +93,28 @@ TEST(CliRunCheckpoints, SigtermThenResumeEqualsAnUninterruptedRun) {
   const Result reference = run("run" + common + " --out " + whole.string());
   ASSERT_EQ(reference.status, 0) << reference.out;
 
-  const Result stopped =
-      run_until({"run", "--preset", "D1", "--resolution", "tiny", "--set", "numerics.end_T=1.2", "--threads",
-                 "2", "--packing-cache", GRAINFLOW_TEST_CACHE, "--out", resumed.string(), "--checkpoint-dir",
-                 dir.string(), "--checkpoint-interval-s", "1000", "--resume", "--progress-json"},
-                0.3);
+  const Result stopped = run_until({"run",
+                                    "--preset",
+                                    "D1",
+                                    "--resolution",
+                                    "tiny",
+                                    "--set",
+                                    "numerics.end_T=1.2",
+                                    "--threads",
+                                    "2",
+                                    "--packing-cache",
+                                    GRAINFLOW_TEST_CACHE,
+                                    "--out",
+                                    resumed.string(),
+                                    "--checkpoint-dir",
+                                    dir.string(),
+                                    "--checkpoint-interval-s",
+                                    "1000",
+                                    "--resume",
+                                    "--progress-json",
+                                    "--progress-interval-s",
+                                    "0.02"},  // reports often enough to stop at T = 0.3 on a fast machine
+                                   0.3);
   ASSERT_EQ(stopped.status, 4) << "SIGTERM: cancelled, partial result kept\n" << stopped.out;
   EXPECT_NE(stopped.out.find("starting from the beginning"), std::string::npos) << stopped.out;
   bool checkpoint = false;

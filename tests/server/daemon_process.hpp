@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -41,7 +42,7 @@ class Daemon {
                     ? std::filesystem::temp_directory_path() /
                           ("grainflowd-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter_++))
                     : data_dir;
-    std::vector<std::string> full = {GRAINFLOWD, "--port", "0", "--data-dir", data_dir_.string()};
+    std::vector<std::string> full = {binary(), "--port", "0", "--data-dir", data_dir_.string()};
     full.insert(full.end(), args.begin(), args.end());
     int out[2];
     EXPECT_EQ(::pipe(out), 0);
@@ -53,7 +54,7 @@ class Daemon {
     std::vector<char*> argv;
     for (auto& a : full) argv.push_back(a.data());
     argv.push_back(nullptr);
-    EXPECT_EQ(posix_spawn(&pid_, GRAINFLOWD, &actions, nullptr, argv.data(), environ), 0);
+    EXPECT_EQ(posix_spawn(&pid_, full[0].c_str(), &actions, nullptr, argv.data(), environ), 0);
     posix_spawn_file_actions_destroy(&actions);
     ::close(out[1]);
     out_fd_ = out[0];
@@ -63,7 +64,7 @@ class Daemon {
       char c;
       const ssize_t n = ::read(out_fd_, &c, 1);
       if (n <= 0) break;
-      output_.push_back(c);
+      append_output(&c, 1);
       if (c == '\n' && output_.find("listening on") != std::string::npos) {
         const auto colon = output_.rfind(':', output_.find(" (data dir"));
         port_ = static_cast<unsigned short>(std::stoi(output_.substr(colon + 1)));
@@ -81,7 +82,14 @@ class Daemon {
     if (owns_data_dir_) std::filesystem::remove_all(data_dir_);
   }
 
+  // The daemon under test: this build's, or another build's from GRAINFLOW_TEST_GRAINFLOWD (to show that a
+  // regression test fails on a build without the fix).
+  static std::string binary() {
+    const char* other = std::getenv("GRAINFLOW_TEST_GRAINFLOWD");
+    return other && *other ? other : GRAINFLOWD;
+  }
   unsigned short port() const { return port_; }
+  pid_t pid() const { return pid_; }
   const std::string& output() const { return output_; }
 
   // Sends a signal and waits for the exit; returns the exit status and collects the remaining output.
@@ -90,16 +98,36 @@ class Daemon {
     return wait();
   }
 
-  int wait() {
+  // Waits for the exit while reading the output (a daemon blocked on a full pipe would never exit);
+  // after `timeout_s` it is killed and -1 returned.
+  int wait(int timeout_s = 60) {
     int status = 0;
-    ::waitpid(pid_, &status, 0);
-    exited_ = true;
+    ::fcntl(out_fd_, F_SETFL, ::fcntl(out_fd_, F_GETFL) | O_NONBLOCK);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeout_s);
     char buffer[4096];
+    for (;;) {
+      ssize_t n;
+      while ((n = ::read(out_fd_, buffer, sizeof buffer)) > 0)
+        append_output(buffer, static_cast<std::size_t>(n));
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) break;
+      if (std::chrono::steady_clock::now() > deadline) {
+        ::kill(pid_, SIGKILL);
+        ::waitpid(pid_, &status, 0);
+        exited_ = true;
+        return -1;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    exited_ = true;
+    ::fcntl(out_fd_, F_SETFL, ::fcntl(out_fd_, F_GETFL) & ~O_NONBLOCK);
     ssize_t n;
     while ((n = ::read(out_fd_, buffer, sizeof buffer)) > 0)
-      output_.append(buffer, static_cast<std::size_t>(n));
+      append_output(buffer, static_cast<std::size_t>(n));
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   }
+
+  // Bytes the daemon wrote in all (output() keeps the first 4 MB of them).
+  std::size_t output_bytes() const { return output_bytes_; }
 
  private:
   static inline int counter_ = 0;
@@ -107,7 +135,14 @@ class Daemon {
   int out_fd_ = -1;
   bool exited_ = false;
   unsigned short port_ = 0;
+  void append_output(const char* data, std::size_t n) {
+    output_bytes_ += n;
+    constexpr std::size_t kept = 4 << 20;
+    if (output_.size() < kept) output_.append(data, std::min(n, kept - output_.size()));
+  }
+
   std::string output_;
+  std::size_t output_bytes_ = 0;
   std::filesystem::path data_dir_;
   bool owns_data_dir_ = true;
 };

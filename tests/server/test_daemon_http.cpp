@@ -26,7 +26,7 @@ TEST(DaemonHttp, ServesTheSpecApiOverKeepAliveConnections) {
       request(stream, http::verb::post, "/api/v1/jobs?dry_run=1", R"({"preset":"S2","set":{"x.y":1}})");
   EXPECT_EQ(bad.status, 400u);
   EXPECT_NE(bad.body.find("x.y: unknown field"), std::string::npos) << bad.body;
-  EXPECT_EQ(request(stream, http::verb::get, "/../../etc/passwd").status, 404u);
+  EXPECT_EQ(request(stream, http::verb::get, "/../../etc/passwd").status, 400u);  // a dot segment
   EXPECT_EQ(d.stop(), 0) << d.output();
   EXPECT_NE(d.output().find("stopped"), std::string::npos);
 }

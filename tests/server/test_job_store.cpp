@@ -1,7 +1,13 @@
 // The SQLite job index: lifecycle, filters, pagination, dedupe, cancel, crash recovery, concurrent claims.
+#include <signal.h>
+#include <sqlite3.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <filesystem>
 #include <set>
 #include <thread>
@@ -167,6 +173,157 @@ TEST_F(JobStoreTest, ConcurrentWorkersClaimEachJobOnce) {
   for (auto& t : workers) t.join();
   EXPECT_EQ(claimed.size(), 40u);
   EXPECT_EQ(std::set<std::string>(claimed.begin(), claimed.end()).size(), 40u);
+}
+
+// A write that fails for lack of space (here: the file size limit, as a full disk) makes SQLite end the
+// transaction itself; the store's rollback must then neither throw nor replace the error, and the store
+// keeps working once space is back. Run in a child process: the limit applies to the whole process.
+TEST_F(JobStoreTest, AFailedCommitRollsBackWithoutThrowingAgain) {
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    int code = 0;
+    try {
+      ::signal(SIGXFSZ, SIG_IGN);  // a write past the limit fails with EFBIG instead of killing
+      JobStore store(db());
+      const auto kept = store.create(job("D1", 0.5, false));
+      rlimit original{};
+      ::getrlimit(RLIMIT_FSIZE, &original);
+      std::uintmax_t largest = 0;
+      for (const auto& e : std::filesystem::directory_iterator(dir_))
+        largest = std::max(largest, std::filesystem::file_size(e.path()));
+      rlimit limited = original;
+      limited.rlim_cur = static_cast<rlim_t>(largest);
+      ::setrlimit(RLIMIT_FSIZE, &limited);
+      NewJob big = job("D2", 1.0, false);
+      big.spec["padding"] = std::string(1 << 20, 'x');
+      std::string error;
+      try {
+        store.create(big);
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
+      ::setrlimit(RLIMIT_FSIZE, &original);
+      if (error.empty()) {
+        std::fprintf(stderr, "the create past the size limit did not fail\n");
+        code = 3;
+      } else if (error.find("no transaction is active") != std::string::npos) {
+        std::fprintf(stderr, "the rollback replaced the write error: %s\n", error.c_str());
+        code = 4;
+      } else if (store.in_transaction()) {
+        std::fprintf(stderr, "a transaction is still open after: %s\n", error.c_str());
+        code = 5;
+      } else if (!store.get(kept.id) || store.count(JobStatus::queued) != 1) {
+        std::fprintf(stderr, "the index lost or kept a job\n");
+        code = 6;
+      } else {
+        store.create(job("S1", 0.5, true));
+        if (store.count(JobStatus::queued) != 2) code = 7;
+      }
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "unexpected: %s\n", e.what());
+      code = 8;
+    }
+    std::fflush(stderr);
+    ::_exit(code);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status)) << "the child died of signal " << WTERMSIG(status);
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "see the child's message above";
+}
+
+TEST_F(JobStoreTest, AJobLeftRunningIsRequeuedWithinItsRetryBudgetOnly) {
+  std::string id;
+  {
+    JobStore store(db());
+    id = store.create(job("D1", 0.5, false)).id;
+    const auto claimed = store.claim_next();
+    EXPECT_EQ(claimed->attempts, 1);
+    EXPECT_EQ(claimed->to_json()["attempts"], 1);
+    store.set_progress(id, {{"phase", "collapse"}, {"T", 1.5}});
+  }  // the process dies with the job running
+  {
+    JobStore store(db());
+    int gave_up = -1;
+    EXPECT_EQ(store.requeue_running(2, &gave_up), 1);
+    EXPECT_EQ(gave_up, 0);
+    const auto requeued = store.get(id);
+    EXPECT_EQ(requeued->status, JobStatus::queued);
+    EXPECT_TRUE(requeued->progress.is_null())
+        << "the dead process's progress is cleared: " << requeued->progress.dump();
+    EXPECT_EQ(store.claim_next()->attempts, 2);
+    // A clean stop (the daemon's shutdown) does not count against the budget.
+    store.requeue(id);
+    EXPECT_EQ(store.get(id)->attempts, 1);
+    EXPECT_EQ(store.claim_next()->attempts, 2);
+  }  // dies again
+  JobStore store(db());
+  int gave_up = -1;
+  EXPECT_EQ(store.requeue_running(2, &gave_up), 0);
+  EXPECT_EQ(gave_up, 1);
+  const auto failed = store.get(id);
+  EXPECT_EQ(failed->status, JobStatus::failed);
+  EXPECT_NE(failed->error.find("started 2 times without finishing"), std::string::npos) << failed->error;
+  EXPECT_GT(failed->finished_at, 0.0);
+  EXPECT_EQ(store.transitions(id).back().status, JobStatus::failed);
+  EXPECT_FALSE(store.claim_next()) << "not run again";
+}
+
+TEST_F(JobStoreTest, AnIndexWithoutTheAttemptsColumnIsMigrated) {
+  {
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(db().c_str(), &raw), SQLITE_OK);
+    // The jobs table as index files written before the retry budget have it.
+    const char* old_schema =
+        "CREATE TABLE jobs (id TEXT PRIMARY KEY, seq INTEGER UNIQUE NOT NULL, status TEXT NOT NULL, spec "
+        "TEXT "
+        "NOT NULL, spec_hash TEXT NOT NULL, preset TEXT NOT NULL, resolution TEXT NOT NULL, aspect_ratio "
+        "REAL "
+        "NOT NULL, submerged INTEGER NOT NULL, sweep_id TEXT NOT NULL DEFAULT '', created_at REAL NOT NULL, "
+        "started_at REAL NOT NULL DEFAULT 0, finished_at REAL NOT NULL DEFAULT 0, progress TEXT, summary "
+        "TEXT, error TEXT NOT NULL DEFAULT '', result_path TEXT NOT NULL DEFAULT '', cancel_requested "
+        "INTEGER "
+        "NOT NULL DEFAULT 0);"
+        "INSERT INTO jobs(id, seq, status, spec, spec_hash, preset, resolution, aspect_ratio, submerged, "
+        "created_at) VALUES ('j000001-0123abcd', 1, 'running', '{}', 'h', 'D1', 'tiny', 1.0, 0, 1.0);";
+    ASSERT_EQ(sqlite3_exec(raw, old_schema, nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(raw);
+  }
+  JobStore store(db());
+  const auto old = store.get("j000001-0123abcd");
+  ASSERT_TRUE(old);
+  EXPECT_EQ(old->attempts, 0);
+  EXPECT_EQ(store.requeue_running(3), 1);
+  EXPECT_EQ(store.claim_next()->attempts, 1);
+}
+
+TEST_F(JobStoreTest, IdempotencyKeysAreStoredWithWhatTheyCreated) {
+  JobStore store(db());
+  const IdempotencyKey key{"k-1", "jobs", "hash-a"};
+  const auto created = store.create(job("D1", 0.5, false), &key);
+  const auto found = store.find_key("k-1");
+  ASSERT_TRUE(found);
+  EXPECT_EQ(found->created_id, created.id);
+  EXPECT_EQ(found->key.request_hash, "hash-a");
+  EXPECT_FALSE(store.find_key("k-2"));
+  EXPECT_THROW(store.create(job("D2", 1.0, false), &key), std::runtime_error) << "a key is used once";
+  EXPECT_EQ(store.count(JobStatus::queued), 1) << "the job of the refused key was rolled back";
+  EXPECT_FALSE(store.remember_key(key, "j000002-00000000"));
+  EXPECT_TRUE(store.remember_key({"k-2", "jobs", "hash-b"}, created.id));
+  EXPECT_EQ(store.find_key("k-2")->created_id, created.id);
+}
+
+TEST_F(JobStoreTest, FindActiveReturnsTheQueuedOrRunningTwin) {
+  JobStore store(db());
+  EXPECT_FALSE(store.find_active("h1"));
+  const auto a = store.create(job("D1", 0.5, false, "h1"));
+  EXPECT_EQ(store.find_active("h1")->id, a.id);
+  store.claim_next();
+  EXPECT_EQ(store.find_active("h1")->id, a.id) << "running";
+  store.request_cancel(a.id);
+  EXPECT_FALSE(store.find_active("h1")) << "a job being cancelled is no twin";
+  EXPECT_FALSE(store.find_active("h2"));
 }
 
 TEST(JobIds, OnlyServerShapedIdsAreValid) {

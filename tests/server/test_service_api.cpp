@@ -1,7 +1,9 @@
 // The API as a pure function: routes, validation errors, authentication.
 #include <cctype>
 #include <fstream>
+#include <limits>
 #include <set>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -10,6 +12,7 @@
 #include <filesystem>
 
 #include "grainflow/api/schema.hpp"
+#include "jobs/disk_space.hpp"
 #include "service_api.hpp"
 
 namespace grainflow::server {
@@ -312,6 +315,163 @@ TEST(ServiceApi, MetricsCountJobsAndRequests) {
   EXPECT_NE(text.find("grainflow_http_requests_total{code=\"4xx\"} 1\n"), std::string::npos) << text;
   EXPECT_NE(text.find("grainflow_http_request_duration_seconds_count 2\n"), std::string::npos) << text;
   EXPECT_NE(text.find("grainflow_workers_busy 0\n"), std::string::npos) << text;
+}
+
+// Every field of a sweep is type-checked: a wrong type is a 400 naming the field and the expected type.
+TEST(ServiceApi, WronglyTypedSweepFieldsAre400NamingTheField) {
+  Fixture f;
+  const std::vector<std::tuple<std::string, std::string, std::string>> cases = {
+      {R"({"preset": 5, "aspect_ratios": [1]})", "preset", "a string"},
+      {R"({"preset": {"x": 1}, "aspect_ratios": [1]})", "preset", "a string"},
+      {R"({"preset": "D1", "resolution": 3, "aspect_ratios": [1]})", "resolution", "a string"},
+      {R"({"preset": "D1", "keep": ["volume"], "aspect_ratios": [1]})", "keep", "a string"},
+      {R"({"preset": "D1", "seeds": "2", "aspect_ratios": [1]})", "seeds", "an integer"},
+      {R"({"preset": "D1", "seeds": 1.5, "aspect_ratios": [1]})", "seeds", "an integer"},
+      {R"({"preset": "D1", "set": [1], "aspect_ratios": [1]})", "set", "an object"},
+      {R"({"preset": "D1", "aspect_ratios": "1,2"})", "aspect_ratios", "a list"},
+      {R"({"preset": "D1", "aspect_ratios": [1, "2"]})", "aspect_ratios", "is not a ratio"},
+      {R"({"preset": "D1", "aspect_ratios": {"from": "1", "to": 2, "count": 3}})", "aspect_ratios.from",
+       "a number"},
+      {R"({"preset": "D1", "aspect_ratios": {"from": 1, "to": [2], "count": 3}})", "aspect_ratios.to",
+       "a number"},
+      {R"({"preset": "D1", "aspect_ratios": {"from": 1, "to": 2, "count": 2.5}})", "aspect_ratios.count",
+       "an integer"},
+      {R"({"preset": "D1", "aspect_ratios": {"from": 1, "to": 2, "count": 3, "step": 1}})",
+       "aspect_ratios.step", "unknown field"},
+  };
+  for (const auto& [body, field, expected] : cases) {
+    for (const char* target : {"/api/v1/sweeps", "/api/v1/sweeps?dry_run=1"}) {
+      const auto r = f.api.handle(post_json(target, body));
+      ASSERT_EQ(r.result(), http::status::bad_request) << body << ": " << r.body();
+      const auto errors = json::parse(r.body())["errors"];
+      bool named = false;
+      for (const auto& e : errors)
+        if (e["field"] == field && e["message"].get<std::string>().find(expected) != std::string::npos)
+          named = true;
+      EXPECT_TRUE(named) << body << ": " << r.body();
+    }
+  }
+}
+
+Request with_key(Request r, const std::string& key) {
+  r.set("Idempotency-Key", key);
+  return r;
+}
+
+TEST(ServiceApi, IdempotencyKeyReplaysTheFirstJobAndRefusesAnotherBody) {
+  Fixture f;
+  const std::string body = R"({"preset": "D1", "resolution": "tiny"})";
+  const auto first = f.api.handle(with_key(post_json("/api/v1/jobs", body), "abc-123"));
+  ASSERT_EQ(first.result(), http::status::created) << first.body();
+  const std::string id = json::parse(first.body())["id"];
+  // The same request again (other whitespace and key order: the same JSON): the same job.
+  const auto again = f.api.handle(
+      with_key(post_json("/api/v1/jobs", R"({ "resolution":"tiny", "preset":"D1" })"), "abc-123"));
+  ASSERT_EQ(again.result(), http::status::ok) << again.body();
+  EXPECT_EQ(json::parse(again.body())["id"], id);
+  EXPECT_EQ(json::parse(again.body())["replayed"], true);
+  EXPECT_EQ(again["Idempotent-Replayed"], "true");
+  EXPECT_EQ(f.store.count(JobStatus::queued), 1);
+  // The key with another request: 422 naming the header.
+  const auto other = f.api.handle(
+      with_key(post_json("/api/v1/jobs", R"({"preset": "D2", "resolution": "tiny"})"), "abc-123"));
+  EXPECT_EQ(other.result(), http::status::unprocessable_entity) << other.body();
+  EXPECT_NE(other.body().find("Idempotency-Key"), std::string::npos);
+  const auto forced = f.api.handle(with_key(post_json("/api/v1/jobs?force=1", body), "abc-123"));
+  EXPECT_EQ(forced.result(), http::status::unprocessable_entity) << "?force=1 is another request";
+  const auto sweep = f.api.handle(with_key(post_json("/api/v1/sweeps", body), "abc-123"));
+  EXPECT_EQ(sweep.result(), http::status::unprocessable_entity) << "a job's key is no sweep's";
+  // Malformed keys: 400.
+  for (const std::string& bad : {std::string(129, 'k'), std::string("tab\there"), std::string("\x7f")}) {
+    const auto r = f.api.handle(with_key(post_json("/api/v1/jobs", body), bad));
+    EXPECT_EQ(r.result(), http::status::bad_request) << r.body();
+    EXPECT_NE(r.body().find("Idempotency-Key"), std::string::npos);
+  }
+  EXPECT_EQ(f.api.handle(with_key(post_json("/api/v1/jobs", body), std::string(128, 'k'))).result(),
+            http::status::ok)
+      << "a 128-character key is fine (and the spec attaches to its queued twin)";
+  EXPECT_EQ(f.store.count(JobStatus::queued), 1);
+}
+
+TEST(ServiceApi, IdempotencyKeyReplaysTheFirstSweep) {
+  Fixture f;
+  const std::string body = R"({"preset": "D1", "resolution": "tiny", "aspect_ratios": [0.5, 1]})";
+  const auto first = f.api.handle(with_key(post_json("/api/v1/sweeps", body), "sweep-1"));
+  ASSERT_EQ(first.result(), http::status::created) << first.body();
+  const auto again = f.api.handle(with_key(post_json("/api/v1/sweeps", body), "sweep-1"));
+  ASSERT_EQ(again.result(), http::status::ok) << again.body();
+  EXPECT_EQ(json::parse(again.body())["id"], json::parse(first.body())["id"]);
+  EXPECT_EQ(json::parse(again.body())["jobs"], json::parse(first.body())["jobs"]);
+  EXPECT_EQ(json::parse(again.body())["replayed"], true);
+  EXPECT_EQ(f.store.count(JobStatus::queued), 2);
+  const auto other = f.api.handle(
+      with_key(post_json("/api/v1/sweeps", R"({"preset": "D1", "resolution": "tiny", "aspect_ratios": [2]})"),
+               "sweep-1"));
+  EXPECT_EQ(other.result(), http::status::unprocessable_entity) << other.body();
+}
+
+TEST(ServiceApi, ATwinOfAQueuedOrRunningJobAttachesUnlessForced) {
+  Fixture f;
+  const std::string body = R"({"preset": "D1", "resolution": "tiny"})";
+  const auto first = f.api.handle(post_json("/api/v1/jobs", body));
+  ASSERT_EQ(first.result(), http::status::created);
+  const std::string id = json::parse(first.body())["id"];
+  const auto queued_twin = f.api.handle(post_json("/api/v1/jobs", body));
+  EXPECT_EQ(queued_twin.result(), http::status::ok) << queued_twin.body();
+  EXPECT_EQ(json::parse(queued_twin.body())["id"], id);
+  EXPECT_EQ(json::parse(queued_twin.body())["attached"], true);
+  f.store.claim_next();
+  const auto running_twin = f.api.handle(post_json("/api/v1/jobs", body));
+  EXPECT_EQ(json::parse(running_twin.body())["id"], id);
+  EXPECT_EQ(json::parse(running_twin.body())["status"], "running");
+  const auto forced = f.api.handle(post_json("/api/v1/jobs?force=1", body));
+  EXPECT_EQ(forced.result(), http::status::created);
+  EXPECT_NE(json::parse(forced.body())["id"], id);
+}
+
+TEST(ServiceApi, LowFreeSpaceRefusesNewWorkWith507ButNotReads) {
+  Fixture f;
+  f.config.min_free_mb = std::int64_t{1} << 30;  // 1 PiB: more than any test machine has free
+  const std::string body = R"({"preset": "D1", "resolution": "tiny"})";
+  const auto job = f.api.handle(post_json("/api/v1/jobs", body));
+  EXPECT_EQ(job.result(), http::status::insufficient_storage) << job.body();
+  EXPECT_NE(job.body().find("--min-free-mb"), std::string::npos) << job.body();
+  EXPECT_NE(job.body().find("bytes free"), std::string::npos) << job.body();
+  EXPECT_EQ(f.api.handle(post_json("/api/v1/sweeps", R"({"preset": "D1", "aspect_ratios": [1]})")).result(),
+            http::status::insufficient_storage);
+  EXPECT_EQ(f.api.handle(post_json("/api/v1/jobs?dry_run=1", body)).result(), http::status::ok);
+  EXPECT_EQ(f.api.handle(Request{http::verb::get, "/api/v1/jobs", 11}).result(), http::status::ok);
+  f.config.min_free_mb = 0;
+  EXPECT_EQ(f.api.handle(post_json("/api/v1/jobs", body)).result(), http::status::created) << "0 = no check";
+}
+
+TEST(DiskSpace, ThresholdAndNoSpaceErrors) {
+  EXPECT_EQ(low_space_message(100, 0), "") << "0 disables the check";
+  EXPECT_EQ(low_space_message(std::uint64_t{256} << 20, 256), "");
+  const auto message = low_space_message((std::uint64_t{256} << 20) - 1, 256);
+  EXPECT_NE(message.find(std::to_string((std::uint64_t{256} << 20) - 1) + " bytes free"), std::string::npos)
+      << message;
+  EXPECT_NE(message.find("--min-free-mb 256"), std::string::npos) << message;
+  EXPECT_EQ(min_free_bytes(std::int64_t{1} << 62), std::numeric_limits<std::uint64_t>::max())
+      << "no overflow";
+  EXPECT_TRUE(is_no_space_error("SQLite: database or disk is full"));
+  EXPECT_TRUE(is_no_space_error("cannot write x.gfck: No space left on device"));
+  EXPECT_FALSE(is_no_space_error("stored spec no longer parses"));
+  EXPECT_TRUE(free_bytes(std::filesystem::temp_directory_path()).has_value());
+  EXPECT_FALSE(free_bytes("/no/such/directory/anywhere").has_value());
+}
+
+TEST(ServiceApi, CancellingAQueuedJobRemovesItsCheckpoints) {
+  Fixture f;
+  const auto created = f.api.handle(post_json("/api/v1/jobs", R"({"preset": "D1", "resolution": "tiny"})"));
+  const std::string id = json::parse(created.body())["id"];
+  // As left by a run the daemon's shutdown interrupted: queued, with checkpoints to resume from.
+  std::filesystem::create_directories(f.layout.checkpoint_dir(id));
+  std::ofstream(f.layout.checkpoint_dir(id) / "ckpt-00000001.gfck") << "x";
+  const auto r = f.api.handle(post_json("/api/v1/jobs/" + id + "/cancel", ""));
+  EXPECT_EQ(r.result(), http::status::accepted) << r.body();
+  EXPECT_EQ(json::parse(r.body())["status"], "cancelled");
+  EXPECT_FALSE(std::filesystem::exists(f.layout.checkpoint_dir(id)));
 }
 
 }  // namespace

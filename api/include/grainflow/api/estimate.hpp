@@ -1,6 +1,10 @@
 #pragma once
 // Pre-flight estimates derived from a spec alone (no solver needed): grain count, grid, time steps,
-// memory. The solver refines them once it has built the case.
+// snapshots, memory and output size. The solver refines them once it has built the case.
+//
+// Every count is computed in floating point and saturates at count_cap (1e18, below the int64 range):
+// a spec with a 1e-15 m cell or a 1e-300 s step gets a huge count that the validation limits refuse,
+// never a wrapped-around negative one that slips under them.
 #include <array>
 #include <cstdint>
 
@@ -27,7 +31,18 @@ struct SpecEstimate {
   double cell_over_d = 0.0;
   double particle_relaxation_time = 0.0;  // rho_p d^2 / (18 mu_water), s (0 when dry)
   double memory_bytes = 0.0;              // upper estimate, see estimate.cpp
+  // CFD steps, at least: end_time over the coupling interval, or over the Courant step of the free-fall
+  // speed sqrt(2 g H) when the step is adaptive (0 when no fluid is solved).
+  std::int64_t cfd_steps = 0;
+  std::int64_t snapshots = 0;    // end_T / snapshot_interval_T + 1 (the initial state)
+  std::int64_t series_rows = 0;  // end_T / series_interval_T + 1
+  double output_bytes = 0.0;     // result file, upper estimate (snapshots of grains and fields, series)
 };
+
+inline constexpr double count_cap = 1e18;
+
+// x rounded up to a count, saturated to [0, count_cap]; NaN counts as the cap (it comes from 0/0 or inf/inf).
+std::int64_t saturating_count(double x);
 
 inline constexpr double gravity = 9.81;  // m/s^2
 

@@ -15,6 +15,14 @@ struct ValidationLimits {
   std::int64_t max_cells = 50'000'000;
   double max_memory_bytes = 16.0 * 1024 * 1024 * 1024;
   double max_simulated_time_s = 600.0;
+  // Derived counts (see estimate.hpp). The S1 preset at paper resolution (T = 20) estimates 7.1e5 DEM
+  // steps, at least 1.1e3 CFD steps, 41 snapshots and 0.15 GB of result (grainflow spec --preset S1
+  // --json): the defaults leave three orders of magnitude and more.
+  std::int64_t max_dem_steps = 1'000'000'000;
+  std::int64_t max_cfd_steps = 100'000'000;
+  std::int64_t max_snapshots = 10'000;
+  std::int64_t max_series_rows = 10'000'000;
+  double max_output_bytes = 1e12;
 };
 
 SpecReport validate(const JobSpec& spec, const ValidationLimits& limits = {});
