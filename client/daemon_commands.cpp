@@ -362,15 +362,9 @@ std::optional<int> job_request(const SpecArgs& a, json& body) {
   if (!bad.empty()) return exit_invalid_spec;
   if (!set.empty()) body["set"] = set;
   if (!a.spec_file.empty()) {
-    std::ifstream in(a.spec_file);
-    if (!in) {
-      std::cerr << "error: cannot read " << a.spec_file << "\n";
-      return exit_failure;
-    }
-    try {
-      body["spec"] = json::parse(in);
-    } catch (const json::parse_error& e) {
-      std::cerr << "error: " << a.spec_file << ": not valid JSON: " << e.what() << "\n";
+    std::string error;
+    if (!read_json_file(a.spec_file, body["spec"], error)) {
+      std::cerr << "error: " << error << "\n";
       return exit_failure;
     }
   }
@@ -705,7 +699,8 @@ void add_daemon_commands(CLI::App& app) {
     auto* c = command("submit", "Submit one job to grainflowd; prints its id (--json: the created job)");
     add_spec_args(*c, *a);
     c->add_flag("--dry-run", a->dry_run, "Validate and estimate on the daemon without queueing the job");
-    c->add_flag("--force", a->force, "Run again even if a finished job has the same spec hash");
+    c->add_flag("--force", a->force,
+                "Run again even if a job with the same spec hash has succeeded, is queued or is running");
     add_connection_options(*c, *o);
     call_daemon_on_run(*c, o, [o, a](HttpClient& h) { return submit(h, *a, *o); });
   }

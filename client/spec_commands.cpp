@@ -41,22 +41,6 @@ std::string parameter_reference() {
   return os.str();
 }
 
-bool read_json_file(const std::string& path, json& out, std::string& error) {
-  std::ifstream in(path);
-  if (!in) {
-    error = "cannot read " + path;
-    return false;
-  }
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  try {
-    out = api::parse_json_input(text);
-  } catch (const api::JsonInputError& e) {
-    error = path + ": not valid JSON: " + e.what();
-    return false;
-  }
-  return true;
-}
-
 int run_spec(const SpecOptions& o) {
   api::JobSpec spec;
   api::SpecReport report;
@@ -82,6 +66,22 @@ int run_spec(const SpecOptions& o) {
 }
 
 }  // namespace
+
+bool read_json_file(const std::string& path, json& out, std::string& error) {
+  std::ifstream in(path);
+  if (!in) {
+    error = "cannot read " + path;
+    return false;
+  }
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  try {
+    out = api::parse_json_input(text);
+  } catch (const api::JsonInputError& e) {
+    error = path + ": not valid JSON: " + e.what();
+    return false;
+  }
+  return true;
+}
 
 void print_report(const api::SpecReport& report) {
   for (const auto& e : report.errors) std::cerr << "error: " << e.message << "\n";

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "grainflow/api/issues.hpp"
 #include "grainflow/api/job_spec.hpp"
@@ -25,6 +26,10 @@ enum ExitCode : int {
 };
 
 void add_spec_commands(CLI::App& app);
+
+// Reads a JSON file through api::parse_json_input (nesting and number bounds); false with `error` saying
+// why (unreadable, not JSON, too deep).
+bool read_json_file(const std::string& path, nlohmann::json& out, std::string& error);
 
 // The spec a command line asks for: preset -> resolution -> --spec file -> --set overrides, validated.
 // Returns std::nullopt on success (spec and report filled), else the exit code after printing why

@@ -15,6 +15,8 @@ if(GRAINFLOW_SANITIZE)
   target_link_options(grainflow_options INTERFACE -fsanitize=address,undefined)
 endif()
 if(GRAINFLOW_TSAN)
-  target_compile_options(grainflow_options INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  # -Wno-tsan: GCC warns that ThreadSanitizer does not model the std::atomic_thread_fence in Boost.Asio's
+  # fenced blocks; Asio's reactor hands handlers between threads under mutexes, which it does model.
+  target_compile_options(grainflow_options INTERFACE -fsanitize=thread -fno-omit-frame-pointer -Wno-tsan)
   target_link_options(grainflow_options INTERFACE -fsanitize=thread)
 endif()

@@ -2,10 +2,11 @@
 # Installs the dependencies, builds, checks the formatting and runs the full test suite:
 #   release build: every test except the `slow` label (unit, verification, integration);
 #   debug-asan build (AddressSanitizer + UBSan): the `unit` tests and the daemon's tests (suites Daemon*);
-#   debug-tsan build (ThreadSanitizer): the daemon's tests;
 #   fuzz build (clang, libFuzzer + ASan/UBSan): each fuzz target for FUZZ_SECONDS (default 60) from its seed
 #   corpus in tests/fuzz/corpus/.
 # The `slow` validation runs: deploy/test.sh --slow  (or: ctest --preset slow after a release build).
+# The daemon's tests under ThreadSanitizer (a third full build, kept out of the default run for CI's time):
+#   deploy/test.sh --tsan
 set -euo pipefail
 cd "$(dirname "$0")/.."
 start=$(date +%s)
@@ -26,6 +27,12 @@ if [ "${1:-}" = "--slow" ]; then
   ctest --preset slow
   exit 0
 fi
+if [ "${1:-}" = "--tsan" ]; then
+  deploy/build.sh debug-tsan service-tests
+  ctest --preset debug-tsan --parallel 2
+  stage "debug-tsan build and tests"
+  exit 0
+fi
 
 ctest --preset release --parallel 2
 stage "release tests"
@@ -33,9 +40,6 @@ deploy/build.sh debug-asan unit-tests service-tests  # only what the debug-asan 
 ctest --preset debug-asan --parallel 2
 ctest --preset debug-asan-service --parallel 2
 stage "debug-asan build and tests"
-deploy/build.sh debug-tsan service-tests
-ctest --preset debug-tsan --parallel 2
-stage "debug-tsan build and tests"
 tests/fuzz/run_fuzzers.sh "${FUZZ_SECONDS:-60}"
 stage "fuzzers"
 echo "deploy/test.sh: all suites passed in $(($(date +%s) - start)) s"

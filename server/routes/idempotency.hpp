@@ -31,4 +31,17 @@ IdempotencyCheck check_idempotency(const Request& request, const JobStore& store
 // The 422 answer for a key that was used with another request.
 Response key_reused_response(const Request& request, const StoredKey& stored);
 
+// After a create that failed: when a concurrent request with the same key stored it first, the answer to
+// this one as its retry (`replay` of the stored key, or 422 for another request); std::nullopt when the
+// failure had another cause.
+template <class Replay>
+std::optional<Response> key_race_answer(const Request& request, const JobStore& store,
+                                        const IdempotencyCheck& check, Replay&& replay) {
+  if (!check.key) return std::nullopt;
+  const auto stored = store.find_key(check.key->key);
+  if (!stored) return std::nullopt;
+  if (stored->key.request_hash == check.key->request_hash) return replay(*stored);
+  return key_reused_response(request, *stored);
+}
+
 }  // namespace grainflow::server

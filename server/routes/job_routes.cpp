@@ -124,13 +124,10 @@ void add_job_routes(Router& router, JobServices s) {
     try {
       created = s.store.create(job, key.key ? &*key.key : nullptr);
     } catch (const std::exception&) {
-      // A concurrent request with the same key stored it first: answer as its retry.
-      if (key.key)
-        if (auto stored = s.store.find_key(key.key->key)) {
-          if (stored->key.request_hash == key.key->request_hash)
-            return replay_response(request, s.store, *stored);
-          return key_reused_response(request, *stored);
-        }
+      if (auto answer = key_race_answer(request, s.store, key, [&](const StoredKey& stored) {
+            return replay_response(request, s.store, stored);
+          }))
+        return *answer;
       throw;
     }
     if (s.pool) s.pool->wake();
