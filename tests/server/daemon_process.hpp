@@ -43,6 +43,11 @@ class Daemon {
                           ("grainflowd-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter_++))
                     : data_dir;
     std::vector<std::string> full = {binary(), "--port", "0", "--data-dir", data_dir_.string()};
+    // GRAINFLOW_TEST_THREADS_PER_JOB replaces every --threads-per-job (the ThreadSanitizer preset runs jobs
+    // on one OpenMP thread: Debian's libgomp is not instrumented, so its teams would show as races).
+    if (const char* threads = std::getenv("GRAINFLOW_TEST_THREADS_PER_JOB"); threads && *threads)
+      for (std::size_t i = 0; i + 1 < args.size(); ++i)
+        if (args[i] == "--threads-per-job") args[i + 1] = threads;
     full.insert(full.end(), args.begin(), args.end());
     int out[2];
     EXPECT_EQ(::pipe(out), 0);
