@@ -1,12 +1,12 @@
 # Tests mirror the source tree. Labels: unit, verification, integration, slow.
 include(GoogleTest)
 
-# grainflow_add_gtest(NAME <exe> LABEL <label> [SERVICE] SOURCES ... LIBS ...)
+# grainflow_add_gtest(NAME <exe> LABEL <label> [SERVICE] SOURCES ... LIBS ... [ENVIRONMENT VAR=value ...])
 # Builds one GoogleTest executable and registers each of its tests with CTest under the given label.
 # SERVICE marks the daemon's tests (their suites are named Daemon*), which the sanitizer builds run as well:
 # target `service-tests`, test presets debug-asan-service and debug-tsan.
 function(grainflow_add_gtest)
-  cmake_parse_arguments(ARG "SERVICE" "NAME;LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "SERVICE" "NAME;LABEL;TIMEOUT" "SOURCES;LIBS;ENVIRONMENT" ${ARGN})
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} grainflow_options GTest::gtest_main)
   target_compile_definitions(${ARG_NAME} PRIVATE GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -16,8 +16,12 @@ function(grainflow_add_gtest)
   if(ARG_SERVICE)
     set_property(GLOBAL APPEND PROPERTY GRAINFLOW_TESTS_service ${ARG_NAME})
   endif()
+  set(env_property "")
+  if(ARG_ENVIRONMENT)
+    set(env_property ENVIRONMENT "${ARG_ENVIRONMENT}")
+  endif()
   gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60
-                       PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT})
+                       PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT} ${env_property})
   set_property(GLOBAL APPEND PROPERTY GRAINFLOW_TESTS_${ARG_LABEL} ${ARG_NAME})
 endfunction()
 

@@ -10,3 +10,5 @@ grainflow_add_gtest(NAME test_coupling_verification LABEL verification
 grainflow_add_gtest(NAME test_coupling_beds LABEL verification
   SOURCES test_coupling_beds.cpp
   LIBS grainflow_solver)
+# Golden regression of a tiny submerged box, compared bit for bit with tests/solver/golden/data.
+grainflow_add_gtest(NAME test_coupling_golden LABEL unit SOURCES test_coupling_golden.cpp LIBS grainflow_solver)

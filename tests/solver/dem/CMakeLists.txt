@@ -16,3 +16,8 @@ grainflow_add_gtest(NAME test_dem_repose LABEL verification TIMEOUT 900 SOURCES 
 grainflow_add_gtest(NAME test_dem_repose_slow LABEL slow TIMEOUT 3600 SOURCES test_dem_repose.cpp
                     LIBS grainflow_solver)
 target_compile_definitions(test_dem_repose_slow PRIVATE GRAINFLOW_DEM_SLOW)
+# Golden regression: final states compared bit for bit with tests/solver/golden/data (regenerate.sh there).
+# Its 2-thread runs wait at many short barriers: passive waiting keeps them fast while ctest runs another
+# test on the other core (spinning threads then lose their time slice, 20x slower).
+grainflow_add_gtest(NAME test_dem_golden LABEL unit SOURCES test_dem_golden.cpp LIBS grainflow_solver
+                    ENVIRONMENT OMP_WAIT_POLICY=passive)
