@@ -2,12 +2,15 @@
 
 #include <cmath>
 #include <numbers>
+
 #include <sstream>
 #include <stdexcept>
+#include "grainflow/solver/dem/contact/contact_law.hpp"
 
 namespace grainflow::dem {
 
-PairConstants make_pair_constants(const Material& a, const Material& b, const Interaction& ab) {
+PairConstants make_pair_constants(const Material& a, const Material& b, const Interaction& ab,
+                                  NormalModel model, double characteristic_velocity) {
   PairConstants c;
   // Y* = 1 / ((1-nu_a^2)/Y_a + (1-nu_b^2)/Y_b)   (LIGGGHTS MODEL_PARAMS::createYeff)
   c.y_eff = 1.0 / ((1.0 - a.poisson_ratio * a.poisson_ratio) / a.youngs_modulus +
@@ -15,18 +18,12 @@ PairConstants make_pair_constants(const Material& a, const Material& b, const In
   // G* = 1 / (2(2-nu_a)(1+nu_a)/Y_a + 2(2-nu_b)(1+nu_b)/Y_b)   (LIGGGHTS MODEL_PARAMS::createGeff)
   c.g_eff = 1.0 / (2.0 * (2.0 - a.poisson_ratio) * (1.0 + a.poisson_ratio) / a.youngs_modulus +
                    2.0 * (2.0 - b.poisson_ratio) * (1.0 + b.poisson_ratio) / b.youngs_modulus);
-  // beta = ln e / sqrt(ln^2 e + pi^2)   (LIGGGHTS MODEL_PARAMS::createBetaEff); e = 1 gives beta = 0
-  const double le = std::log(ab.restitution);
-  c.beta = le / std::sqrt(le * le + std::numbers::pi * std::numbers::pi);
-  const double sqrt_five_sixths = std::sqrt(5.0 / 6.0);
-  c.kn_coef = 4.0 / 3.0 * c.y_eff;
-  c.kt_coef = 8.0 * c.g_eff;
-  // gamma_n = -2 sqrt(5/6) beta sqrt(2 Y* sqrt(R* dn) m*) = gn_coef sqrt(sqrt(R* dn) m*)
-  c.gn_coef = -2.0 * sqrt_five_sixths * c.beta * std::sqrt(2.0 * c.y_eff);
-  // gamma_t = -2 sqrt(5/6) beta sqrt(8 G* sqrt(R* dn) m*) = gt_coef sqrt(sqrt(R* dn) m*)
-  c.gt_coef = -2.0 * sqrt_five_sixths * c.beta * std::sqrt(8.0 * c.g_eff);
+  c.beta = restitution_beta(ab.restitution);
   c.friction = ab.friction;
   c.rolling_friction = ab.rolling_friction;
+  c.characteristic_velocity = characteristic_velocity;
+  with_normal_model(model,
+                    [&](auto normal) { ContactLaw<decltype(normal)>::make_constants(c, c.law.data()); });
   return c;
 }
 
@@ -67,6 +64,11 @@ void MaterialSet::validate() const {
   if (grain_grain.size() != n * n)
     throw std::invalid_argument("MaterialSet: grain_grain must hold types^2 interactions");
   if (grain_wall.size() != n) throw std::invalid_argument("MaterialSet: grain_wall must hold one per type");
+  if (!parse_normal_model(normal_model_name(normal_model)))
+    throw std::invalid_argument("MaterialSet: unknown normal contact model");
+  if (!(characteristic_velocity > 0.0 && characteristic_velocity <= 1e3))
+    throw std::invalid_argument("MaterialSet: characteristic velocity must be in (0, 1000] m/s (got " +
+                                std::to_string(characteristic_velocity) + ")");
   for (std::size_t a = 0; a < n; ++a) check_material(grains[a], "grain type " + std::to_string(a));
   check_material(wall, "wall");
   for (std::size_t a = 0; a < n; ++a) {
@@ -82,14 +84,16 @@ void MaterialSet::validate() const {
   }
 }
 
-PairTable::PairTable(const MaterialSet& set) : n_(set.grains.size()) {
+PairTable::PairTable(const MaterialSet& set) : n_(set.grains.size()), model_(set.normal_model) {
   set.validate();
   grain_.resize(n_ * n_);
   wall_.resize(n_);
+  const double vc = set.characteristic_velocity;
   for (std::size_t a = 0; a < n_; ++a) {
-    wall_[a] = make_pair_constants(set.grains[a], set.wall, set.grain_wall[a]);
+    wall_[a] = make_pair_constants(set.grains[a], set.wall, set.grain_wall[a], model_, vc);
     for (std::size_t b = 0; b < n_; ++b)
-      grain_[a * n_ + b] = make_pair_constants(set.grains[a], set.grains[b], set.grain_grain[a * n_ + b]);
+      grain_[a * n_ + b] =
+          make_pair_constants(set.grains[a], set.grains[b], set.grain_grain[a * n_ + b], model_, vc);
   }
 }
 

@@ -33,7 +33,10 @@ MaterialSet packing_materials(const PackingConfig& cfg, bool filling) {
     gg = Interaction{cfg.fill_restitution, cfg.fill_friction, 0.0};
     gw = Interaction{cfg.fill_restitution, cfg.fill_friction, 0.0};
   }
-  return MaterialSet::single(cfg.grain, gg, cfg.wall, gw);
+  MaterialSet m = MaterialSet::single(cfg.grain, gg, cfg.wall, gw);
+  m.normal_model = cfg.normal_model;
+  m.characteristic_velocity = cfg.characteristic_velocity;
+  return m;
 }
 
 namespace {

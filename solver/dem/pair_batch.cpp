@@ -2,7 +2,8 @@
 
 #include <cmath>
 
-#include "grainflow/solver/dem/hertz_mindlin.hpp"
+#include "grainflow/solver/dem/contact/contact_law.hpp"
+#include "grainflow/solver/dem/contact/normal_models.hpp"
 #include "grainflow/solver/dem/loop_hints.hpp"
 #include "grainflow/solver/dem/walls.hpp"
 
@@ -11,7 +12,7 @@ namespace {
 
 // The switches are template arguments so that the loop body has no branch left (a SIMD loop needs none; the
 // law itself selects between finished values, hertz_mindlin.hpp).
-template <bool kRolling, bool kShearUpdate, bool kLimitForce>
+template <class Normal, bool kRolling, bool kShearUpdate, bool kLimitForce>
 void evaluate_pair_lanes(PairBatch& b, double dt) {
   const std::size_t n = b.size();
   const double* dx = b.field(PairBatch::kDx);
@@ -31,12 +32,10 @@ void evaluate_pair_lanes(PairBatch& b, double dt) {
   const double* wjx = b.field(PairBatch::kWjx);
   const double* wjy = b.field(PairBatch::kWjy);
   const double* wjz = b.field(PairBatch::kWjz);
-  const double* kn = b.field(PairBatch::kKn);
-  const double* kt = b.field(PairBatch::kKt);
-  const double* gn = b.field(PairBatch::kGn);
-  const double* gt = b.field(PairBatch::kGt);
-  const double* mu = b.field(PairBatch::kMu);
-  const double* mur = b.field(PairBatch::kMuRoll);
+  using Law = ContactLaw<Normal>;
+  const double* law_field[kMaxLawConstants];
+  for (std::size_t f = 0; f < kMaxLawConstants; ++f)
+    law_field[f] = b.field(static_cast<PairBatch::Field>(PairBatch::kLaw0 + f));
   double* s0 = b.field(PairBatch::kS0);
   double* s1 = b.field(PairBatch::kS1);
   double* s2 = b.field(PairBatch::kS2);
@@ -73,13 +72,8 @@ void evaluate_pair_lanes(PairBatch& b, double dt) {
     geo.vr = {vrx[m], vry[m], vrz[m]};
     geo.w_lever = geo.cri * wi + crj * wj;
     geo.w_roll = wi - wj;
-    PairConstants pc;
-    pc.kn_coef = kn[m];
-    pc.kt_coef = kt[m];
-    pc.gn_coef = gn[m];
-    pc.gt_coef = gt[m];
-    pc.friction = mu[m];
-    pc.rolling_friction = mur[m];
+    double law[Law::kConstantCount];
+    for (std::size_t f = 0; f < Law::kConstantCount; ++f) law[f] = law_field[f][m];
     ShearHistory h;
     h.shear[0] = s0[m];
     h.shear[1] = s1[m];
@@ -90,7 +84,7 @@ void evaluate_pair_lanes(PairBatch& b, double dt) {
       hr.roll[1] = m1[m];
       hr.roll[2] = m2[m];
     }
-    const ContactForce cf = hertz_history<kRolling>(pc, geo, dt, kLimitForce, kShearUpdate, h, &hr);
+    const ContactForce cf = Law::template evaluate<kRolling>(law, geo, dt, kLimitForce, kShearUpdate, h, &hr);
     s0[m] = h.shear[0];
     s1[m] = h.shear[1];
     s2[m] = h.shear[2];
@@ -113,18 +107,18 @@ void evaluate_pair_lanes(PairBatch& b, double dt) {
   }
 }
 
-template <bool kRolling>
+template <class Normal, bool kRolling>
 void evaluate_pair_lanes(PairBatch& b, double dt, bool limit_force, bool shear_update) {
   if (shear_update) {
     if (limit_force)
-      evaluate_pair_lanes<kRolling, true, true>(b, dt);
+      evaluate_pair_lanes<Normal, kRolling, true, true>(b, dt);
     else
-      evaluate_pair_lanes<kRolling, true, false>(b, dt);
+      evaluate_pair_lanes<Normal, kRolling, true, false>(b, dt);
   } else {
     if (limit_force)
-      evaluate_pair_lanes<kRolling, false, true>(b, dt);
+      evaluate_pair_lanes<Normal, kRolling, false, true>(b, dt);
     else
-      evaluate_pair_lanes<kRolling, false, false>(b, dt);
+      evaluate_pair_lanes<Normal, kRolling, false, false>(b, dt);
   }
 }
 
@@ -246,11 +240,33 @@ template void gather_pair_fields<true>(PairBatch&, const GrainArrays&, double, c
 template void gather_pair_fields<false>(PairBatch&, const GrainArrays&, double, const ShearHistory*,
                                         const RollHistory*);
 
+void load_pair_constants(PairBatch& b, const PairTable& table, const std::uint16_t* type) {
+  if (table.types() == 1) {
+    b.fill_uniform_constants(table.grain(0, 0));
+    return;
+  }
+  const std::uint32_t* const brow = b.row();
+  const std::uint32_t* const bj = b.partner();
+  double* law[kMaxLawConstants];
+  for (std::size_t f = 0; f < kMaxLawConstants; ++f)
+    law[f] = b.field(static_cast<PairBatch::Field>(PairBatch::kLaw0 + f));
+  for (std::size_t m = 0, me = b.size(); m < me; ++m) {
+    const PairConstants& pc = table.grain(type[brow[m]], type[bj[m]]);
+    for (std::size_t f = 0; f < kMaxLawConstants; ++f) law[f][m] = pc.law[f];
+  }
+}
+
+template <class Normal>
 void evaluate_pair_batch(PairBatch& b, double dt, bool rolling, bool limit_force, bool shear_update) {
   if (rolling)
-    evaluate_pair_lanes<true>(b, dt, limit_force, shear_update);
+    evaluate_pair_lanes<Normal, true>(b, dt, limit_force, shear_update);
   else
-    evaluate_pair_lanes<false>(b, dt, limit_force, shear_update);
+    evaluate_pair_lanes<Normal, false>(b, dt, limit_force, shear_update);
 }
+
+#define GRAINFLOW_INSTANTIATE_BATCH(e, part) \
+  template void evaluate_pair_batch<part>(PairBatch&, double, bool, bool, bool);
+GRAINFLOW_FOR_EACH_NORMAL_MODEL(GRAINFLOW_INSTANTIATE_BATCH)
+#undef GRAINFLOW_INSTANTIATE_BATCH
 
 }  // namespace grainflow::dem

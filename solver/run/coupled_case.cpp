@@ -190,9 +190,8 @@ RunSummary run_settling(const api::JobSpec& spec, const RunOptions& options) {
   grains.add(0, {0.5 * spec.tank.length, 0.5 * spec.tank.width, z0}, r, spec.grains.density);
   const dem::Material glass{"grain", spec.grains.density, spec.grains.youngs_modulus,
                             spec.grains.poisson_ratio};
-  const dem::Interaction contact{spec.grains.restitution, spec.grains.friction, spec.grains.rolling_friction};
-  const dem::Interaction wall{spec.grains.restitution, spec.grains.wall_friction,
-                              spec.grains.rolling_friction};
+  const dem::Interaction contact = grain_grain_interaction(spec);
+  const dem::Interaction wall = grain_wall_interaction(spec);
   dem::EngineConfig ecfg;
   ecfg.dt = dem_time_step(spec);
   ecfg.gravity = {0.0, 0.0, -api::gravity};
@@ -202,7 +201,10 @@ RunSummary run_settling(const api::JobSpec& spec, const RunOptions& options) {
   ecfg.tank.width = spec.tank.width;
   ecfg.tank.height = spec.tank.height;
   ecfg.tank.periodic_y = spec.tank.sides == "periodic";
-  dem::Engine engine(ecfg, dem::MaterialSet::single(glass, contact, glass, wall), grains);
+  dem::MaterialSet materials = dem::MaterialSet::single(glass, contact, glass, wall);
+  materials.normal_model = normal_model(spec);
+  materials.characteristic_velocity = spec.grains.characteristic_velocity;
+  dem::Engine engine(ecfg, materials, grains);
 
   fluid::FluidSolver fluid(tank_fluid_config(spec));
   set_still_water(fluid, spec.fluid.depth);

@@ -11,6 +11,22 @@ double dem_time_step(const api::JobSpec& s) {
   return s.numerics.dem_dt_rayleigh_fraction * dem::rayleigh_time(smallest_radius, grain);
 }
 
+dem::Interaction grain_grain_interaction(const api::JobSpec& s) {
+  return dem::Interaction{s.grains.restitution, s.grains.friction, s.grains.rolling_friction};
+}
+
+dem::Interaction grain_wall_interaction(const api::JobSpec& s) {
+  return dem::Interaction{s.grains.wall_restitution.value_or(s.grains.restitution), s.grains.wall_friction,
+                          s.grains.rolling_friction};
+}
+
+dem::NormalModel normal_model(const api::JobSpec& s) {
+  const auto m = dem::parse_normal_model(s.grains.contact_model);
+  if (!m)
+    throw std::invalid_argument("grains.contact_model: unknown model \"" + s.grains.contact_model + "\"");
+  return *m;
+}
+
 void check_supported(const api::JobSpec& s) {
   std::string missing;
   auto add = [&missing](const std::string& what) { missing += (missing.empty() ? "" : "; ") + what; };
@@ -32,8 +48,10 @@ dem::PackingConfig packing_config(const api::JobSpec& s, int threads) {
   // The tank walls and the gate are of the same glass as the beads; their friction is grains.wall_friction.
   p.wall = p.grain;
   p.wall.name = "wall";
-  p.grain_grain = dem::Interaction{s.grains.restitution, s.grains.friction, s.grains.rolling_friction};
-  p.grain_wall = dem::Interaction{s.grains.restitution, s.grains.wall_friction, s.grains.rolling_friction};
+  p.grain_grain = grain_grain_interaction(s);
+  p.grain_wall = grain_wall_interaction(s);
+  p.normal_model = normal_model(s);
+  p.characteristic_velocity = s.grains.characteristic_velocity;
   // Fill friction: the explicit value, else the one calibrated to reach phi0 = 0.61 (docs/dem.md "Packing"):
   // 0.1 for equal grains (phi0 0.610-0.613) and 0.15 for a spread of 0.2 (0.6179; 0.1 gives 0.6227), linear
   // in between and beyond. Other phi0 targets need an explicit value (the run warns when phi0 is missed).

@@ -9,6 +9,11 @@ namespace grainflow::run {
 // The effective DEM time step: numerics.dem_dt, or dem_dt_rayleigh_fraction x the Rayleigh time.
 double dem_time_step(const api::JobSpec& spec);
 
+// The spec's grain-grain and grain-wall (and grain-gate) interactions, and its contact law's normal part.
+dem::Interaction grain_grain_interaction(const api::JobSpec& spec);
+dem::Interaction grain_wall_interaction(const api::JobSpec& spec);
+dem::NormalModel normal_model(const api::JobSpec& spec);
+
 dem::PackingConfig packing_config(const api::JobSpec& spec, int threads);
 
 // The collapse: the packed column in the full tank, the gate lifted (or removed) from t = 0.

@@ -21,3 +21,5 @@ target_compile_definitions(test_dem_repose_slow PRIVATE GRAINFLOW_DEM_SLOW)
 # test on the other core (spinning threads then lose their time slice, 20x slower).
 grainflow_add_gtest(NAME test_dem_golden LABEL unit SOURCES test_dem_golden.cpp LIBS grainflow_solver
                     ENVIRONMENT OMP_WAIT_POLICY=passive)
+# The linear spring-dashpot normal part against the damped harmonic oscillator.
+grainflow_add_gtest(NAME test_dem_hooke LABEL verification SOURCES test_dem_hooke.cpp LIBS grainflow_solver)

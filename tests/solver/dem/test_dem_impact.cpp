@@ -31,7 +31,8 @@ Reduced reduced(bool wall, double e) {
   const PairTable table(set);
   const double m = 2500.0 * 4.0 / 3.0 * M_PI * kR * kR * kR;
   const PairConstants& pc = wall ? table.wall(0) : table.grain(0, 0);
-  return wall ? Reduced{m, kR, pc.y_eff, pc.gn_coef} : Reduced{0.5 * m, 0.5 * kR, pc.y_eff, pc.gn_coef};
+  return wall ? Reduced{m, kR, pc.y_eff, pc.law[HertzNormal::kGn]}
+              : Reduced{0.5 * m, 0.5 * kR, pc.y_eff, pc.law[HertzNormal::kGn]};
 }
 
 // Hertz (1882): t_c = 2.87 (m*^2 / (R* Y*^2 v))^(1/5); F_max = 4/3 Y* sqrt(R*) d_max^(3/2),

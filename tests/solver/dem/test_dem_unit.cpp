@@ -23,16 +23,16 @@ TEST(DemPairConstants, MatchHandComputedLiggghtsMixing) {
   EXPECT_NEAR(c.g_eff, 5e7 / (4.0 * 1.55 * 1.45), 1e-6);
   const double beta = std::log(0.9) / std::sqrt(std::log(0.9) * std::log(0.9) + M_PI * M_PI);
   EXPECT_DOUBLE_EQ(c.beta, beta);
-  EXPECT_DOUBLE_EQ(c.kn_coef, 4.0 / 3.0 * c.y_eff);
-  EXPECT_DOUBLE_EQ(c.kt_coef, 8.0 * c.g_eff);
-  EXPECT_DOUBLE_EQ(c.gn_coef, -2.0 * std::sqrt(5.0 / 6.0) * beta * std::sqrt(2.0 * c.y_eff));
-  EXPECT_GT(c.gn_coef, 0.0);
+  EXPECT_DOUBLE_EQ(c.law[HertzNormal::kKn], 4.0 / 3.0 * c.y_eff);
+  EXPECT_DOUBLE_EQ(c.law[HertzNormal::kKt], 8.0 * c.g_eff);
+  EXPECT_DOUBLE_EQ(c.law[HertzNormal::kGn], -2.0 * std::sqrt(5.0 / 6.0) * beta * std::sqrt(2.0 * c.y_eff));
+  EXPECT_GT(c.law[HertzNormal::kGn], 0.0);
   EXPECT_DOUBLE_EQ(c.friction, 0.4);
   EXPECT_DOUBLE_EQ(t.wall(0).friction, 0.3);
   EXPECT_DOUBLE_EQ(t.wall(0).rolling_friction, 0.1);
   EXPECT_TRUE(t.any_rolling_friction());
   // e = 1: no damping
-  EXPECT_EQ(make_pair_constants(glass(), glass(), Interaction{1.0, 0.4, 0.0}).gn_coef, 0.0);
+  EXPECT_EQ(make_pair_constants(glass(), glass(), Interaction{1.0, 0.4, 0.0}).law[HertzNormal::kGn], 0.0);
 }
 
 TEST(DemPairConstants, InvalidMaterialsAreRejectedWithTheirName) {

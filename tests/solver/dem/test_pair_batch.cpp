@@ -56,8 +56,11 @@ std::vector<RandomPair> random_pairs(std::size_t n, std::uint64_t seed) {
 }
 
 // Runs the pairs through both and counts the outcomes seen (so that the test shows it met every branch).
+template <class Normal = HertzNormal>
 void expect_batch_matches_scalar(bool rolling, bool limit_force, bool shear_update) {
-  const MaterialSet set = glass_set(0.6, 0.4, 0.4, 0.2);
+  MaterialSet set = glass_set(0.6, 0.4, 0.4, 0.2);
+  set.normal_model = *parse_normal_model(Normal::kName);
+  set.characteristic_velocity = 0.3;
   const PairConstants pc = PairTable(set).grain(0, 0);
   const double dt = 2e-6;
   const std::vector<RandomPair> pairs = random_pairs(1001, 42);  // odd: the SIMD loop's tail runs too
@@ -91,7 +94,7 @@ void expect_batch_matches_scalar(bool rolling, bool limit_force, bool shear_upda
     b.field(PairBatch::kM2)[m] = p.roll.roll[2];
   }
   b.set_size(pairs.size());
-  evaluate_pair_batch(b, dt, rolling, limit_force, shear_update);
+  evaluate_pair_batch<Normal>(b, dt, rolling, limit_force, shear_update);
 
   std::size_t sliding = 0, sticking = 0, tensile = 0, roll_capped = 0, mismatches = 0;
   for (std::size_t m = 0; m < pairs.size(); ++m) {
@@ -115,9 +118,9 @@ void expect_batch_matches_scalar(bool rolling, bool limit_force, bool shear_upda
     RollHistory rh = p.roll;
     const double spring_before =
         std::sqrt(dot({sh.shear[0], sh.shear[1], sh.shear[2]}, {sh.shear[0], sh.shear[1], sh.shear[2]}));
-    const ContactForce cf = rolling
-                                ? hertz_history<true>(pc, geo, dt, limit_force, shear_update, sh, &rh)
-                                : hertz_history<false>(pc, geo, dt, limit_force, shear_update, sh, nullptr);
+    const ContactForce cf =
+        rolling ? contact_force<Normal, true>(pc, geo, dt, limit_force, shear_update, sh, &rh)
+                : contact_force<Normal, false>(pc, geo, dt, limit_force, shear_update, sh, nullptr);
     const double ft = norm(cf.force - cf.fn * geo.en);
     if (std::fabs(ft - pc.friction * std::fabs(cf.fn)) <= 1e-9 * std::fabs(cf.fn) && spring_before > 0.0)
       ++sliding;
@@ -162,6 +165,13 @@ TEST(PairBatch, MatchesTheScalarLawBitForBit) {
   expect_batch_matches_scalar(false, false, true);
 }
 
+// The same for the law composed with the linear spring (hooke_normal.hpp): its lanes (std::pow per contact)
+// give the scalar law's bits too.
+TEST(PairBatch, MatchesTheScalarLawBitForBitWithTheLinearSpring) {
+  expect_batch_matches_scalar<HookeNormal>(false, false, true);
+  expect_batch_matches_scalar<HookeNormal>(true, true, true);
+}
+
 TEST(PairBatch, MatchesTheScalarLawBitForBitWithRollingFriction) {
   expect_batch_matches_scalar(true, false, true);
 }
@@ -174,17 +184,19 @@ TEST(PairBatch, MatchesTheScalarLawBitForBitWithTheNormalForceClampedAndNoShearU
 TEST(PairBatch, GrowsAndKeepsItsUniformConstantsOnlyWhileValid) {
   PairBatch b(4);
   EXPECT_EQ(b.capacity(), 4U);
+  constexpr std::size_t kMu = ContactLaw<HertzNormal>::kTangentialOffset;  // the friction constant
+  const auto mu_field = static_cast<PairBatch::Field>(PairBatch::kLaw0 + kMu);
   PairConstants pc;
-  pc.kn_coef = 1.0;
-  pc.friction = 0.4;
+  pc.law[0] = 1.0;
+  pc.law[kMu] = 0.4;
   b.fill_uniform_constants(pc);
-  EXPECT_EQ(b.field(PairBatch::kKn)[3], 1.0);
+  EXPECT_EQ(b.field(PairBatch::kLaw0)[3], 1.0);
   b.reserve(10);  // a longer row: the block grows, the constants must be filled again
   EXPECT_EQ(b.capacity(), 10U);
   b.fill_uniform_constants(pc);
-  EXPECT_EQ(b.field(PairBatch::kKn)[9], 1.0);
-  EXPECT_EQ(b.field(PairBatch::kMu)[9], 0.4);
-  pc.friction = 0.2;  // other materials: refilled
+  EXPECT_EQ(b.field(PairBatch::kLaw0)[9], 1.0);
+  EXPECT_EQ(b.field(mu_field)[9], 0.4);
+  pc.law[kMu] = 0.2;  // other materials: refilled
   b.fill_uniform_constants(pc);
-  EXPECT_EQ(b.field(PairBatch::kMu)[0], 0.2);
+  EXPECT_EQ(b.field(mu_field)[0], 0.2);
 }

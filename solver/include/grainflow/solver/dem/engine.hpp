@@ -16,6 +16,10 @@
 #include "grainflow/solver/dem/walls.hpp"
 
 namespace grainflow::dem {
+namespace force_loop {
+struct KickDrift;  // solver/dem/force_loop/kick_drift.hpp
+struct WallPass;   // solver/dem/force_loop/wall_contacts.hpp
+}  // namespace force_loop
 
 struct EngineConfig {
   double dt = 2e-6;                   // s, > 0 (ignored when dt_rayleigh_fraction > 0)
@@ -121,16 +125,15 @@ class Engine {
   // run(), finish_step(true) also does the closing kick and the next step's kick and drift, chunk by chunk
   // inside the force loop.
   void kick_drift();
-  // Kick(s) and drift of grains [i0, i1); folds the largest squared displacement since the last build into
-  // max_d2 and sets lost when a grain left the domain. kBodyForces: then sets F = m g + external, T = 0.
-  template <bool kClosingKick, bool kPeriodic, bool kBodyForces>
-  void kick_drift_range(std::size_t i0, std::size_t i1, double& max_d2, unsigned& lost);
   void end_drift(double max_d2, unsigned lost);  // time, lost-grain check and displacement after a drift
   void finish_step(bool drift_next);
   void compute_forces();
   void compute_forces(bool drift_next, double& max_d2, unsigned& lost);
-  template <bool kRolling, bool kPeriodic>
+  // The force loop's schedule over its passes (force_schedule.cpp, solver/dem/force_loop/).
+  template <class Normal, bool kRolling, bool kPeriodic>
   void compute_forces_impl(bool drift_next, double& max_d2, unsigned& lost);
+  force_loop::KickDrift kick_drift_pass();
+  force_loop::WallPass wall_pass();
   void check_domain();
   int threads() const;
   // Allocates the rolling histories (pairs and walls, zero-filled) once rolling friction is first on; they

@@ -1,9 +1,13 @@
 #pragma once
-// Grain and wall materials, and the per-material-pair constants of the Hertz-Mindlin law, precomputed once.
+// Grain and wall materials, and the per-material-pair constants of the contact law, precomputed once.
 // Mixing rules are those of LIGGGHTS (MODEL_PARAMS::createYeff / createGeff / createBetaEff).
+#include <array>
 #include <cstddef>
 #include <string>
 #include <vector>
+
+#include "grainflow/solver/dem/contact/normal_models.hpp"
+#include "grainflow/solver/dem/contact/pair_materials.hpp"
 
 namespace grainflow::dem {
 
@@ -22,20 +26,15 @@ struct Interaction {
   double rolling_friction = 0.0;  // mu_r of `rolling_friction epsd2`, >= 0 (0 disables the torque)
 };
 
-// Constants of one pair, derived once from the two materials and their interaction.
-struct PairConstants {
-  double y_eff = 0.0;     // Y* = 1 / ((1-nu_a^2)/Y_a + (1-nu_b^2)/Y_b)
-  double g_eff = 0.0;     // G* = 1 / (2(2-nu_a)(1+nu_a)/Y_a + 2(2-nu_b)(1+nu_b)/Y_b)
-  double beta = 0.0;      // beta = ln e / sqrt(ln^2 e + pi^2)   (<= 0)
-  double kn_coef = 0.0;   // kn = kn_coef sqrt(R* dn),  kn_coef = 4/3 Y*
-  double kt_coef = 0.0;   // kt = kt_coef sqrt(R* dn),  kt_coef = 8 G*
-  double gn_coef = 0.0;   // gamma_n = gn_coef sqrt(sqrt(R* dn) m*), gn_coef = -2 sqrt(5/6) beta sqrt(2 Y*)
-  double gt_coef = 0.0;   // gamma_t = gt_coef sqrt(sqrt(R* dn) m*), gt_coef = -2 sqrt(5/6) beta sqrt(8 G*)
-  double friction = 0.0;  // mu
-  double rolling_friction = 0.0;  // mu_r
+// Constants of one pair, derived once from the two materials and their interaction: the mixed properties
+// and the contact law's constants (contact/contact_law.hpp: one block per part, in the law's order).
+struct PairConstants : PairMaterials {
+  std::array<double, kMaxLawConstants> law{};
 };
 
-PairConstants make_pair_constants(const Material& a, const Material& b, const Interaction& ab);
+PairConstants make_pair_constants(const Material& a, const Material& b, const Interaction& ab,
+                                  NormalModel model = NormalModel::hertz,
+                                  double characteristic_velocity = 1.0);
 
 // All materials of a run: grain types (particle `type` indexes them) and one wall material.
 struct MaterialSet {
@@ -43,6 +42,10 @@ struct MaterialSet {
   Material wall;
   std::vector<Interaction> grain_grain;  // grains.size()^2, symmetric, row-major
   std::vector<Interaction> grain_wall;   // grains.size()
+  // The normal part of the contact law (contact/normal_models.hpp) and, for the linear spring, the
+  // characteristic impact velocity its stiffness is sized for (m/s, > 0).
+  NormalModel normal_model = NormalModel::hertz;
+  double characteristic_velocity = 1.0;
 
   static MaterialSet single(const Material& grain, const Interaction& grain_grain, const Material& wall,
                             const Interaction& grain_wall);
@@ -59,9 +62,11 @@ class PairTable {
   const PairConstants& wall(std::size_t a) const { return wall_[a]; }
   std::size_t types() const { return n_; }
   bool any_rolling_friction() const;
+  NormalModel normal_model() const { return model_; }
 
  private:
   std::size_t n_ = 0;
+  NormalModel model_ = NormalModel::hertz;
   std::vector<PairConstants> grain_;
   std::vector<PairConstants> wall_;
 };

@@ -25,6 +25,9 @@ struct PackingConfig {
   Interaction grain_grain;        // true grain-grain interaction (restored after filling)
   Material wall;
   Interaction grain_wall;
+  // The contact law's normal part while filling and settling too (MaterialSet::normal_model).
+  NormalModel normal_model = NormalModel::hertz;
+  double characteristic_velocity = 1.0;  // m/s, for the linear spring
   double fill_friction = 0.1;     // mu (grain-grain and grain-wall) while filling: calibrated to phi ~ 0.61
   double fill_restitution = 0.3;  // e while filling (faster settling)
   double dt = 3e-6;               // s (19% of the Rayleigh time of 0.8 mm glass, Y = 50 MPa)

@@ -14,6 +14,7 @@
 // and the SIMD lanes make the same IEEE operations as the scalar law (no fused multiply-adds: the build uses
 // -ffp-contract=off), so the results are bit for bit those of the one-pass loop. (Pass 1a flat over the
 // entries, with each entry's row from a running sum, measured 3 % slower than row by row.)
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -46,12 +47,12 @@ class PairBatch {
     kWjx,
     kWjy,
     kWjz,
-    kKn,
-    kKt,
-    kGn,
-    kGt,
-    kMu,
-    kMuRoll,
+    kLaw0,  // kMaxLawConstants fields: the pair's law constants (PairConstants::law, in the law's order)
+    kLaw1,
+    kLaw2,
+    kLaw3,
+    kLaw4,
+    kLaw5,
     kS0,
     kS1,
     kS2,
@@ -71,6 +72,8 @@ class PairBatch {
     kRatio,
     kFieldCount
   };
+
+  static_assert(kS0 - kLaw0 == kMaxLawConstants, "one batch field per law constant");
 
   explicit PairBatch(std::size_t capacity = 128) { reserve(capacity); }
 
@@ -92,17 +95,12 @@ class PairBatch {
   // One grain type: the pair-constant fields hold the same values for every pair. They are written over the
   // whole capacity once (again only when the constants or the capacity change), not per pair.
   void fill_uniform_constants(const PairConstants& pc) {
-    if (uniform_valid_ && uniform_.kn_coef == pc.kn_coef && uniform_.kt_coef == pc.kt_coef &&
-        uniform_.gn_coef == pc.gn_coef && uniform_.gt_coef == pc.gt_coef &&
-        uniform_.friction == pc.friction && uniform_.rolling_friction == pc.rolling_friction)
-      return;
-    const double values[] = {pc.kn_coef, pc.kt_coef,  pc.gn_coef,
-                             pc.gt_coef, pc.friction, pc.rolling_friction};
-    for (std::size_t f = 0; f < 6; ++f) {
-      double* dst = field(static_cast<Field>(kKn + f));
-      for (std::size_t m = 0; m < capacity_; ++m) dst[m] = values[f];
+    if (uniform_valid_ && uniform_ == pc.law) return;
+    for (std::size_t f = 0; f < kMaxLawConstants; ++f) {
+      double* dst = field(static_cast<Field>(kLaw0 + f));
+      for (std::size_t m = 0; m < capacity_; ++m) dst[m] = pc.law[f];
     }
-    uniform_ = pc;
+    uniform_ = pc.law;
     uniform_valid_ = true;
   }
 
@@ -126,7 +124,7 @@ class PairBatch {
   std::size_t capacity_ = 0;
   std::vector<double> data_, row_sums_;
   std::vector<std::uint32_t> entry_, partner_, row_, broken_;
-  PairConstants uniform_;
+  std::array<double, kMaxLawConstants> uniform_{};
   bool uniform_valid_ = false;
 };
 
@@ -144,11 +142,18 @@ template <bool kPeriodic>
 void gather_pair_fields(PairBatch& b, const GrainArrays& g, double period, const ShearHistory* shear,
                         const RollHistory* roll);
 
-// Pass 2: the contact law (hertz_mindlin.hpp) on every pair of the block, the geometry built as the one-pass
+// Pass 1b (the constants): each appended pair's constants from the table, by the two grains' types
+// (`type`, indexed by slot); with a single grain type, fill_uniform_constants() once.
+void load_pair_constants(PairBatch& b, const PairTable& table, const std::uint16_t* type);
+
+// Pass 2: the contact law composed with the normal part `Normal` (contact/contact_law.hpp) on every pair of
+// the block, the geometry built as the one-pass
 // loop built it: en = d/|d|, dn = r_i + r_j - |d|, R* = r_i r_j/(r_i + r_j), m* = m_i m_j/(m_i + m_j), lever
 // arms r - dn/2, surface relative rotation cri w_i + crj w_j, rolling relative rotation w_i - w_j. Updates
 // the history fields in place and fills the outputs. Compiled in pair_batch.cpp with the solver's flags,
 // where the loop becomes SIMD lanes; test_pair_batch checks it against the scalar law bit for bit.
+// Instantiated for every registered normal part (contact/normal_models.hpp).
+template <class Normal>
 void evaluate_pair_batch(PairBatch& b, double dt, bool rolling, bool limit_force, bool shear_update);
 
 }  // namespace grainflow::dem
