@@ -1,1 +1,1 @@
-target_sources(grainflow_solver PRIVATE diagnostics.cpp)
+target_sources(grainflow_solver PRIVATE diagnostics.cpp front.cpp rest_criterion.cpp)

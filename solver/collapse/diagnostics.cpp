@@ -13,11 +13,23 @@ constexpr double gravity = 9.81;
 
 }  // namespace
 
+namespace {
+
+long profile_bins(const ProfileSettings& s) {
+  return std::max(1L, static_cast<long>(std::floor(s.tank_length / (s.bin_width_in_d * s.grain_diameter))));
+}
+
+}  // namespace
+
+double profile_bin_width(const ProfileSettings& s) {
+  return s.tank_length / static_cast<double>(profile_bins(s));
+}
+
 SurfaceProfile surface_profile(const GrainState& g, const ProfileSettings& s) {
   SurfaceProfile profile;
   const double d = s.grain_diameter;
-  const long bins = std::max(1L, static_cast<long>(std::floor(s.tank_length / (s.bin_width_in_d * d))));
-  profile.bin_width = s.tank_length / static_cast<double>(bins);
+  const long bins = profile_bins(s);
+  profile.bin_width = profile_bin_width(s);
   const double dz = s.slice_height_in_d * d;
   double top = 0.0;
   for (std::size_t p = 0; p < g.z.size(); ++p) top = std::max(top, g.z[p] + g.radius[p]);

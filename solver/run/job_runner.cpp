@@ -15,6 +15,7 @@
 #include "coupled_case.hpp"
 #include "dam_break_case.hpp"
 #include "dem_case.hpp"
+#include "deposit_series.hpp"
 #include "grainflow/api/estimate.hpp"
 #include "grainflow/api/spec_io.hpp"
 #include "grainflow/solver/build_info.hpp"
@@ -207,6 +208,13 @@ nlohmann::json RunSummary::to_json() const {
           {"final_runout_over_h0", final_runout_over_h0},
           {"final_max_height", final_max_height},
           {"T_at_rest", T_at_rest < 0.0 ? nlohmann::json() : nlohmann::json(T_at_rest)},
+          {"final_front_deposit_x", final_front_deposit_x},
+          {"final_runout_deposit_over_l0", final_runout_deposit_over_l0},
+          {"final_runout_deposit_over_h0", final_runout_deposit_over_h0},
+          {"final_runout_x99_over_l0", final_runout_x99_over_l0},
+          {"final_runout_x999_over_l0", final_runout_x999_over_l0},
+          {"T_stop", T_stop < 0.0 ? nlohmann::json() : nlohmann::json(T_stop)},
+          {"rest_criterion", rest_criterion},
           {"wall_time_s", wall_time_s},
           {"packing_wall_s", packing_wall_s},
           {"collapse_wall_s", collapse_wall_s},
@@ -391,6 +399,8 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
   const double grid_origin[3] = {0.0, 0.0, 0.0};
   writer.set_grid(grid_origin, grid.spacing);
   for (const auto& [name, units] : collapse_series) writer.declare_series(name, units);
+  DepositSeries deposit(spec, gate_clear_time / time_scale, summary.phi0_achieved);
+  for (const auto& [name, units] : DepositSeries::columns()) writer.declare_series(name, units);
   if (submerged) {
     writer.declare_series("water_surface_max", "m");
     writer.declare_series("basal_excess_pore_pressure", "Pa");
@@ -410,6 +420,7 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
   if (resume) {
     rows = std::move(resume->run);
     replay_output(writer, rows, *store, grid);
+    deposit.replay(rows);
     snapshot_index = rows.snapshot_index;
     next_series = rows.next_series;
     next_snapshot = rows.next_snapshot;
@@ -421,6 +432,7 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
     skip_events = rows.events_done;
   } else {
     for (const auto& [name, units] : collapse_series) rows.series_names.push_back(name);
+    for (const auto& [name, units] : DepositSeries::columns()) rows.series_names.push_back(name);
     if (submerged)
       for (const char* name : {"water_surface_max", "basal_excess_pore_pressure"})
         rows.series_names.push_back(name);
@@ -478,6 +490,7 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
                                          {"kinetic_energy", last.kinetic_energy},
                                          {"max_speed", last.max_speed},
                                          {"moving_fraction", last.moving_fraction}};
+    deposit.measure(state, t / time_scale, last.max_height, row);
     if (submerged) {
       row["water_surface_max"] = eta.empty() ? 0.0 : *std::max_element(eta.begin(), eta.end());
       row["basal_excess_pore_pressure"] = water->basal_excess_pore_pressure();
@@ -520,10 +533,14 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
       if (t > gate_clear_time && last.kinetic_energy > rest_energy) rest_armed = true;
       if (rest_armed && last.kinetic_energy < rest_energy) {
         if (rest_since < 0.0) rest_since = t;
-        if (spec.numerics.stop_at_rest && t - rest_since >= rest_duration) stopped_at_rest = true;
+        if (spec.numerics.stop_at_rest && spec.numerics.rest_criterion == "kinetic_energy" &&
+            t - rest_since >= rest_duration)
+          stopped_at_rest = true;
       } else {
         rest_since = -1.0;
       }
+      if (spec.numerics.stop_at_rest && spec.numerics.rest_criterion == "deposit" && deposit.at_rest())
+        stopped_at_rest = true;
     }
     if (!skip_events && t >= next_snapshot - 0.5 * dt) {
       if (water) {
@@ -576,6 +593,7 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
   summary.final_runout_over_h0 = (last.front_x - l0) / h0;
   summary.final_max_height = last.max_height;
   if (rest_since >= 0.0) summary.T_at_rest = rest_since / time_scale;
+  deposit.fill(summary);
   if (engine.stats().max_overlap_ratio > 0.01)
     summary.warnings.push_back("the largest overlap reached " +
                                std::to_string(100.0 * engine.stats().max_overlap_ratio) +
@@ -586,6 +604,7 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
   if (store) summary.checkpoints_written = store->written();
   write_provenance(writer, spec, summary, threads, started_at);
   writer.set_attribute("gate", std::string("DEM side only (as in the paper)"));
+  writer.set_attribute("rest_criterion", summary.rest_criterion);
   if (water) {
     const coupling::CouplingCost& cost = water->coupling().cost();
     writer.set_attribute("coupling",

@@ -25,8 +25,9 @@ TEST(Hash, PinnedValueOfTheD1Preset) {
   // Pinned so that an accidental change of the canonical form (formatting, key order, a renamed field) is
   // caught: result reuse across versions depends on it. Update it only with an intended physics change to
   // the table or the D1 preset, and say so in the commit. (Changed for numerics.min_void_fraction, issue 5,
-  // and for the calibrated grains.rolling_friction = 0.14 of the collapse presets, issue 6.)
-  EXPECT_EQ(spec_hash(d1()), "b27ea35b14d27d6ea57f583646a03f40cbe5794fad6de45836d334a7b35c9967");
+  // for the calibrated grains.rolling_friction = 0.14 of the collapse presets, issue 6, and for the deposit
+  // rest criterion numerics.rest_criterion / rest_window_T / rest_speed, which decide when a run ends.)
+  EXPECT_EQ(spec_hash(d1()), "a96c40ff21833f98e380f4eb34356fc42e5cf882f8fb9b75b7350f282683b11a");
 }
 
 TEST(Hash, ThreadsOutputAndLabelsDoNotChangeIt) {

@@ -1,1 +1,2 @@
-grainflow_add_gtest(NAME test_collapse_diagnostics LABEL unit SOURCES test_diagnostics.cpp LIBS grainflow_solver)
+grainflow_add_gtest(NAME test_collapse_diagnostics LABEL unit SOURCES test_diagnostics.cpp test_front.cpp
+                    LIBS grainflow_solver)

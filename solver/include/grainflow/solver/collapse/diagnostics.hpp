@@ -37,6 +37,9 @@ struct SurfaceProfile {
 // integral(f dz) / phi0, and isolated grains above the surface (f ~ 0.05) do not count.
 SurfaceProfile surface_profile(const GrainState& grains, const ProfileSettings& settings);
 
+// The width of the profile's x bins: tank_length over floor(tank_length / (bin_width_in_d d)) bins.
+double profile_bin_width(const ProfileSettings& settings);
+
 struct CollapseMeasures {
   double front_x = 0.0;               // furthest x where the deposit is at least one grain diameter thick, m
   double furthest_grain_x = 0.0;      // max(x + r), m

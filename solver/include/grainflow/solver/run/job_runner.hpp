@@ -54,7 +54,14 @@ struct RunSummary {
   double final_front_x = 0.0;
   double final_runout_over_l0 = 0.0, final_runout_over_h0 = 0.0;
   double final_max_height = 0.0;
-  double T_at_rest = -1.0;  // start of the rest window; -1 when the run ended moving
+  double T_at_rest = -1.0;  // start of the kinetic-energy rest window; -1 when the run ended moving
+  // The deposit fronts (collapse/front.hpp) at the end, and the deposit rest criterion
+  // (collapse/rest_criterion.hpp): T_stop, the start of its window (-1 when not at rest), and its text.
+  double final_front_deposit_x = 0.0;
+  double final_runout_deposit_over_l0 = 0.0, final_runout_deposit_over_h0 = 0.0;
+  double final_runout_x99_over_l0 = 0.0, final_runout_x999_over_l0 = 0.0;
+  double T_stop = -1.0;
+  std::string rest_criterion;
   double wall_time_s = 0.0, packing_wall_s = 0.0, collapse_wall_s = 0.0;
   bool packing_from_cache = false;
   double resumed_from_T = -1.0;  // T of the checkpoint this run continued from; -1 when it started fresh
