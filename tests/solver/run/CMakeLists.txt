@@ -20,3 +20,6 @@ target_compile_definitions(test_submerged_run PRIVATE GRAINFLOW_TEST_CACHE="${CM
 grainflow_add_gtest(NAME test_dam_break_run LABEL integration TIMEOUT 300 SOURCES test_dam_break_run.cpp
                     LIBS grainflow_run)
 target_include_directories(test_dam_break_run PRIVATE ${PROJECT_SOURCE_DIR}/solver/run)
+# The deposit rest criterion (T_stop) ending a tiny D1, and resumed inside its window.
+grainflow_add_gtest(NAME test_rest_run LABEL integration TIMEOUT 300 SOURCES test_rest_run.cpp LIBS grainflow_run)
+target_compile_definitions(test_rest_run PRIVATE GRAINFLOW_TEST_CACHE="${CMAKE_BINARY_DIR}/test-packing-cache")
