@@ -9,6 +9,7 @@ add_library(grainflow_api STATIC
   src/schema.cpp
   src/issues.cpp
   src/sha256.cpp
-  src/json_input.cpp)
+  src/json_input.cpp
+  src/sweep_fit.cpp)
 target_include_directories(grainflow_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(grainflow_api PUBLIC nlohmann_json::nlohmann_json PRIVATE grainflow_options)

@@ -267,8 +267,17 @@ paths:
         "507": {description: 'The disk quota (--disk-quota-gb) is used up, or the data directory''s filesystem has less free space than --min-free-mb'}
   /api/v1/sweeps/{id}:
     get:
-      summary: A sweep's jobs and its summary table (a, seed, final runout over l0 and h0, height, T at rest)
+      summary: >-
+        A sweep's jobs, its summary table (a, seed, final runout over l0 of the connected-deposit and the
+        threshold front, over h0, height and H/L0, T_stop, T at rest) and its analysis: least-squares fits
+        y = lambda a^alpha of (L_inf - L0)/L0, H_inf/L0 and T_stop below and above a break point (chosen by the
+        data unless given), with 95 % intervals from the runs' scatter, the seed mean and 95 % interval per
+        ratio, and the published quasi-2-D laws (api/include/grainflow/api/sweep_fit.hpp)
+      parameters:
+        - {name: break_runout, in: query, description: given break of the runout fit, schema: {type: number, exclusiveMinimum: 0, maximum: 50}}
+        - {name: break_height, in: query, description: given break of the height fit, schema: {type: number, exclusiveMinimum: 0, maximum: 50}}
+        - {name: break_T_stop, in: query, description: given break of the stop-time fit, schema: {type: number, exclusiveMinimum: 0, maximum: 50}}
       responses:
-        "200": {description: '{id, request, finished, total, table, jobs}'}
-        "400": {description: Not a sweep id}
+        "200": {description: '{id, request, finished, total, table, analysis, jobs}'}
+        "400": {description: Not a sweep id, or a break outside (0, 50] (errors name the field)}
         "404": {description: No such sweep}

@@ -223,22 +223,74 @@ int follow_job(HttpClient& client, const std::string& id, JobDisplay& display, b
   return exit_code_for_job(str(last, "status"));
 }
 
-// A sweep's table, one row per job.
+// A sweep's table, one row per job, then the power-law fits of its analysis beside the published laws.
+// (L-L0)/L0 is the connected-deposit front's runout; "thr." the threshold front's (front_x).
 void print_sweep(const json& sweep) {
   std::cout << "sweep " << str(sweep, "id") << ": " << sweep.value("finished", 0) << " of "
             << sweep.value("total", 0) << " jobs finished\n";
   std::cout << std::left << std::setw(18) << "JOB" << std::setw(11) << "STATUS" << std::setw(8) << "A"
-            << std::setw(6) << "SEED" << std::setw(11) << "(L-L0)/L0" << std::setw(11) << "(L-L0)/h0"
-            << std::setw(11) << "height m"
+            << std::setw(6) << "SEED" << std::setw(11) << "(L-L0)/L0" << std::setw(10) << "thr."
+            << std::setw(11) << "(L-L0)/h0" << std::setw(9) << "H/L0" << std::setw(9) << "T_stop"
             << "T at rest\n";
   for (const auto& row : sweep.value("table", json::array()))
     std::cout << std::left << std::setw(18) << str(row, "job") << std::setw(11) << str(row, "status")
               << std::setw(8) << number(row.value("aspect_ratio", json())) << std::setw(6)
               << number(row.value("seed", json())) << std::setw(11)
+              << number(row.value("final_runout_deposit_over_l0", json())) << std::setw(10)
               << number(row.value("final_runout_over_l0", json())) << std::setw(11)
-              << number(row.value("final_runout_over_h0", json())) << std::setw(11)
-              << number(row.value("final_max_height", json())) << number(row.value("T_at_rest", json()))
+              << number(row.value("final_runout_over_h0", json())) << std::setw(9)
+              << number(row.value("height_over_l0", json())) << std::setw(9)
+              << number(row.value("T_stop", json())) << number(row.value("T_at_rest", json())) << "\n";
+  const json& analysis = sweep.contains("analysis") ? sweep["analysis"] : json();
+  if (!analysis.is_object()) return;
+  auto range = [](const json& ci) {
+    return ci.is_array() ? " [" + number(ci[0]) + ", " + number(ci[1]) + "]" : std::string(" [-]");
+  };
+  std::cout << "\nfits y = lambda a^alpha (least squares on ln y; 95 % intervals from the runs' scatter)\n";
+  const std::pair<const char*, const char*> quantities[] = {
+      {"runout_over_l0", "(L-L0)/L0"}, {"height_over_l0", "H/L0"}, {"T_stop", "T_stop"}};
+  for (const auto& [key, label] : quantities) {
+    const json q = analysis.value("quantities", json::object()).value(key, json());
+    if (!q.is_object()) continue;
+    const json fit = q.value("fit", json::object());
+    const json segments = fit.value("segments", json::array());
+    std::cout << "  " << std::setw(10) << label;
+    if (segments.empty()) {
+      std::cout << "no fit (needs runs at two ratios)\n";
+      continue;
+    }
+    const std::string rule = str(fit, "break_rule");
+    std::cout << (rule == "none" ? std::string("one law")
+                                 : "break at a = " + number(fit.value("break", json())) + " (" +
+                                       (rule == "data" ? "chosen by the data" : "given") + ")")
               << "\n";
+    for (const auto& seg : segments) {
+      std::cout << "    a in [" << number(seg.value("a_min", json())) << ", "
+                << number(seg.value("a_max", json())) << "], " << seg.value("runs", 0) << " runs: lambda "
+                << number(seg.value("lambda", json())) << range(seg.value("lambda_ci95", json()))
+                << ", alpha " << number(seg.value("alpha", json())) << range(seg.value("alpha_ci95", json()));
+      if (seg.contains("fixed_alpha"))
+        std::cout << "; at alpha = " << number(seg["fixed_alpha"].value("alpha", json())) << " lambda "
+                  << number(seg["fixed_alpha"].value("lambda", json()))
+                  << range(seg["fixed_alpha"].value("lambda_ci95", json()));
+      std::cout << "\n";
+    }
+  }
+  std::cout << "published (quasi-2-D):\n";
+  for (const auto& ref : analysis.value("references", json::array())) {
+    std::cout << "  " << str(ref, "name") << ", " << str(ref, "quantity") << ":";
+    for (const auto& law : ref.value("laws", json::array())) {
+      std::cout << " ";
+      if (law.contains("a_max")) std::cout << "a <= " << number(law["a_max"]) << " ";
+      if (law.contains("a_min")) std::cout << "a >= " << number(law["a_min"]) << " ";
+      const json lambda = law.value("lambda", json());
+      std::cout << (lambda.is_number() ? number(lambda) + " " : std::string("~ ")) << "a^"
+                << number(law.value("alpha", json()));
+      if (law.contains("alpha_uncertainty")) std::cout << " +- " << number(law["alpha_uncertainty"]);
+      std::cout << ";";
+    }
+    std::cout << "\n";
+  }
 }
 
 // The exit code of a finished sweep: 5 if a job failed, else 4 if one was cancelled, else 0.
@@ -252,12 +304,14 @@ int sweep_outcome(const json& sweep) {
   return code;
 }
 
-int follow_sweep(HttpClient& client, const std::string& id, bool watch, bool as_json, bool tty) {
+int follow_sweep(HttpClient& client, const std::string& id, bool watch, bool as_json, bool tty,
+                 const std::string& query = "") {
   std::string last;
   for (bool first = true;; first = false) {
     if (!first) std::this_thread::sleep_for(poll_interval);
     int code = 0;
-    const auto sweep = expect_json(client.request("GET", "/api/v1/sweeps/" + url_encode(id)), {200}, code);
+    const auto sweep =
+        expect_json(client.request("GET", "/api/v1/sweeps/" + url_encode(id) + query), {200}, code);
     if (!sweep) return code;
     const bool finished = sweep->value("finished", 0) >= sweep->value("total", 0);
     if (!watch || finished) {
@@ -471,8 +525,23 @@ int list(HttpClient& client, const ListArgs& a, const ConnectionOptions& o) {
   return exit_ok;
 }
 
-int status(HttpClient& client, const std::string& id, const ConnectionOptions& o) {
-  if (is_sweep_id(id)) return follow_sweep(client, id, false, o.json, false);
+// Given break points of a sweep's fits (status s… --break-runout/--break-height/--break-T-stop): the query
+// of GET /api/v1/sweeps/{id}; the daemon checks the values (a 400 names the field and its range).
+struct SweepBreakArgs {
+  std::string runout, height, T_stop;
+  std::string query() const {
+    std::string q;
+    for (const auto& [name, value] : {std::pair<const char*, const std::string*>{"break_runout", &runout},
+                                      {"break_height", &height},
+                                      {"break_T_stop", &T_stop}})
+      if (!value->empty()) q += (q.empty() ? "?" : "&") + std::string(name) + "=" + url_encode(*value);
+    return q;
+  }
+};
+
+int status(HttpClient& client, const std::string& id, const ConnectionOptions& o,
+           const SweepBreakArgs& breaks = {}) {
+  if (is_sweep_id(id)) return follow_sweep(client, id, false, o.json, false, breaks.query());
   int code = 0;
   const auto job = expect_json(client.request("GET", "/api/v1/jobs/" + url_encode(id)), {200}, code);
   if (!job) return code;
@@ -709,8 +778,15 @@ void add_daemon_commands(CLI::App& app) {
     auto id = std::make_shared<std::string>();
     auto* c = command("status", "Show one job (or a sweep, id s…): status, progress, summary");
     c->add_option("id", *id, "Job id (j000123-…) or sweep id (s000123-…)")->required();
+    auto breaks = std::make_shared<SweepBreakArgs>();
+    c->add_option("--break-runout", breaks->runout,
+                  "Sweep: the break point a of the runout fit (default: chosen by the data)");
+    c->add_option("--break-height", breaks->height,
+                  "Sweep: the break point a of the H/L0 fit (default: chosen by the data)");
+    c->add_option("--break-T-stop", breaks->T_stop,
+                  "Sweep: the break point a of the T_stop fit (default: chosen by the data)");
     add_connection_options(*c, *o);
-    call_daemon_on_run(*c, o, [o, id](HttpClient& h) { return status(h, *id, *o); });
+    call_daemon_on_run(*c, o, [o, id, breaks](HttpClient& h) { return status(h, *id, *o, *breaks); });
   }
   {
     auto o = std::make_shared<ConnectionOptions>();

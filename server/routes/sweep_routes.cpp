@@ -2,11 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <optional>
 
 #include "grainflow/api/estimate.hpp"
 #include "grainflow/api/parameter.hpp"
 #include "grainflow/api/presets.hpp"
 #include "grainflow/api/spec_io.hpp"
+#include "grainflow/api/sweep_fit.hpp"
 #include "grainflow/solver/run/job_runner.hpp"
 #include "routes/idempotency.hpp"
 
@@ -154,6 +157,34 @@ api::SpecReport plan_sweep(const json& body, const api::ValidationLimits& limits
   return report;
 }
 
+// The given break points of GET /api/v1/sweeps/{id}?break_runout=&break_height=&break_T_stop= (each a ratio
+// in (0, 50]; absent = chosen by the data). Adds a field error for each bad one.
+api::SweepBreaks sweep_breaks(const Request& request, api::SpecReport& report) {
+  api::SweepBreaks breaks;
+  const std::pair<const char*, std::optional<double>*> fields[] = {
+      {"break_runout", &breaks.runout}, {"break_height", &breaks.height}, {"break_T_stop", &breaks.T_stop}};
+  for (const auto& [name, slot] : fields) {
+    const std::string text = query_parameter(request, name);
+    if (text.empty()) continue;
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (end != text.c_str() + text.size() || !std::isfinite(v) || !(v > 0.0) || v > 50.0)
+      report.error(name,
+                   std::string(name) + ": \"" + text +
+                       "\" is not an aspect ratio in (0, 50] (the break point of the fit; leave it out to "
+                       "let the data choose it)");
+    else
+      *slot = v;
+  }
+  return breaks;
+}
+
+// A summary number, or nullopt when the run has none.
+std::optional<double> summary_number(const json& summary, const char* key) {
+  if (!summary.is_object() || !summary.contains(key) || !summary[key].is_number()) return std::nullopt;
+  return summary[key].get<double>();
+}
+
 // The answer to a request whose Idempotency-Key was used before: the first request's sweep, or 422.
 Response replay_response(const Request& request, const JobStore& store, const StoredKey& stored) {
   if (!store.get_sweep(stored.created_id)) return key_reused_response(request, stored);
@@ -242,6 +273,11 @@ void add_sweep_routes(Router& router, JobServices s) {
     if (!is_valid_sweep_id(id))
       return error_response(request, http::status::bad_request,
                             "\"" + id + "\" is not a sweep id (s000123-0a1b2c3d)");
+    api::SpecReport query_report;
+    const api::SweepBreaks breaks = sweep_breaks(request, query_report);
+    if (!query_report.ok())
+      return error_response(request, http::status::bad_request, "bad query parameter",
+                            query_report.to_json());
     const auto sweep = s.store.get_sweep(id);
     if (!sweep) return error_response(request, http::status::not_found, "no sweep " + id);
     JobFilter f;
@@ -251,15 +287,29 @@ void add_sweep_routes(Router& router, JobServices s) {
     std::sort(page.jobs.begin(), page.jobs.end(),
               [](const JobRecord& a, const JobRecord& b) { return a.seq < b.seq; });
     json table = json::array(), jobs = json::array();
+    std::vector<api::SweepRun> runs;
     std::size_t done = 0;
     for (const auto& j : page.jobs) {
       json row = {{"job", j.id},
                   {"status", to_string(j.status)},
                   {"aspect_ratio", j.aspect_ratio},
                   {"seed", j.spec["numerics"]["seed"]}};
-      for (const char* key :
-           {"final_runout_over_l0", "final_runout_over_h0", "final_max_height", "T_at_rest"})
+      for (const char* key : {"final_runout_over_l0", "final_runout_over_h0", "final_max_height", "T_at_rest",
+                              "final_runout_deposit_over_l0", "final_runout_x99_over_l0", "T_stop"})
         row[key] = j.summary.is_object() && j.summary.contains(key) ? j.summary[key] : json();
+      // H_inf / L0 from the final maximum height and the run's l0.
+      const auto height = summary_number(j.summary, "final_max_height");
+      const double l0 = j.spec.contains("column") ? j.spec["column"].value("l0", 0.0) : 0.0;
+      row["height_over_l0"] = height && l0 > 0.0 ? json(*height / l0) : json();
+      if (j.status == JobStatus::succeeded) {
+        api::SweepRun run;
+        run.a = j.aspect_ratio;
+        run.seed = j.spec["numerics"].value("seed", std::int64_t{0});
+        run.runout_over_l0 = summary_number(j.summary, "final_runout_deposit_over_l0");
+        if (height && l0 > 0.0) run.height_over_l0 = *height / l0;
+        run.T_stop = summary_number(j.summary, "T_stop");
+        runs.push_back(run);
+      }
       table.push_back(row);
       json brief = j.to_json();
       brief.erase("spec");
@@ -273,6 +323,7 @@ void add_sweep_routes(Router& router, JobServices s) {
                           {"finished", done},
                           {"total", page.jobs.size()},
                           {"table", table},
+                          {"analysis", api::sweep_analysis(runs, breaks)},
                           {"jobs", jobs}});
   });
 }

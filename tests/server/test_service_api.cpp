@@ -1,5 +1,6 @@
 // The API as a pure function: routes, validation errors, authentication.
 #include <cctype>
+#include <cmath>
 #include <fstream>
 #include <limits>
 #include <set>
@@ -272,6 +273,65 @@ TEST(ServiceApi, SweepKeepsTheColumnVolumeAndListsItsJobs) {
   const auto list =
       json::parse(f.api.handle(Request{http::verb::get, "/api/v1/jobs?sweep=" + id, 11}).body());
   EXPECT_EQ(list["total"], 3);
+}
+
+TEST(ServiceApi, SweepAnalysisFitsTheFinishedRunsAndTakesAGivenBreak) {
+  Fixture f;
+  const std::string body =
+      R"({"preset": "D1", "resolution": "tiny", "aspect_ratios": [0.5, 1.0, 2.0, 4.0], "seeds": 2})";
+  const auto created = f.api.handle(post_json("/api/v1/sweeps", body));
+  ASSERT_EQ(created.result(), http::status::created) << created.body();
+  const auto id = json::parse(created.body())["id"].get<std::string>();
+  // The workers' part, by hand: each run finishes with the summary of a known law, (L-L0)/L0 = 1.5 a^0.8
+  // times 1 +- 2 % between the two seeds, H/L0 = 0.9 a (H = 0.9 a l0), T_stop = 4 + a.
+  int k = 0;
+  while (auto job = f.store.claim_next()) {
+    const double a = job->aspect_ratio, l0 = job->spec["column"]["l0"].get<double>();
+    const double scatter = k++ % 2 ? 1.02 : 0.98;
+    f.store.finish(job->id, JobStatus::succeeded,
+                   {{"final_runout_deposit_over_l0", 1.5 * std::pow(a, 0.8) * scatter},
+                    {"final_runout_over_l0", 1.0},
+                    {"final_max_height", 0.9 * a * l0},
+                    {"T_stop", 4.0 + a}},
+                   "", "");
+  }
+  const auto sweep = json::parse(f.api.handle(Request{http::verb::get, "/api/v1/sweeps/" + id, 11}).body());
+  const auto& analysis = sweep["analysis"];
+  EXPECT_EQ(analysis["runs"], 8);
+  EXPECT_EQ(analysis["runs_with_T_stop"], 8);
+  const auto& runout = analysis["quantities"]["runout_over_l0"];
+  ASSERT_EQ(runout["fit"]["segments"].size(), 1u) << runout.dump();  // one law: no break is chosen
+  const auto& law = runout["fit"]["segments"][0];
+  // The +-2 % scatter is the same at every ratio, so the least-squares law is the true one to rounding:
+  // alpha = 0.8, lambda = 1.5 sqrt(0.98 1.02).
+  EXPECT_NEAR(law["alpha"].get<double>(), 0.8, 1e-9);
+  EXPECT_NEAR(law["lambda"].get<double>(), 1.5 * std::sqrt(0.98 * 1.02), 1e-9);
+  EXPECT_LT(law["alpha_ci95"][0].get<double>(), 0.8);
+  EXPECT_GT(law["alpha_ci95"][1].get<double>(), 0.8);
+  ASSERT_EQ(runout["points"].size(), 4u);
+  EXPECT_EQ(runout["points"][0]["runs"], 2);
+  EXPECT_GT(runout["points"][0]["ci95"].get<double>(), 0.0);
+  const auto& height = analysis["quantities"]["height_over_l0"]["fit"]["segments"][0];
+  EXPECT_NEAR(height["alpha"].get<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(height["lambda"].get<double>(), 0.9, 1e-9);
+  EXPECT_NEAR(sweep["table"][0]["height_over_l0"].get<double>(), 0.9 * 0.5, 1e-12);
+  // A given break splits the fit there, and each side gets the prefactor at the published exponent.
+  const auto given = json::parse(
+      f.api.handle(Request{http::verb::get, "/api/v1/sweeps/" + id + "?break_runout=1.5", 11}).body());
+  const auto& fit = given["analysis"]["quantities"]["runout_over_l0"]["fit"];
+  EXPECT_EQ(fit["break_rule"], "given");
+  ASSERT_EQ(fit["segments"].size(), 2u);
+  EXPECT_EQ(fit["segments"][0]["a_max"], 1.0);
+  EXPECT_EQ(fit["segments"][1]["a_min"], 2.0);
+  EXPECT_EQ(fit["segments"][0]["fixed_alpha"]["alpha"], 1.0);
+  // A bad break is a 400 naming the field and the allowed range.
+  for (const char* bad : {"break_height=0", "break_T_stop=abc", "break_runout=51"}) {
+    const auto r = f.api.handle(Request{http::verb::get, "/api/v1/sweeps/" + id + "?" + bad, 11});
+    EXPECT_EQ(r.result(), http::status::bad_request) << bad;
+    const std::string field = std::string(bad).substr(0, std::string(bad).find('='));
+    EXPECT_EQ(json::parse(r.body())["errors"][0]["field"], field) << r.body();
+    EXPECT_NE(r.body().find("(0, 50]"), std::string::npos) << r.body();
+  }
 }
 
 TEST(ServiceApi, SweepErrorsNameTheRatio) {
