@@ -1,7 +1,7 @@
 // grainflow dashboard: hash routes #/jobs, #/new, #/sweep/<id>, #/job/<id>.
 import { api, apiOptional, live, TERMINAL, token } from './api.js';
 import { renderNewSweep } from './form.js';
-import { drawLines, lawLines, PALETTE, plotCard, resizeAll, showEmpty } from './plots.js';
+import { ci, drawLines, fitLines, lawLines, num, PALETTE, plotCard, resizeAll, showEmpty } from './plots.js';
 import { mountViewer } from './viewer.js';
 
 const main = document.getElementById('main');
@@ -129,12 +129,39 @@ function makePlots(parent, list) {
   return out;
 }
 
+// The front definitions of /series (api/result_format.md): the connected deposit's by default.
+const FRONTS = [
+  ['deposit', 'connected deposit', 'runout_deposit_over_l0', 'runout_deposit_over_h0'],
+  ['threshold', 'one grain thick (threshold)', 'runout_over_l0', 'runout_over_h0'],
+  ['x99', '99 % of the volume', 'runout_x99_over_l0', null],
+  ['x999', '99.9 % of the volume', 'runout_x999_over_l0', null],
+];
+let frontChoice = 'deposit';
+// A select of the front definition above the runout plots; `redraw` runs when it changes.
+function frontSelect(parent, redraw) {
+  const box = document.createElement('div');
+  box.className = 'filters';
+  box.innerHTML = `<div><label for="front-def">front</label><select id="front-def">${FRONTS.map(([id, label]) =>
+    `<option value="${id}"${id === frontChoice ? ' selected' : ''}>${esc(label)}</option>`).join('')}</select></div>`;
+  parent.append(box);
+  box.querySelector('select').addEventListener('change', (e) => {
+    frontChoice = e.target.value;
+    redraw();
+  });
+}
+
 // Runs: [{label, job, series, profiles, color}]
 function drawRunPlots(p, runs, { profileTimes = false } = {}) {
   const withSeries = runs.filter((r) => r.series && r.series.T);
-  const line = (key) => withSeries.map((r) => ({ label: r.label, x: r.series.T, y: r.series[key], color: r.color }));
-  if (p.runout_l0) drawLines(p.runout_l0, { xLabel: 'T = t/√(h0/g)', yLabel: '(x_f − l0)/l0', lines: line('runout_over_l0') });
-  if (p.runout_h0) drawLines(p.runout_h0, { xLabel: 'T = t/√(h0/g)', yLabel: '(x_f − l0)/h0', lines: line('runout_over_h0') });
+  // A column of the chosen front, or the threshold front's for results written before the others existed.
+  const pick = (r, key, fallback) => r.series[key] || r.series[fallback];
+  const line = (key, fallback = key) => withSeries.map((r) => ({ label: r.label, x: r.series.T, y: pick(r, key, fallback) || [], color: r.color }));
+  const [, frontLabel, keyL0, keyH0] = FRONTS.find((f) => f[0] === frontChoice);
+  if (p.runout_l0) {
+    drawLines(p.runout_l0, { xLabel: 'T = t/√(h0/g)', yLabel: `(x_f − l0)/l0, ${frontLabel}`, lines: line(keyL0, 'runout_over_l0') });
+    p.runout_l0.card.dataset.front = withSeries.length && withSeries[0].series[keyL0] ? keyL0 : 'runout_over_l0';
+  }
+  if (p.runout_h0) drawLines(p.runout_h0, { xLabel: 'T = t/√(h0/g)', yLabel: '(x_f − l0)/h0', lines: line(keyH0 || 'runout_deposit_over_h0', 'runout_over_h0') });
   if (p.phi) drawLines(p.phi, { xLabel: 'T = t/√(h0/g)', yLabel: 'φ_mean/φ0', lines: line('phi_mean_over_phi0') });
   if (p.profiles) {
     const withProfiles = runs.filter((r) => r.profiles && r.profiles.profiles && r.profiles.profiles.length);
@@ -168,13 +195,21 @@ async function loadRuns(jobs, label) {
 async function renderSweep(id) {
   main.innerHTML = `<h1>Sweep ${esc(id)}</h1><p id="sweep-state" class="muted">Loading…</p>
     <div class="card table-wrap"><table id="sweep-table"><thead><tr><th>a</th><th>seed</th><th>job</th><th>status</th>
-    <th>progress</th><th>(x_f−l0)/l0</th><th>(x_f−l0)/h0</th><th class="hide-narrow">T at rest</th></tr></thead>
-    <tbody></tbody></table></div>`;
+    <th>progress</th><th>(x_f−l0)/l0</th><th class="hide-narrow">threshold front</th><th>H∞/L0</th><th>T_stop</th>
+    <th class="hide-narrow">T at rest</th></tr></thead>
+    <tbody></tbody></table></div>
+    <div class="card table-wrap"><h2>Fits y = λ a^α (95 % intervals from the runs' scatter)</h2>
+    <table id="fit-table"><thead><tr><th>quantity</th><th>a</th><th>runs</th><th>λ</th><th>α</th>
+    <th class="hide-narrow">λ at published α</th><th class="hide-narrow">published</th></tr></thead><tbody></tbody></table>
+    <p id="fit-note" class="muted"></p></div>`;
   const tbody = main.querySelector('#sweep-table tbody');
   const state = main.querySelector('#sweep-state');
+  frontSelect(main, () => drawAll().catch((e) => console.warn(e)));
   const p = makePlots(main, [['runout_l0', 'Runout (x_f − l0)/l0 against T'], ['runout_h0', 'Runout (x_f − l0)/h0 against T'],
-    ['final', 'Final runout against a, with the quasi-2D laws'], ['profiles', 'Final surface profiles'],
-    ['phi', 'Mean volume fraction φ_mean/φ0 against T']]);
+    ['final', 'Final runout (L∞ − L0)/L0 against a: runs, seed means ± 95 %, fit and the quasi-2D laws'],
+    ['height', 'Final height H∞/L0 against a, with the fit'], ['stop', 'Stop time T_stop against a, with the fit'],
+    ['profiles', 'Final surface profiles'], ['phi', 'Mean volume fraction φ_mean/φ0 against T']]);
+  const fitBody = main.querySelector('#fit-table tbody');
   let sweep = null;
   const jobs = new Map();
 
@@ -187,8 +222,10 @@ async function renderSweep(id) {
       tr.dataset.job = r.job;
       tr.innerHTML = `<td class="num">${fmt(r.aspect_ratio, 3)}</td><td class="num">${esc(r.seed)}</td>
         <td><a href="#/job/${esc(r.job)}">${esc(r.job)}</a></td><td>${statusCell(job.status)}</td><td>${progressCell(job)}</td>
-        <td class="num">${fmt(s.final_runout_over_l0 ?? r.final_runout_over_l0)}</td>
-        <td class="num">${fmt(s.final_runout_over_h0 ?? r.final_runout_over_h0)}</td>
+        <td class="num">${fmt(s.final_runout_deposit_over_l0 ?? r.final_runout_deposit_over_l0)}</td>
+        <td class="num hide-narrow">${fmt(s.final_runout_over_l0 ?? r.final_runout_over_l0)}</td>
+        <td class="num">${fmt(r.height_over_l0)}</td>
+        <td class="num">${fmt(s.T_stop ?? r.T_stop, 2)}</td>
         <td class="num hide-narrow">${fmt(s.T_at_rest ?? r.T_at_rest, 2)}</td>`;
       tbody.append(tr);
     }
@@ -205,15 +242,61 @@ async function renderSweep(id) {
     const runs = await loadRuns(ordered, (j) => `a = ${fmt(j.aspect_ratio, 2)}${multi ? ` seed ${seeds.get(j.id)}` : ''}`);
     if (!main.contains(tbody)) return;
     drawRunPlots(p, runs);
-    const done = runs.filter((r) => r.job.summary && typeof r.job.summary.final_runout_over_l0 === 'number');
     const as = sweep.table.map((r) => r.aspect_ratio);
     const lo = Math.max(0.05, Math.min(...as) * 0.8);
     const hi = Math.max(...as) * 1.2;
-    drawLines(p.final, { xLabel: 'a = h0/l0', yLabel: '(x_f − l0)/l0', lines: [
-      { label: 'grainflow', x: done.map((r) => r.job.aspect_ratio), y: done.map((r) => r.job.summary.final_runout_over_l0),
-        color: '#d1495b', points: true },
-      ...lawLines(lo, hi)] });
-    if (done.length === 0) p.final.card.dataset.points = '0';
+    const q = (sweep.analysis && sweep.analysis.quantities) || {};
+    const rows = sweep.table.filter((r) => r.status === 'succeeded');
+    // Each quantity: the runs as points, the seed means with their 95 % interval (several seeds), the fit.
+    const quantityPlot = (plot, key, rowKey, yLabel, extra = []) => {
+      const runsOf = rows.filter((r) => typeof r[rowKey] === 'number');
+      const points = (q[key] && q[key].points) || [];
+      const bars = points.filter((m) => m.runs > 1).map((m) => ({ x: m.aspect_ratio, lo: m.mean - m.ci95, hi: m.mean + m.ci95, color: '#1f5fbf' }));
+      drawLines(plot, { xLabel: 'a = h0/l0', yLabel, errorBars: bars, lines: [
+        { label: 'grainflow runs', x: runsOf.map((r) => r.aspect_ratio), y: runsOf.map((r) => r[rowKey]), color: '#d1495b', points: true },
+        ...(bars.length ? [{ label: 'seed mean', x: points.map((m) => m.aspect_ratio), y: points.map((m) => m.mean), color: '#1f5fbf', points: true, reference: true }] : []),
+        ...fitLines(q[key] && q[key].fit), ...extra] });
+      plot.card.dataset.fit = String(((q[key] && q[key].fit && q[key].fit.segments) || []).length);
+      if (runsOf.length === 0) plot.card.dataset.points = '0';
+    };
+    quantityPlot(p.final, 'runout_over_l0', 'final_runout_deposit_over_l0', '(L∞ − L0)/L0', lawLines(lo, hi));
+    quantityPlot(p.height, 'height_over_l0', 'height_over_l0', 'H∞/L0');
+    quantityPlot(p.stop, 'T_stop', 'T_stop', 'T_stop');
+    renderFits(q);
+  }
+
+  // The fit table: one row per quantity and segment, beside the published laws of that quantity.
+  function renderFits(q) {
+    const refs = (sweep.analysis && sweep.analysis.references) || [];
+    const labels = { runout_over_l0: '(L∞ − L0)/L0', height_over_l0: 'H∞/L0', T_stop: 'T_stop' };
+    fitBody.innerHTML = '';
+    for (const key of Object.keys(labels)) {
+      const fit = q[key] && q[key].fit;
+      const published = refs.filter((r) => r.quantity === key).map((r) => `${r.name}: ${r.laws.map((l) =>
+        `${l.a_max !== undefined ? `a ≤ ${l.a_max} ` : ''}${l.a_min !== undefined ? `a ≥ ${l.a_min} ` : ''}${typeof l.lambda === 'number' ? num(l.lambda) : '∝'} a^${num(l.alpha)}${l.alpha_uncertainty ? ` ± ${l.alpha_uncertainty}` : ''}`).join('; ')}`).join(' · ');
+      const segments = (fit && fit.segments) || [];
+      if (segments.length === 0) {
+        const tr = document.createElement('tr');
+        tr.dataset.quantity = key;
+        tr.innerHTML = `<td>${labels[key]}</td><td colspan="5" class="muted">no fit yet (needs finished runs at two ratios)</td><td class="hide-narrow">${esc(published)}</td>`;
+        fitBody.append(tr);
+        continue;
+      }
+      segments.forEach((seg, i) => {
+        const tr = document.createElement('tr');
+        tr.dataset.quantity = key;
+        tr.dataset.segment = String(i);
+        const fixed = seg.fixed_alpha ? `${num(seg.fixed_alpha.lambda)}${ci(seg.fixed_alpha.lambda_ci95)} at α = ${num(seg.fixed_alpha.alpha)}` : '–';
+        tr.innerHTML = `<td>${labels[key]}${i === 0 && fit.break_rule !== 'none' ? ` <span class="muted">break a = ${num(fit.break)} (${fit.break_rule === 'data' ? 'chosen by the data' : 'given'})</span>` : ''}</td>
+          <td class="num">${num(seg.a_min)}–${num(seg.a_max)}</td><td class="num">${seg.runs}</td>
+          <td class="num">${num(seg.lambda, 3)}${ci(seg.lambda_ci95, 3)}</td><td class="num">${num(seg.alpha, 3)}${ci(seg.alpha_ci95, 3)}</td>
+          <td class="num hide-narrow">${fixed}</td><td class="hide-narrow">${i === 0 ? esc(published) : ''}</td>`;
+        fitBody.append(tr);
+      });
+    }
+    const an = sweep.analysis || {};
+    main.querySelector('#fit-note').textContent = `${an.runs_with_T_stop ?? 0} of ${an.runs ?? 0} finished runs have a T_stop. ` +
+      'Runout from the connected-deposit front; seeds per ratio give the error bars (mean ± 95 %).';
   }
 
   async function load() {
@@ -252,8 +335,11 @@ async function renderJob(id) {
       ${job.sweep_id ? `<dt>sweep</dt><dd><a href="#/sweep/${esc(job.sweep_id)}">${esc(job.sweep_id)}</a></dd>` : ''}
       <dt>created</dt><dd>${when(job.created_at)}</dd><dt>finished</dt><dd>${when(job.finished_at)}</dd>
       ${s.grains ? `<dt>grains</dt><dd>${esc(s.grains)}</dd>` : ''}
-      ${typeof s.final_runout_over_l0 === 'number' ? `<dt>final runout</dt><dd>(x_f−l0)/l0 = ${fmt(s.final_runout_over_l0)},
-        (x_f−l0)/h0 = ${fmt(s.final_runout_over_h0)}</dd>` : ''}
+      ${typeof s.final_runout_over_l0 === 'number' ? `<dt>final runout</dt><dd>(x_f−l0)/l0 = ${fmt(s.final_runout_deposit_over_l0)}
+        (connected deposit; threshold front ${fmt(s.final_runout_over_l0)}, 99 % of the volume ${fmt(s.final_runout_x99_over_l0)}),
+        (x_f−l0)/h0 = ${fmt(s.final_runout_deposit_over_h0)}</dd>` : ''}
+      ${s.rest_criterion ? `<dt>T_stop</dt><dd id="job-t-stop">${s.T_stop === null || s.T_stop === undefined ? 'not at rest' : fmt(s.T_stop, 2)}
+        <span class="muted">(${esc(s.rest_criterion)})</span></dd>` : ''}
       ${typeof s.wall_time_s === 'number' ? `<dt>wall time</dt><dd>${fmt(s.wall_time_s, 1)} s</dd>` : ''}
       ${job.error ? `<dt>error</dt><dd class="error">${esc(job.error)}</dd>` : ''}
       </dl>
@@ -273,6 +359,7 @@ async function renderJob(id) {
     }
   }
   renderInfo();
+  frontSelect(main, () => drawAll().catch((e) => console.warn(e)));
   const p = makePlots(main, [['runout_l0', 'Runout (x_f − l0)/l0 against T'], ['runout_h0', 'Runout (x_f − l0)/h0 against T'],
     ['profiles', 'Surface profiles'], ['phi', 'Mean volume fraction φ_mean/φ0 against T']]);
   const viewerBox = document.createElement('div');

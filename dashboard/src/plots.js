@@ -45,8 +45,35 @@ export function showEmpty(plot, message) {
   plot.card.dataset.points = '0';
 }
 
-// lines: [{label, x: [], y: [], color, dash, points (markers only), width}]
-export function drawLines(plot, { xLabel, yLabel, lines, xRange }) {
+// Vertical error bars [{x, lo, hi, color}] drawn over the plot (uPlot has none of its own).
+function errorBarPlugin(bars) {
+  return {
+    hooks: {
+      draw: [(u) => {
+        const ctx = u.ctx;
+        ctx.save();
+        ctx.lineWidth = 1.5 * devicePixelRatio;
+        for (const b of bars) {
+          const x = u.valToPos(b.x, 'x', true);
+          const y0 = u.valToPos(b.lo, 'y', true);
+          const y1 = u.valToPos(b.hi, 'y', true);
+          const cap = 4 * devicePixelRatio;
+          ctx.strokeStyle = b.color || '#333';
+          ctx.beginPath();
+          ctx.moveTo(x, y0); ctx.lineTo(x, y1);
+          ctx.moveTo(x - cap, y0); ctx.lineTo(x + cap, y0);
+          ctx.moveTo(x - cap, y1); ctx.lineTo(x + cap, y1);
+          ctx.stroke();
+        }
+        ctx.restore();
+      }],
+    },
+  };
+}
+
+// lines: [{label, x: [], y: [], color, dash, points (markers only), width, reference (a law, not data)}];
+// errorBars: [{x, lo, hi, color}] (kept inside the y range).
+export function drawLines(plot, { xLabel, yLabel, lines, xRange, errorBars = [] }) {
   const usable = lines.filter((l) => l.x.length > 0);
   const points = usable.filter((l) => !l.reference).reduce(
     (n, l) => n + l.y.filter((v) => v !== null && Number.isFinite(v)).length, 0);
@@ -72,7 +99,16 @@ export function drawLines(plot, { xLabel, yLabel, lines, xRange }) {
     width: width(plot.body),
     height: 280,
     series,
-    scales: { x: { time: false, ...(xRange ? { range: xRange } : {}) } },
+    scales: {
+      x: { time: false, ...(xRange ? { range: xRange } : {}) },
+      ...(errorBars.length ? { y: { range: (u, lo, hi) => {
+        const l = Math.min(lo, ...errorBars.map((b) => b.lo));
+        const h = Math.max(hi, ...errorBars.map((b) => b.hi));
+        const pad = 0.05 * (h - l || 1);
+        return [l - pad, h + pad];
+      } } } : {}),
+    },
+    plugins: errorBars.length ? [errorBarPlugin(errorBars)] : [],
     axes: [{ label: xLabel }, { label: yLabel }],
     legend: { show: true },
     cursor: { drag: { x: true, y: false } },
@@ -81,6 +117,7 @@ export function drawLines(plot, { xLabel, yLabel, lines, xRange }) {
   plot.body.innerHTML = '';
   plot.chart = new uPlot(opts, data, plot.body);
   plot.card.dataset.points = String(points);
+  plot.card.dataset.errorBars = String(errorBars.length);
 }
 
 // The law curves over [lo, hi] for the final-runout plot.
@@ -92,6 +129,25 @@ export function lawLines(lo, hi) {
     { label: 'Lajeunesse et al. 2005', x, y: x.map(lajeunesse), color: '#999', dash: [2, 3], reference: true },
   ];
 }
+
+// The fitted laws lambda a^alpha of an analysis quantity (GET /api/v1/sweeps/{id} "analysis"), each over
+// the ratios it was fitted to.
+export function fitLines(fit, color = '#2e933c') {
+  return ((fit && fit.segments) || []).map((seg, i) => {
+    const x = [];
+    for (let k = 0; k <= 40; ++k) x.push(seg.a_min * (seg.a_max / seg.a_min) ** (k / 40));
+    return { label: `fit ${fitText(seg)}`, x, y: x.map((a) => seg.lambda * a ** seg.alpha), color,
+      dash: i ? [8, 3] : undefined, width: 2, reference: true };
+  });
+}
+
+const num = (v, d = 2) => (typeof v === 'number' && Number.isFinite(v) ? v.toFixed(d) : '–');
+const ci = (c, d = 2) => (Array.isArray(c) ? ` [${num(c[0], d)}, ${num(c[1], d)}]` : '');
+// "1.23 [1.10, 1.37] a^0.95 [0.80, 1.10]"
+export function fitText(seg) {
+  return `${num(seg.lambda)}${ci(seg.lambda_ci95)} a^${num(seg.alpha)}${ci(seg.alpha_ci95)}`;
+}
+export { ci, num };
 
 // Keeps plots as wide as their card when the window changes.
 export function resizeAll(plots) {

@@ -153,10 +153,31 @@ try {
     null, { timeout: 20000 });
   const sweepPlots = await page.$$eval('.plot', (ps) => ps.map((p) => [p.dataset.plot, Number(p.dataset.points),
     p.textContent.includes('not available from this daemon')]));
+  // The stop-time plot draws one point per run with a T_stop (runs this short may end before rest).
+  const sweepJson = await (await fetch(`${base}/api/v1/sweeps/${sweepId}`)).json();
+  const withStop = sweepJson.table.filter((r) => typeof r.T_stop === 'number').length;
   for (const [name, points, unavailable] of sweepPlots) {
     if (name === 'profiles' && unavailable) console.log('note: /profiles not served by this daemon yet');
+    else if (name === 'stop') check(points === withStop, `sweep plot stop has one point per run with a T_stop (${points} of ${withStop})`);
     else check(points > 0, `sweep plot ${name} has data (${points} points)`);
   }
+  // The fit of the final runout (three ratios: one law) is drawn and tabulated with its interval, beside the
+  // published laws; the API's analysis says the same.
+  const fit = sweepJson.analysis.quantities.runout_over_l0.fit;
+  check(fit.segments.length === 1 && Array.isArray(fit.segments[0].alpha_ci95),
+    `the analysis fits the runout with a 95 % interval: alpha ${fit.segments[0]?.alpha} ${JSON.stringify(fit.segments[0]?.alpha_ci95)}`);
+  check(await page.$eval('[data-plot="final"]', (c) => Number(c.dataset.fit)) === 1, 'the final-runout plot draws the fit');
+  const fitRow = await page.$eval('#fit-table tr[data-quantity="runout_over_l0"][data-segment="0"]', (tr) => tr.textContent);
+  check(/\[/.test(fitRow) && /Lube/.test(fitRow), `the fit table gives the interval beside Lube et al.: "${fitRow.replace(/\s+/g, ' ').trim()}"`);
+  // The front definition: the connected deposit by default, the threshold front on request.
+  const front = () => page.$eval('[data-plot="runout_l0"]', (c) => c.dataset.front);
+  check(await page.$eval('#front-def', (s) => s.value) === 'deposit' && await front() === 'runout_deposit_over_l0',
+    'the runout plots show the connected-deposit front by default');
+  await page.selectOption('#front-def', 'threshold');
+  await page.waitForFunction(() => document.querySelector('[data-plot="runout_l0"]').dataset.front === 'runout_over_l0', null, { timeout: 10000 });
+  check(Number(await page.$eval('[data-plot="runout_l0"]', (c) => c.dataset.points)) > 0, 'the runout plot switches to the threshold front');
+  await page.selectOption('#front-def', 'deposit');
+  await page.waitForFunction(() => document.querySelector('[data-plot="runout_l0"]').dataset.front === 'runout_deposit_over_l0', null, { timeout: 10000 });
   check(await page.$$eval('.plot canvas', (c) => c.length) >= 4, 'the sweep page draws its plots');
   await page.screenshot({ path: path.join(artifacts, 'sweep-1280.png'), fullPage: true });
   await page.setViewportSize({ width: 390, height: 844 });

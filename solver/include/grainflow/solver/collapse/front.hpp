@@ -15,6 +15,8 @@
 //   Isolated grains and sparse clusters ahead of the deposit, behind a bin less than half covered, do not
 //   count, and a thinning one-grain tail counts while it covers half the floor. e_i depends only on the
 //   grains' x: a grain vibrating in z does not change it, one vibrating in x by its share of the bin.
+//   Resolution one bin: at a steep face (the column before release) the interpolation over the bin ahead
+//   puts the front up to one bin beyond the face.
 // * Mass-based fronts: the x below which a share q (0.99, 0.999) of the grain volume lies, each sphere's
 //   volume distributed exactly along x (the cap law of mapping/sphere_volume_split.hpp), solved for x by
 //   bisection to 1e-9 of the grains' x range.
