@@ -22,7 +22,11 @@ paths:
     get:
       summary: Liveness probe (no authentication)
       responses:
-        "200": {description: '{"status": "ok"}'}
+        "200":
+          description: '{"status": "ok"}'
+          content:
+            application/json:
+              schema: {type: object, additionalProperties: false, required: [status], properties: {status: {const: ok}}}
   /:
     get:
       summary: The dashboard (index.html; no authentication, no-cache). A how-to-build page when it is not built
@@ -34,24 +38,51 @@ paths:
       parameters:
         - {name: file, in: path, required: true, schema: {type: string}}
       responses:
-        "200": {description: the file, with Content-Type, Cache-Control and ETag}
+        "200": {description: 'the file, with Content-Type, Cache-Control and ETag'}
         "304": {description: If-None-Match matched the ETag}
-        "404": {description: no such file in the dashboard}
+        "404":
+          description: 'no such file in the dashboard'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
   /metrics:
     get:
       summary: Prometheus metrics (jobs by status, busy workers, particle-steps/s, HTTP counts and latencies)
       responses:
+        default: {$ref: "#/components/responses/Error"}
         "200": {description: text/plain; version=0.0.4}
   /api/v1/schema:
     get:
       summary: The JSON Schema of a job spec (api/job.schema.json)
       responses:
-        "200": {description: JSON Schema}
+        default: {$ref: "#/components/responses/Error"}
+        "200":
+          description: The JSON Schema (api/job.schema.json)
+          content:
+            application/json:
+              schema: {type: object, required: [$schema, properties], properties: {$schema: {type: string}, properties: {type: object}}}
   /api/v1/presets:
     get:
       summary: The presets (paper Table 1, settling, dam_break) with their specs and pre-flight estimates
       responses:
-        "200": {description: '{"presets": [{name, description, spec, estimate}]}'}
+        default: {$ref: "#/components/responses/Error"}
+        "200":
+          description: '{"presets": [{name, description, spec, estimate}]}'
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [presets]
+                properties:
+                  presets:
+                    type: array
+                    items:
+                      type: object
+                      required: [name, description, spec, estimate]
+                      properties:
+                        name: {type: string}
+                        description: {type: string}
+                        spec: {$ref: "job.schema.json"}
+                        estimate: {$ref: "#/components/schemas/Estimate"}
   /api/v1/jobs:
     post:
       summary: Submit a job (201), or validate and cost it with ?dry_run=1 (200)
@@ -83,15 +114,64 @@ paths:
                     set: {type: object, description: '{"group.name": value} overrides'}
                     spec: {$ref: "job.schema.json"}
       responses:
-        "200": {description: 'dry run: {valid, spec, spec_hash, estimate, warnings}; or an existing job, flagged "reused", "attached" or "replayed"'}
-        "201": {description: '{id, status, spec_hash, warnings}; Location: /api/v1/jobs/{id}'}
-        "400": {description: Invalid JSON or spec (every field error listed), or a malformed Idempotency-Key}
-        "401": {description: Missing or wrong token}
-        "413": {description: Body larger than the limit}
-        "415": {description: Not application/json}
-        "422": {description: 'A valid spec this build cannot run yet (named in the message), or an Idempotency-Key already used with another request'}
-        "429": {description: The queue is full}
-        "507": {description: 'The disk quota (--disk-quota-gb) is used up, or the data directory''s filesystem has less free space than --min-free-mb (the message gives the free bytes)'}
+        default: {$ref: "#/components/responses/Error"}
+        "200":
+          description: 'dry run: {valid, spec, spec_hash, estimate, warnings}; or an existing job, flagged "reused", "attached" or "replayed"'
+          content:
+            application/json:
+              schema:
+                oneOf:
+                  - type: object
+                    additionalProperties: false
+                    required: [valid, spec, spec_hash, estimate, warnings]
+                    properties:
+                      valid: {const: true}
+                      spec: {$ref: "job.schema.json"}
+                      spec_hash: {$ref: "#/components/schemas/SpecHash"}
+                      estimate: {$ref: "#/components/schemas/Preflight"}
+                      warnings: {$ref: "#/components/schemas/FieldIssues"}
+                  - type: object
+                    allOf: [{$ref: "#/components/schemas/JobFields"}]
+                    properties:
+                      reused: {const: true}
+                      attached: {const: true}
+                      replayed: {const: true}
+                    oneOf: [{required: [reused]}, {required: [attached]}, {required: [replayed]}]
+                    unevaluatedProperties: false
+        "201":
+          description: '{id, status, spec_hash, warnings}; Location: /api/v1/jobs/{id}'
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [id, status, spec_hash, warnings]
+                properties:
+                  id: {$ref: "#/components/schemas/JobId"}
+                  status: {const: queued}
+                  spec_hash: {$ref: "#/components/schemas/SpecHash"}
+                  warnings: {$ref: "#/components/schemas/FieldIssues"}
+        "400":
+          description: 'Invalid JSON or spec (every field error listed), or a malformed Idempotency-Key'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "401":
+          description: 'Missing or wrong token'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "413":
+          description: 'Body larger than the limit'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "415":
+          description: 'Not application/json'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "422":
+          description: 'A valid spec this build cannot run yet (named in the message), or an Idempotency-Key already used with another request'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "429":
+          description: 'The queue is full'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "507":
+          description: 'The disk quota (--disk-quota-gb) is used up, or the data directory''s filesystem has less free space than --min-free-mb (the message gives the free bytes)'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
     get:
       summary: List jobs, newest first, from the SQLite index
       parameters:
@@ -106,28 +186,74 @@ paths:
         - {name: limit, in: query, schema: {type: integer, minimum: 1, maximum: 500, default: 50}}
         - {name: offset, in: query, schema: {type: integer, minimum: 0, default: 0}}
       responses:
-        "200": {description: '{jobs: [...], total, limit, offset}'}
-        "400": {description: A filter value out of range (named)}
+        default: {$ref: "#/components/responses/Error"}
+        "200":
+          description: '{jobs: [...], total, limit, offset}: the jobs in their list form (no spec)'
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [jobs, total, limit, offset]
+                properties:
+                  jobs: {type: array, items: {$ref: "#/components/schemas/JobSummary"}}
+                  total: {type: integer, minimum: 0}
+                  limit: {type: integer, minimum: 1, maximum: 500}
+                  offset: {type: integer, minimum: 0}
+        "400":
+          description: 'A filter value out of range (named)'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
   /api/v1/jobs/{id}:
     get:
       summary: One job with its spec, status, progress, pre-flight diagnostics, summary and error
       responses:
-        "200": {description: The job}
-        "400": {description: Not a job id}
-        "404": {description: No such job}
+        default: {$ref: "#/components/responses/Error"}
+        "200":
+          description: The job, with its spec and its pre-flight estimate (preflight)
+          content: {application/json: {schema: {$ref: "#/components/schemas/Job"}}}
+        "400":
+          description: 'Not a job id'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "404":
+          description: 'No such job'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
   /api/v1/jobs/{id}/cancel:
     post:
       summary: Cancel a queued job at once, or a running one within a second (its partial result is kept)
       responses:
-        "202": {description: The job after the request}
-        "404": {description: No such job}
-        "409": {description: Already finished}
+        default: {$ref: "#/components/responses/Error"}
+        "202":
+          description: The job after the request (with its spec)
+          content: {application/json: {schema: {$ref: "#/components/schemas/Job"}}}
+        "404":
+          description: 'No such job'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "409":
+          description: 'Already finished'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
   /api/v1/jobs/{id}/series:
     get:
       summary: The time series of a finished job (HDF5 /series) as JSON, with units
       responses:
-        "200": {description: '{id, series: {name: [values]}, units: {name: unit}}'}
-        "409": {description: No result yet}
+        default: {$ref: "#/components/responses/Error"}
+        "200":
+          description: '{id, series: {name: [values]}, units: {name: unit}}'
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [id, series, units]
+                properties:
+                  id: {$ref: "#/components/schemas/JobId"}
+                  series:
+                    type: object
+                    required: [t, T]
+                    additionalProperties: {type: array, items: {type: [number, "null"]}}
+                  units: {type: object, additionalProperties: {type: string}}
+        "409":
+          description: 'No result yet'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
   /api/v1/jobs/{id}/events:
     get:
       summary: Server-Sent Events of one job; the server closes the stream after the terminal event
@@ -147,11 +273,18 @@ paths:
         - {name: last_event_id, in: query, schema: {type: integer, minimum: 0, maximum: 9007199254740991},
            description: the same where the header cannot be set (the header wins)}
       responses:
+        default: {$ref: "#/components/responses/Error"}
         "200": {description: text/event-stream}
         "204": {description: Resumed after the job's terminal event; nothing more will come}
-        "400": {description: Not a job id, or Last-Event-ID / last_event_id is not an event id}
-        "404": {description: No such job}
-        "503": {description: --max-streams streams are open}
+        "400":
+          description: 'Not a job id, or Last-Event-ID / last_event_id is not an event id'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "404":
+          description: 'No such job'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "503":
+          description: '--max-streams streams are open'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
   /api/v1/events:
     get:
       summary: Server-Sent Events of every job (or one sweep's); the stream stays open
@@ -172,16 +305,46 @@ paths:
         - {name: last_event_id, in: query, schema: {type: integer, minimum: 0, maximum: 9007199254740991},
            description: the same where the header cannot be set (the header wins)}
       responses:
+        default: {$ref: "#/components/responses/Error"}
         "200": {description: text/event-stream}
-        "400": {description: Not a sweep id, or Last-Event-ID / last_event_id is not an event id}
-        "503": {description: --max-streams streams are open}
+        "400":
+          description: 'Not a sweep id, or Last-Event-ID / last_event_id is not an event id'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "503":
+          description: '--max-streams streams are open'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
   /api/v1/jobs/{id}/snapshots:
     get:
       summary: The snapshots of a finished job's result file
       responses:
-        "200": {description: '{id, snapshots: [{index, t, T, grains}]}'}
-        "404": {description: No such job}
-        "409": {description: No result yet (running jobs are not served)}
+        default: {$ref: "#/components/responses/Error"}
+        "200":
+          description: '{id, snapshots: [{index, t, T, grains}]}'
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [id, snapshots]
+                properties:
+                  id: {$ref: "#/components/schemas/JobId"}
+                  snapshots:
+                    type: array
+                    items:
+                      type: object
+                      additionalProperties: false
+                      required: [index, t, T, grains]
+                      properties:
+                        index: {type: integer, minimum: 0}
+                        t: {type: number}
+                        T: {type: number}
+                        grains: {type: integer, minimum: 0}
+        "404":
+          description: 'No such job'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "409":
+          description: 'No result yet (running jobs are not served)'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
   /api/v1/jobs/{id}/snapshots/{k}:
     get:
       summary: One snapshot for the x-z viewer (y dropped; x, z, speed rounded to 1e-6, radius to 1e-8)
@@ -196,22 +359,75 @@ paths:
         - {name: format, in: query, schema: {type: string, enum: [json, binary]},
            description: json (default) or binary (the compact form); wins over Accept}
       responses:
+        default: {$ref: "#/components/responses/Error"}
         "200":
           description: '{index, t, T, x: [m], z: [m], radius: [m], color: [strip], speed: [m/s], tank: {length, height}, water_level: null or m}, or the compact form'
           content:
-            application/json: {}
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [index, t, T, x, z, radius, color, speed, tank, water_level]
+                properties:
+                  index: {type: integer, minimum: 0}
+                  t: {type: number}
+                  T: {type: number}
+                  x: {type: array, items: {type: number}}
+                  z: {type: array, items: {type: number}}
+                  radius: {type: array, items: {type: number}}
+                  color: {type: array, items: {type: integer}}
+                  speed: {type: array, items: {type: number}}
+                  tank:
+                    type: object
+                    required: [length, height]
+                    properties: {length: {type: number}, height: {type: number}}
+                  water_level: {type: [number, "null"]}
             application/octet-stream: {}
-        "400": {description: k is not an integer from 0, or format is not json or binary}
-        "404": {description: No such job, or k out of range (the message gives the range)}
-        "409": {description: No result yet}
-        "413": {description: More grains than --max-snapshot-grains (download result.h5)}
+        "400":
+          description: 'k is not an integer from 0, or format is not json or binary'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "404":
+          description: 'No such job, or k out of range (the message gives the range)'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "409":
+          description: 'No result yet'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "413":
+          description: 'More grains than --max-snapshot-grains (download result.h5)'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
   /api/v1/jobs/{id}/profiles:
     get:
       summary: Surface profiles h(x, t) of a finished job (eta, the water surface, for submerged runs)
       responses:
-        "200": {description: '{id, x: [m], profiles: [{t, T, h: [m], eta: [m]}]}'}
-        "404": {description: No such job}
-        "409": {description: No result yet}
+        default: {$ref: "#/components/responses/Error"}
+        "200":
+          description: '{id, x: [m], profiles: [{t, T, h: [m], eta: [m]}]}'
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [id, x, profiles]
+                properties:
+                  id: {$ref: "#/components/schemas/JobId"}
+                  x: {type: array, items: {type: number}}
+                  profiles:
+                    type: array
+                    items:
+                      type: object
+                      additionalProperties: false
+                      required: [t, T, h]
+                      properties:
+                        t: {type: number}
+                        T: {type: number}
+                        h: {type: array, items: {type: number}}
+                        eta: {type: array, items: {type: number}}
+        "404":
+          description: 'No such job'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "409":
+          description: 'No result yet'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
   /api/v1/jobs/{id}/result.h5:
     get:
       summary: Download the HDF5 result file (api/result_format.md); HEAD and a single byte range work
@@ -219,12 +435,19 @@ paths:
         - {name: Range, in: header, schema: {type: string, example: bytes=0-1023}}
         - {name: If-None-Match, in: header, schema: {type: string}}
       responses:
+        default: {$ref: "#/components/responses/Error"}
         "200": {description: 'application/x-hdf5, with Accept-Ranges: bytes, ETag and Last-Modified'}
         "206": {description: 'The requested range, with Content-Range: bytes first-last/size'}
         "304": {description: If-None-Match matched the ETag}
-        "404": {description: No such job}
-        "409": {description: No result yet}
-        "416": {description: 'Unsatisfiable or malformed range (several ranges are refused); Content-Range: bytes */size'}
+        "404":
+          description: 'No such job'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "409":
+          description: 'No result yet'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "416":
+          description: 'Unsatisfiable or malformed range (several ranges are refused); Content-Range: bytes */size'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
   /api/v1/sweeps:
     post:
       summary: An aspect-ratio sweep, one job per ratio and seed (?dry_run=1 validates and costs it)
@@ -247,7 +470,7 @@ paths:
               additionalProperties: false
               required: [preset, aspect_ratios]
               properties:
-                preset: {type: string, description: base collapse preset (D1, D2, S1, S2)}
+                preset: {type: string, description: 'base collapse preset (D1, D2, S1, S2)'}
                 resolution: {type: string, enum: [paper, coarse, tiny]}
                 set: {type: object}
                 aspect_ratios:
@@ -259,16 +482,222 @@ paths:
                 keep: {type: string, enum: [volume, l0], default: volume}
                 seeds: {type: integer, minimum: 1, maximum: 20, default: 1}
       responses:
-        "200": {description: 'dry run: {valid, request, jobs: [{aspect_ratio, seed, l0, h0, spec_hash, estimate}]}; or, for a replayed Idempotency-Key, {id, jobs: [ids], replayed: true}'}
-        "201": {description: '{id, jobs: [ids]}'}
-        "400": {description: Invalid sweep (every error names the ratio and field), or a malformed Idempotency-Key}
-        "422": {description: 'A job this build cannot run, or an Idempotency-Key already used with another request'}
-        "429": {description: The queue cannot take the sweep}
-        "507": {description: 'The disk quota (--disk-quota-gb) is used up, or the data directory''s filesystem has less free space than --min-free-mb'}
+        default: {$ref: "#/components/responses/Error"}
+        "200":
+          description: 'dry run: {valid, request, jobs: [{aspect_ratio, seed, l0, h0, spec_hash, estimate}], warnings}; or, for a replayed Idempotency-Key, {id, jobs: [ids], replayed: true}'
+          content:
+            application/json:
+              schema:
+                oneOf:
+                  - type: object
+                    additionalProperties: false
+                    required: [valid, request, jobs]
+                    properties:
+                      valid: {const: true}
+                      request: {$ref: "#/components/schemas/SweepRequest"}
+                      warnings: {$ref: "#/components/schemas/FieldIssues"}
+                      jobs:
+                        type: array
+                        items:
+                          type: object
+                          additionalProperties: false
+                          required: [aspect_ratio, seed, l0, h0, spec_hash, estimate]
+                          properties:
+                            aspect_ratio: {type: number}
+                            seed: {type: integer}
+                            l0: {type: number}
+                            h0: {type: number}
+                            spec_hash: {$ref: "#/components/schemas/SpecHash"}
+                            estimate: {$ref: "#/components/schemas/Preflight"}
+                  - type: object
+                    additionalProperties: false
+                    required: [id, jobs, replayed]
+                    properties:
+                      id: {$ref: "#/components/schemas/SweepId"}
+                      jobs: {type: array, items: {$ref: "#/components/schemas/JobId"}}
+                      replayed: {const: true}
+        "201":
+          description: '{id, jobs: [ids]}'
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [id, jobs]
+                properties:
+                  id: {$ref: "#/components/schemas/SweepId"}
+                  jobs: {type: array, minItems: 1, items: {$ref: "#/components/schemas/JobId"}}
+        "400":
+          description: 'Invalid sweep (every error names the ratio and field), or a malformed Idempotency-Key'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "422":
+          description: 'A job this build cannot run, or an Idempotency-Key already used with another request'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "429":
+          description: 'The queue cannot take the sweep'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "507":
+          description: 'The disk quota (--disk-quota-gb) is used up, or the data directory''s filesystem has less free space than --min-free-mb'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
   /api/v1/sweeps/{id}:
     get:
       summary: A sweep's jobs and its summary table (a, seed, final runout over l0 and h0, height, T at rest)
       responses:
-        "200": {description: '{id, request, finished, total, table, jobs}'}
-        "400": {description: Not a sweep id}
-        "404": {description: No such sweep}
+        default: {$ref: "#/components/responses/Error"}
+        "200":
+          description: '{id, created_at, request, finished, total, table, jobs}: jobs in their list form'
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: false
+                required: [id, created_at, request, finished, total, table, jobs]
+                properties:
+                  id: {$ref: "#/components/schemas/SweepId"}
+                  created_at: {type: number}
+                  request: {$ref: "#/components/schemas/SweepRequest"}
+                  finished: {type: integer, minimum: 0}
+                  total: {type: integer, minimum: 0}
+                  jobs: {type: array, items: {$ref: "#/components/schemas/JobSummary"}}
+                  table:
+                    type: array
+                    items:
+                      type: object
+                      additionalProperties: false
+                      required: [job, aspect_ratio, seed, status, final_runout_over_l0, final_runout_over_h0, final_max_height, T_at_rest]
+                      properties:
+                        job: {$ref: "#/components/schemas/JobId"}
+                        aspect_ratio: {type: number}
+                        seed: {type: integer}
+                        status: {$ref: "#/components/schemas/JobStatus"}
+                        final_runout_over_l0: {type: [number, "null"]}
+                        final_runout_over_h0: {type: [number, "null"]}
+                        final_max_height: {type: [number, "null"], description: m}
+                        T_at_rest: {type: [number, "null"]}
+        "400":
+          description: 'Not a sweep id'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+        "404":
+          description: 'No such sweep'
+          content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+components:
+  responses:
+    Error:
+      description: 'Any other error named at the top: 401 for a missing or wrong token, and the answers any route can give (400, 413, 415, 431, 501, 503, 507)'
+      content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+  schemas:
+    Error:
+      description: 'An error answer: the message, and for an invalid spec or sweep every field error'
+      type: object
+      required: [error]
+      additionalProperties: false
+      properties:
+        error: {type: string, minLength: 1}
+        errors: {$ref: "#/components/schemas/FieldIssues"}
+        warnings: {$ref: "#/components/schemas/FieldIssues"}
+    FieldIssues:
+      type: array
+      items:
+        type: object
+        additionalProperties: false
+        required: [field, message]
+        properties:
+          field: {type: string, description: 'the parameter path, e.g. column.l0'}
+          message: {type: string, minLength: 1}
+    JobId: {type: string, pattern: "^j[0-9]{6,}-[0-9a-f]{8}$"}
+    SweepId: {type: string, pattern: "^s[0-9]{6,}-[0-9a-f]{8}$"}
+    SpecHash: {type: string, pattern: "^[0-9a-f]{64}$"}
+    JobStatus: {type: string, enum: [queued, running, succeeded, failed, cancelled]}
+    Preflight:
+      description: 'The estimate of a spec, and whether this build can run it (run::preflight)'
+      type: object
+      allOf: [{$ref: "#/components/schemas/Estimate"}]
+      required: [runnable, unsupported]
+    Estimate:
+      description: 'The cost of a spec (api::estimate): counts, steps, bytes'
+      type: object
+      required: [grains, dem_steps, cfd_steps, end_time_s, memory_bytes, output_bytes, series_rows, snapshots,
+                 solves_fluid, aspect_ratio]
+      properties:
+        grains: {type: integer, minimum: 0}
+        dem_steps: {type: integer, minimum: 0}
+        cfd_steps: {type: integer, minimum: 0}
+        cells: {type: array, items: {type: integer, minimum: 0}, minItems: 3, maxItems: 3}
+        cell_count: {type: integer, minimum: 0}
+        end_time_s: {type: number, description: s}
+        memory_bytes: {type: number, minimum: 0}
+        output_bytes: {type: number, minimum: 0}
+        series_rows: {type: integer, minimum: 0}
+        snapshots: {type: integer, minimum: 0}
+        runnable: {type: boolean}
+        unsupported: {type: array, items: {type: string}}
+        solves_fluid: {type: boolean}
+        aspect_ratio: {type: number}
+    Progress:
+      type: [object, "null"]
+      properties:
+        phase: {type: string, description: 'packing, collapse, writing'}
+        fraction: {type: number, minimum: 0, maximum: 1}
+        t: {type: number, description: s}
+        T: {type: number}
+        wall_s: {type: number}
+        eta_s: {type: number, description: 's; 0 when unknown'}
+        particle_steps_per_s: {type: number}
+    JobFields:
+      description: The fields of a job in every form
+      type: object
+      required: [id, status, spec_hash, preset, resolution, aspect_ratio, submerged, sweep_id, created_at,
+                 started_at, finished_at, progress, summary, error, cancel_requested, attempts]
+      properties:
+        id: {$ref: "#/components/schemas/JobId"}
+        status: {$ref: "#/components/schemas/JobStatus"}
+        spec_hash: {$ref: "#/components/schemas/SpecHash"}
+        preset: {type: string}
+        resolution: {type: string}
+        aspect_ratio: {type: number}
+        submerged: {type: boolean}
+        sweep_id: {oneOf: [{$ref: "#/components/schemas/SweepId"}, {type: "null"}]}
+        created_at: {type: number, description: Unix seconds}
+        started_at: {type: [number, "null"], description: Unix seconds}
+        finished_at: {type: [number, "null"], description: Unix seconds}
+        progress: {$ref: "#/components/schemas/Progress"}
+        summary:
+          description: The run's outcome when it has finished (final runout, height, T at rest, wall times)
+          type: [object, "null"]
+          properties:
+            status: {type: string}
+            grains: {type: integer}
+            final_T: {type: number}
+            final_runout_over_l0: {type: [number, "null"]}
+            final_runout_over_h0: {type: [number, "null"]}
+            T_at_rest: {type: [number, "null"]}
+            wall_time_s: {type: number}
+            warnings: {type: array}
+        error: {type: [string, "null"]}
+        cancel_requested: {type: boolean}
+        attempts: {type: integer, minimum: 0}
+    JobSummary:
+      description: A job in its list form (no spec), as in lists, sweeps and events
+      type: object
+      allOf: [{$ref: "#/components/schemas/JobFields"}]
+      unevaluatedProperties: false
+    Job:
+      description: 'One job with its spec (and, from GET /api/v1/jobs/{id}, its pre-flight estimate)'
+      type: object
+      allOf: [{$ref: "#/components/schemas/JobFields"}]
+      required: [spec]
+      properties:
+        spec: {$ref: "job.schema.json"}
+        preflight: {$ref: "#/components/schemas/Preflight"}
+      unevaluatedProperties: false
+    SweepRequest:
+      description: The sweep request as the daemon stored it, defaults filled in
+      type: object
+      required: [preset, aspect_ratios, keep, seeds]
+      properties:
+        preset: {type: string}
+        resolution: {type: string}
+        set: {type: [object, "null"]}
+        aspect_ratios: {type: array, items: {type: number}}
+        keep: {type: string, enum: [volume, l0]}
+        seeds: {type: integer, minimum: 1}

@@ -229,6 +229,7 @@ TEST(ServiceApi, RoutesMatchOpenApi) {
       continue;
     }
     if (!in_paths) continue;
+    if (!line.empty() && line[0] != ' ') break;  // the next top-level key (components:)
     if (line.size() > 3 && line.rfind("  /", 0) == 0 && line.back() == ':') {
       path = line.substr(2, line.size() - 3);
     } else if (line.rfind("    ", 0) == 0 && line.size() > 5 && line[4] != ' ' && line.back() == ':') {
