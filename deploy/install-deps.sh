@@ -19,8 +19,13 @@ packages=(
   libgomp1
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
-  # scripts (result inspection, validation plots)
-  python3
+  # scripts (result inspection, validation plots) and the Python package client/python (grainflow) with its
+  # tests: numpy, h5py, matplotlib, pytest; jsonschema + yaml check the daemon's answers against api/openapi.yaml
+  python3 python3-numpy python3-h5py python3-matplotlib python3-pytest python3-jsonschema python3-yaml
+  # ParaView's pvpython reads the XDMF sidecar of a result (tests/solver/io/paraview_xdmf_test.py) and renders
+  # snapshots (bench/paraview/render_snapshot.py; Debian's ParaView draws through GLX, so on a headless
+  # machine into Xvfb)
+  paraview python3-paraview xvfb
   # service helpers used by the integration tests
   curl
   # the Slurm executor's integration test: a single-node slurmctld + slurmd on localhost
