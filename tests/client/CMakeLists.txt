@@ -18,3 +18,15 @@ grainflow_add_gtest(NAME test_cli_run_checkpoint LABEL integration SOURCES test_
 target_compile_definitions(test_cli_run_checkpoint PRIVATE GRAINFLOW_CLI="$<TARGET_FILE:grainflow>"
                            GRAINFLOW_TEST_CACHE="${CMAKE_BINARY_DIR}/test-packing-cache")
 add_dependencies(test_cli_run_checkpoint grainflow)
+# The Python package client/python (grainflow) against a real grainflowd with a token: a tiny D1 sweep end to
+# end, list filters, field errors, cancel, fetch + open_result, the sweep-plot example; every JSON answer is
+# checked against the response schemas of api/openapi.yaml (python3-jsonschema). Debian's python3 with
+# python3-pytest, -numpy, -h5py, -matplotlib, -jsonschema, -yaml (deploy/install-deps.sh); a missing module
+# fails the test with Python's message.
+find_program(GRAINFLOW_PYTHON3 python3 HINTS /usr/bin)
+add_test(NAME python.client
+         COMMAND ${GRAINFLOW_PYTHON3} -m pytest ${CMAKE_CURRENT_SOURCE_DIR}/python -q -p no:cacheprovider
+                 --grainflowd $<TARGET_FILE:grainflowd> --packing-cache ${CMAKE_BINARY_DIR}/test-packing-cache
+                 --openapi ${PROJECT_SOURCE_DIR}/api/openapi.yaml)
+set_tests_properties(python.client PROPERTIES LABELS integration TIMEOUT 600
+  ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/client/python:${CMAKE_CURRENT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1;MPLBACKEND=Agg")
