@@ -22,6 +22,7 @@ packages=(
   # scripts (result inspection, validation plots) and the Python package client/python (grainflow) with its
   # tests: numpy, h5py, matplotlib, pytest; jsonschema + yaml check the daemon's answers against api/openapi.yaml
   python3 python3-numpy python3-h5py python3-matplotlib python3-pytest python3-jsonschema python3-yaml
+  python3-venv python3-pip  # README: pip install ./client/python into a venv that sees Debian's numpy and h5py
   # ParaView's pvpython reads the XDMF sidecar of a result (tests/solver/io/paraview_xdmf_test.py) and renders
   # snapshots (bench/paraview/render_snapshot.py; Debian's ParaView draws through GLX, so on a headless
   # machine into Xvfb)
@@ -33,6 +34,9 @@ packages=(
   slurm-wlm munge systemd
   # dashboard (issue 9): the browser test drives chromium headless
   chromium
+  # the container image built and run without Docker or a registry (tests/deploy/container_test.sh, labels
+  # container and slow): a debootstrap'ed Debian 12 base, buildah (vfs storage, chroot isolation) and podman
+  buildah podman debootstrap
 )
 
 missing=()
