@@ -9,9 +9,16 @@
 # /run/secrets/grainflow_token (deploy/docker/compose.yaml does it with a secret).
 # Build from the repository root:
 #   docker build -f deploy/docker/Dockerfile -t grainflow:latest .
-# Not built on the development machines (no Docker there); tests/deploy/test_dockerfile.cpp lints it.
+# The base images are build arguments (defaults debian:12 and debian:12-slim from a registry); without a
+# registry, tests/deploy/container_test.sh makes a Debian 12 base with debootstrap and builds with buildah:
+#   buildah bud --build-arg BUILD_BASE=localhost/grainflow-base:bookworm \
+#               --build-arg RUNTIME_BASE=localhost/grainflow-base:bookworm -f deploy/docker/Dockerfile .
+# tests/deploy/test_dockerfile.cpp lints it; tests/deploy/container_test.sh (CTest label container) builds and
+# runs it.
+ARG BUILD_BASE=debian:12
+ARG RUNTIME_BASE=debian:12-slim
 
-FROM debian:12 AS build
+FROM ${BUILD_BASE} AS build
 ARG DEBIAN_FRONTEND=noninteractive
 RUN apt-get update -q \
  && apt-get install -y -q --no-install-recommends \
@@ -26,7 +33,7 @@ RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_R
  && cmake --build /build --target grainflowd grainflow dashboard \
  && mkdir -p /build/dashboard
 
-FROM debian:12-slim AS runtime
+FROM ${RUNTIME_BASE} AS runtime
 ARG DEBIAN_FRONTEND=noninteractive
 # Runtime libraries of grainflowd/grainflow (ldd): HDF5, SQLite, OpenMP, OpenSSL (libcrypto); curl for
 # the HEALTHCHECK.

@@ -13,3 +13,9 @@ target_compile_definitions(test_slurm_localhost PRIVATE GRAINFLOWD="$<TARGET_FIL
                            GRAINFLOW_CLI="$<TARGET_FILE:grainflow>"
                            GRAINFLOW_TEST_CACHE="${CMAKE_BINARY_DIR}/test-packing-cache")
 add_dependencies(test_slurm_localhost grainflowd grainflow)
+# The container image built (buildah, on a debootstrap'ed Debian 12 base: no registry needed) and run (podman):
+# /healthz, a tiny job with the token secret, result.h5, the unprivileged user, the volume across a new
+# container. Labels container and slow: a full build of the project inside the image takes longer than CI's
+# budget (the timing is in README.md, "Container").
+add_test(NAME deploy.container COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/container_test.sh)
+set_tests_properties(deploy.container PROPERTIES LABELS "container;slow" TIMEOUT 5400)

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <string>
@@ -99,9 +100,22 @@ const fs::path dockerfile = source / "deploy/docker/Dockerfile";
 
 TEST(Dockerfile, IsMultiStageOnDebian12WithASlimRuntime) {
   const auto ins = parse_dockerfile(dockerfile);
-  std::vector<std::string> froms;
+  // FROM ${NAME}: the default of the ARG before the first FROM (the base images are build arguments)
+  std::map<std::string, std::string> defaults;
   for (const auto& i : ins)
-    if (i.keyword == "FROM") froms.push_back(i.args);
+    if (i.keyword == "ARG" && i.stage == -1 && i.args.find('=') != std::string::npos)
+      defaults[i.args.substr(0, i.args.find('='))] = i.args.substr(i.args.find('=') + 1);
+  std::vector<std::string> froms;
+  for (const auto& i : ins) {
+    if (i.keyword != "FROM") continue;
+    std::string from = i.args;
+    if (from.rfind("${", 0) == 0 && from.find('}') != std::string::npos) {
+      const std::string name = from.substr(2, from.find('}') - 2);
+      ASSERT_TRUE(defaults.count(name)) << "FROM " << from << ": no ARG " << name << " with a default";
+      from = defaults[name] + from.substr(from.find('}') + 1);
+    }
+    froms.push_back(from);
+  }
   ASSERT_GE(froms.size(), 2u);
   EXPECT_EQ(froms.front().rfind("debian:12 ", 0), 0u) << froms.front();
   EXPECT_EQ(froms.back().rfind("debian:12-slim", 0), 0u) << froms.back();

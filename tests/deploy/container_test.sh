@@ -1,0 +1,146 @@
+#!/usr/bin/env bash
+# Builds deploy/docker/Dockerfile with buildah and runs the image with podman (Debian's, as root, vfs storage,
+# chroot isolation for the build), with no image registry: the Debian 12 base image is made here with
+# `debootstrap --variant=minbase bookworm` from the Debian archive and committed as localhost/grainflow-base.
+# Then: /healthz, a token-less request refused, a tiny D1 job submitted with the token secret and waited for,
+# result.h5 fetched and read with h5py, the daemon running as the unprivileged user (uid 10001), a clean stop
+# (SIGTERM, exit 0), and the job and its result still there in a new container on the same volume.
+#
+#   tests/deploy/container_test.sh            (CTest: deploy.container, labels container and slow)
+#
+# Caches, safe to keep between runs: the debootstrap rootfs in $GRAINFLOW_CONTAINER_CACHE (default
+# ~/.cache/grainflow/container), the base image and buildah's layer cache (--layers: the apt-get layers of both
+# stages are reused; the source COPY and the compilation are redone whenever a file of the context changed).
+set -euo pipefail
+root=$(cd "$(dirname "$0")/../.." && pwd)
+cache=${GRAINFLOW_CONTAINER_CACHE:-$HOME/.cache/grainflow/container}
+base=localhost/grainflow-base:bookworm
+image=localhost/grainflow:test
+mirror=${GRAINFLOW_DEBIAN_MIRROR:-http://deb.debian.org/debian}
+export STORAGE_DRIVER=vfs BUILDAH_ISOLATION=chroot
+python3=/usr/bin/python3  # Debian's, with h5py (not another python3 first on PATH)
+[ -x "$python3" ] || python3=python3
+start=$(date +%s)
+stage_start=$start
+stage() {
+  local now
+  now=$(date +%s)
+  echo "container_test: $1 in $((now - stage_start)) s"
+  stage_start=$now
+}
+fail() {
+  echo "container_test: FAIL $*" >&2
+  exit 1
+}
+
+[ "$(id -u)" -eq 0 ] || fail "needs root (buildah/podman with the vfs driver and chroot isolation)"
+for tool in buildah podman debootstrap curl "$python3"; do
+  command -v "$tool" >/dev/null || fail "$tool not found (deploy/install-deps.sh installs it)"
+done
+
+# 1. The base image: a minbase Debian 12 root file system, committed from scratch.
+if ! buildah inspect --type image "$base" >/dev/null 2>&1; then
+  if [ ! -x "$cache/rootfs/bin/bash" ]; then
+    mkdir -p "$cache"
+    rm -rf "$cache/rootfs.partial"
+    debootstrap --variant=minbase bookworm "$cache/rootfs.partial" "$mirror"
+    rm -rf "$cache/rootfs.partial/var/cache/apt/archives/"*.deb
+    mv "$cache/rootfs.partial" "$cache/rootfs"
+  fi
+  ctr=$(buildah from scratch)
+  mnt=$(buildah mount "$ctr")
+  cp -a "$cache/rootfs/." "$mnt/"
+  buildah umount "$ctr" >/dev/null
+  buildah config --env PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin --cmd /bin/bash "$ctr"
+  buildah commit --quiet "$ctr" "$base" >/dev/null
+  buildah rm "$ctr" >/dev/null
+  stage "base image $base made (debootstrap minbase bookworm)"
+else
+  stage "base image $base cached"
+fi
+
+# 2. The image, both stages on the local base.
+buildah bud --layers --isolation chroot --build-arg "BUILD_BASE=$base" --build-arg "RUNTIME_BASE=$base" \
+  --ignorefile "$root/deploy/docker/Dockerfile.dockerignore" -f "$root/deploy/docker/Dockerfile" -t "$image" "$root"
+stage "image $image built"
+
+# 3. Run it: a token secret, a named volume, the port published on 127.0.0.1 only.
+work=$(mktemp -d)
+name=grainflow-test-$$
+volume=grainflow-test-data-$$
+cleanup() {
+  podman rm -f "$name" >/dev/null 2>&1 || true
+  podman volume rm -f "$volume" >/dev/null 2>&1 || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+token=$("$python3" -c 'import secrets; print(secrets.token_hex(16))')
+printf '%s\n' "$token" >"$work/token"
+chmod 0644 "$work/token"  # read by uid 10001 in the container
+port=$("$python3" -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+podman volume create "$volume" >/dev/null
+run_container() {
+  podman run -d --name "$name" -p "127.0.0.1:$port:8080" -v "$volume:/var/lib/grainflow" \
+    -v "$work/token:/run/secrets/grainflow_token:ro" "$image" >/dev/null
+}
+url=http://127.0.0.1:$port
+wait_healthy() {
+  for _ in $(seq 1 100); do
+    if curl -fsS "$url/healthz" 2>/dev/null | grep -q '"ok"'; then return 0; fi
+    sleep 0.2
+  done
+  podman logs "$name" >&2 || true
+  fail "/healthz did not answer on $url"
+}
+auth=(-H "Authorization: Bearer $token")
+run_container
+wait_healthy
+stage "container started, /healthz ok"
+
+code=$(curl -s -o /dev/null -w '%{http_code}' "$url/api/v1/jobs")
+[ "$code" = 401 ] || fail "a request without the token got $code, not 401"
+uid=$(podman exec "$name" sh -c 'id -u; awk "/^Uid:/ {print \$2}" /proc/1/status' | sort -u)
+[ "$uid" = 10001 ] || fail "the container's processes run as uid $uid, not 10001 (grainflow)"
+owner=$(podman exec "$name" stat -c %u /var/lib/grainflow)
+[ "$owner" = 10001 ] || fail "/var/lib/grainflow belongs to uid $owner"
+
+answer=$(curl -fsS "${auth[@]}" -H 'Content-Type: application/json' -XPOST "$url/api/v1/jobs" \
+  -d '{"preset": "D1", "resolution": "tiny", "set": {"numerics.end_T": 1.0}}')
+id=$("$python3" -c 'import json, sys; print(json.loads(sys.argv[1])["id"])' "$answer")
+status=queued
+for _ in $(seq 1 600); do
+  status=$(curl -fsS "${auth[@]}" "$url/api/v1/jobs/$id" | "$python3" -c 'import json, sys; print(json.load(sys.stdin)["status"])')
+  case "$status" in succeeded | failed | cancelled) break ;; esac
+  sleep 0.5
+done
+[ "$status" = succeeded ] || fail "job $id ended $status"
+stage "tiny job $id succeeded in the container"
+
+check_result() {
+  rm -f "$work/result.h5"
+  curl -fsS "${auth[@]}" -o "$work/result.h5" "$url/api/v1/jobs/$id/result.h5"
+  "$python3" - "$work/result.h5" <<'EOF'
+import sys
+import h5py
+with h5py.File(sys.argv[1], "r") as f:
+    assert f.attrs["status"] in ("succeeded", b"succeeded"), f.attrs["status"]
+    T = f["series/T"][()]
+    assert len(T) >= 2 and abs(T[-1] - 1.0) < 0.11, T
+    assert f["snapshots/0/particles/position"].shape[1] == 3
+    print(f"result.h5: {len(T)} series rows to T = {T[-1]:.2f}, {len(f['snapshots'])} snapshots")
+EOF
+}
+check_result
+
+# 4. Stop (SIGTERM: exit 0), remove the container, start a new one on the same volume: the job is still there.
+podman stop -t 30 "$name" >/dev/null
+exit_code=$(podman inspect --format '{{.State.ExitCode}}' "$name")
+[ "$exit_code" = 0 ] || fail "grainflowd exited $exit_code on SIGTERM"
+podman rm "$name" >/dev/null
+run_container
+wait_healthy
+status=$(curl -fsS "${auth[@]}" "$url/api/v1/jobs/$id" | "$python3" -c 'import json, sys; print(json.load(sys.stdin)["status"])')
+[ "$status" = succeeded ] || fail "after the restart job $id is $status"
+check_result
+stage "new container on the same volume: job $id and its result kept"
+echo "container_test: passed in $(($(date +%s) - start)) s"
