@@ -64,13 +64,24 @@ buildah bud --layers --isolation chroot --build-arg "BUILD_BASE=$base" --build-a
   --ignorefile "$root/deploy/docker/Dockerfile.dockerignore" -f "$root/deploy/docker/Dockerfile" -t "$image" "$root"
 stage "image $image built"
 
-# 3. Run it: a token secret, a named volume, the port published on 127.0.0.1 only.
+# 3. Run it: a token secret, the data volume, the port on 127.0.0.1 only.
+#    podman: `podman run` with a named volume and -p 127.0.0.1:PORT:8080, the image's ENTRYPOINT as it is.
+#    buildah: where podman cannot start containers (crun refuses a machine whose cgroups are in hybrid mode:
+#    "crun: cgroups in hybrid mode not supported, drop all controllers from cgroupv2"), `buildah run
+#    --isolation chroot` in a container of the image: the image's ENTRYPOINT, user (USER) and working
+#    directory, on the host's network, so with --bind 127.0.0.1 and a free port in place of 0.0.0.0 and 8080;
+#    the volume is a directory owned by uid 10001, as a new named volume is.
+#    GRAINFLOW_CONTAINER_RUNNER=podman|buildah chooses; the default tries podman first.
 work=$(mktemp -d)
 name=grainflow-test-$$
 volume=grainflow-test-data-$$
+ctr=""
+daemon_pid=""
 cleanup() {
+  if [ -n "$daemon_pid" ]; then kill -KILL "$daemon_pid" 2>/dev/null || true; fi
   podman rm -f "$name" >/dev/null 2>&1 || true
   podman volume rm -f "$volume" >/dev/null 2>&1 || true
+  if [ -n "$ctr" ]; then buildah rm "$ctr" >/dev/null 2>&1 || true; fi
   rm -rf "$work"
 }
 trap cleanup EXIT
@@ -78,30 +89,96 @@ token=$("$python3" -c 'import secrets; print(secrets.token_hex(16))')
 printf '%s\n' "$token" >"$work/token"
 chmod 0644 "$work/token"  # read by uid 10001 in the container
 port=$("$python3" -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-podman volume create "$volume" >/dev/null
-run_container() {
-  podman run -d --name "$name" -p "127.0.0.1:$port:8080" -v "$volume:/var/lib/grainflow" \
-    -v "$work/token:/run/secrets/grainflow_token:ro" "$image" >/dev/null
-}
 url=http://127.0.0.1:$port
+auth=(-H "Authorization: Bearer $token")
+
+runner=${GRAINFLOW_CONTAINER_RUNNER:-}
+if [ -z "$runner" ]; then
+  if probe=$(podman run --rm "$image" --help 2>&1); then
+    runner=podman
+  else
+    echo "container_test: podman run fails here, running the image with buildah instead:" >&2
+    echo "  podman run --rm $image --help: $(echo "$probe" | tail -1)" >&2
+    runner=buildah
+  fi
+fi
+echo "container_test: runner $runner"
+if [ "$runner" = podman ]; then
+  podman volume create "$volume" >/dev/null
+else
+  mkdir -p "$work/volume"
+  chown 10001:10001 "$work/volume"
+  # the ENTRYPOINT of the image, with the loopback address and the free port
+  mapfile -t entry < <(buildah inspect --type image --format '{{json .OCIv1.Config.Entrypoint}}' "$image" |
+    "$python3" -c '
+import json, sys
+e = json.load(sys.stdin)
+e[e.index("--bind") + 1] = "127.0.0.1"
+e[e.index("--port") + 1] = sys.argv[1]
+print("\n".join(e))' "$port")
+fi
+
+start_container() {
+  if [ "$runner" = podman ]; then
+    podman run -d --name "$name" -p "127.0.0.1:$port:8080" -v "$volume:/var/lib/grainflow" \
+      -v "$work/token:/run/secrets/grainflow_token:ro" "$image" >/dev/null
+  else
+    ctr=$(buildah from --name "$name" "$image")
+    buildah run --isolation chroot -v "$work/volume:/var/lib/grainflow" \
+      -v "$work/token:/run/secrets/grainflow_token:ro" "$ctr" -- "${entry[@]}" >"$work/daemon.log" 2>&1 &
+    runner_pid=$!
+  fi
+}
+in_container() {  # a command in the running container, as the image's user
+  if [ "$runner" = podman ]; then podman exec "$name" "$@"; else buildah run --isolation chroot \
+    -v "$work/volume:/var/lib/grainflow" "$ctr" -- "$@"; fi
+}
+daemon_uid() {  # the uid of the daemon process itself
+  if [ "$runner" = podman ]; then
+    podman exec "$name" awk '/^Uid:/ {print $2}' /proc/1/status
+  else
+    awk '/^Uid:/ {print $2}' "/proc/$daemon_pid/status"
+  fi
+}
+stop_container() {  # SIGTERM as `docker stop` sends it; the exit status in $exit_code
+  exit_code=""
+  if [ "$runner" = podman ]; then
+    podman stop -t 30 "$name" >/dev/null
+    exit_code=$(podman inspect --format '{{.State.ExitCode}}' "$name")
+    podman rm "$name" >/dev/null
+  else
+    kill -TERM "$daemon_pid"
+    exit_code=0
+    wait "$runner_pid" || exit_code=$?
+    daemon_pid=""
+    buildah rm "$ctr" >/dev/null
+    ctr=""
+  fi
+}
 wait_healthy() {
-  for _ in $(seq 1 100); do
-    if curl -fsS "$url/healthz" 2>/dev/null | grep -q '"ok"'; then return 0; fi
+  for _ in $(seq 1 150); do
+    if curl -fsS "$url/healthz" 2>/dev/null | grep -q '"ok"'; then
+      if [ "$runner" = buildah ]; then
+        daemon_pid=$(pgrep -n -f -- "^/opt/grainflow/bin/grainflowd .*--port $port ")
+      fi
+      return 0
+    fi
     sleep 0.2
   done
-  podman logs "$name" >&2 || true
+  if [ "$runner" = podman ]; then podman logs "$name" >&2 || true; else cat "$work/daemon.log" >&2; fi
   fail "/healthz did not answer on $url"
 }
-auth=(-H "Authorization: Bearer $token")
-run_container
+start_container
 wait_healthy
-stage "container started, /healthz ok"
+stage "container started ($runner), /healthz ok"
 
 code=$(curl -s -o /dev/null -w '%{http_code}' "$url/api/v1/jobs")
 [ "$code" = 401 ] || fail "a request without the token got $code, not 401"
-uid=$(podman exec "$name" sh -c 'id -u; awk "/^Uid:/ {print \$2}" /proc/1/status' | sort -u)
-[ "$uid" = 10001 ] || fail "the container's processes run as uid $uid, not 10001 (grainflow)"
-owner=$(podman exec "$name" stat -c %u /var/lib/grainflow)
+uid=$(daemon_uid)
+[ "$uid" = 10001 ] || fail "grainflowd runs as uid $uid, not 10001 (grainflow)"
+uid=$(in_container id -u)
+[ "$uid" = 10001 ] || fail "the image's user is uid $uid, not 10001 (grainflow)"
+owner=$(in_container stat -c %u /var/lib/grainflow)
 [ "$owner" = 10001 ] || fail "/var/lib/grainflow belongs to uid $owner"
 
 answer=$(curl -fsS "${auth[@]}" -H 'Content-Type: application/json' -XPOST "$url/api/v1/jobs" \
@@ -133,11 +210,9 @@ EOF
 check_result
 
 # 4. Stop (SIGTERM: exit 0), remove the container, start a new one on the same volume: the job is still there.
-podman stop -t 30 "$name" >/dev/null
-exit_code=$(podman inspect --format '{{.State.ExitCode}}' "$name")
+stop_container
 [ "$exit_code" = 0 ] || fail "grainflowd exited $exit_code on SIGTERM"
-podman rm "$name" >/dev/null
-run_container
+start_container
 wait_healthy
 status=$(curl -fsS "${auth[@]}" "$url/api/v1/jobs/$id" | "$python3" -c 'import json, sys; print(json.load(sys.stdin)["status"])')
 [ "$status" = succeeded ] || fail "after the restart job $id is $status"
