@@ -66,12 +66,15 @@ stage "image $image built"
 
 # 3. Run it: a token secret, the data volume, the port on 127.0.0.1 only.
 #    podman: `podman run` with a named volume and -p 127.0.0.1:PORT:8080, the image's ENTRYPOINT as it is.
-#    buildah: where podman cannot start containers (crun refuses a machine whose cgroups are in hybrid mode:
-#    "crun: cgroups in hybrid mode not supported, drop all controllers from cgroupv2"), `buildah run
+#    buildah: where podman cannot start containers, `buildah run
 #    --isolation chroot` in a container of the image: the image's ENTRYPOINT, user (USER) and working
 #    directory, on the host's network, so with --bind 127.0.0.1 and a free port in place of 0.0.0.0 and 8080;
 #    the volume is a directory owned by uid 10001, as a new named volume is.
-#    GRAINFLOW_CONTAINER_RUNNER=podman|buildah chooses; the default tries podman first.
+#    GRAINFLOW_CONTAINER_RUNNER=podman|buildah chooses; the default tries podman first. On the development
+#    machines (firecracker VMs) podman's crun fails: `podman run` with "crun: setrlimit `RLIMIT_NOFILE`:
+#    Operation not permitted" (raising the default ulimits is refused), and with lowered ulimits
+#    (--ulimit nofile=4096:4096 --ulimit nproc=4096:4096) "crun: cgroups in hybrid mode not supported, drop
+#    all controllers from cgroupv2" (cgroup v1 hierarchies with a cgroup2 mount holding hugetlb).
 work=$(mktemp -d)
 name=grainflow-test-$$
 volume=grainflow-test-data-$$

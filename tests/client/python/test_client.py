@@ -1,8 +1,8 @@
 """grainflow (client/python) against a live grainflowd: a tiny D1 sweep end to end, the list filters, the
 errors with the daemon's field errors, cancel, fetch and open_result. Every JSON answer the client receives
 is checked against api/openapi.yaml (conftest.py, openapi_check.py)."""
-import io
 import os
+import socket
 import subprocess
 import sys
 
@@ -26,7 +26,11 @@ def test_healthz_needs_no_token_and_the_api_needs_it(daemon, client, openapi_che
 
 
 def test_unreachable_daemon_is_an_exception():
-    c = grainflow.Client("http://127.0.0.1:9", timeout=2)  # discard port: nothing listens there
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()  # a port nothing listens on
+    c = grainflow.Client(f"http://127.0.0.1:{port}", timeout=2)
     with pytest.raises(grainflow.Unreachable):
         c.healthz()
 
