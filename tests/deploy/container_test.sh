@@ -50,8 +50,15 @@ if ! buildah inspect --type image "$base" >/dev/null 2>&1; then
   ctr=$(buildah from scratch)
   mnt=$(buildah mount "$ctr")
   cp -a "$cache/rootfs/." "$mnt/"
-  buildah umount "$ctr" >/dev/null
   buildah config --env PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin --cmd /bin/bash "$ctr"
+  # A machine behind a TLS-intercepting proxy trusts its CA locally (/usr/local/share/ca-certificates): the
+  # base made here trusts it too, so that the build stage's `npm ci` reaches the registry through the proxy
+  # (Node reads NODE_EXTRA_CA_CERTS; apt uses the archive over http).
+  if compgen -G "/usr/local/share/ca-certificates/*.crt" >/dev/null; then
+    cat /usr/local/share/ca-certificates/*.crt >"$mnt/etc/grainflow-host-local-ca.pem"
+    buildah config --env NODE_EXTRA_CA_CERTS=/etc/grainflow-host-local-ca.pem "$ctr"
+  fi
+  buildah umount "$ctr" >/dev/null
   buildah commit --quiet "$ctr" "$base" >/dev/null
   buildah rm "$ctr" >/dev/null
   stage "base image $base made (debootstrap minbase bookworm)"
@@ -60,7 +67,7 @@ else
 fi
 
 # 2. The image, both stages on the local base.
-buildah bud --layers --isolation chroot --build-arg "BUILD_BASE=$base" --build-arg "RUNTIME_BASE=$base" \
+buildah bud --layers --force-rm --isolation chroot --build-arg "BUILD_BASE=$base" --build-arg "RUNTIME_BASE=$base" \
   --ignorefile "$root/deploy/docker/Dockerfile.dockerignore" -f "$root/deploy/docker/Dockerfile" -t "$image" "$root"
 stage "image $image built"
 
