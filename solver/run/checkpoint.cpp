@@ -163,7 +163,7 @@ Checkpoint decode_checkpoint(std::string_view bytes, const std::string& what) {
   return c;
 }
 
-std::string encode_run_state(const CollapseRunState& s) {
+std::string encode_run_state(const RunState& s) {
   BinaryWriter w;
   w.put(s.next_series);
   w.put(s.next_snapshot);
@@ -187,12 +187,13 @@ std::string encode_run_state(const CollapseRunState& s) {
   w.put_vector(s.profile_T);
   w.put_vector(s.profile_h);
   w.put_vector(s.profile_eta);  // after the dry fields: a dry run's section ends with an empty vector
+  w.put(s.steps);
   return std::move(w.bytes());
 }
 
-CollapseRunState decode_run_state(std::string_view bytes, const std::string& what) {
+RunState decode_run_state(std::string_view bytes, const std::string& what) {
   BinaryReader r(bytes, what);
-  CollapseRunState s;
+  RunState s;
   s.next_series = r.get<double>("next_series");
   s.next_snapshot = r.get<double>("next_snapshot");
   s.snapshot_index = r.get<std::uint64_t>("snapshot_index");
@@ -222,6 +223,7 @@ CollapseRunState decode_run_state(std::string_view bytes, const std::string& wha
   if (!s.profile_eta.empty() && s.profile_eta.size() != s.profile_h.size())
     throw StateFormatError(what + ": profile water surface has " + std::to_string(s.profile_eta.size()) +
                            " entries, the heights " + std::to_string(s.profile_h.size()));
+  if (r.remaining() != 0) s.steps = r.get<std::uint64_t>("steps");  // absent in a collapse's older section
   if (r.remaining() != 0)
     throw StateFormatError(what + ": " + std::to_string(r.remaining()) + " unread bytes in the run section");
   return s;

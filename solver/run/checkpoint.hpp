@@ -4,12 +4,13 @@
 // build and thread count.
 //
 // A checkpoint file `ckpt-<sequence>.gfck` is a list of named sections after a header that identifies the
-// run (spec hash, build, threads); resume refuses a checkpoint of another run. Sections: "run" (the output
-// counters and the rows already written, CollapseRunState) and "dem" (dem::EngineState); a submerged
-// (CFD-DEM) run adds "fluid" (fluid::FluidState) and "coupling" (coupling::CouplingState and the t = 0
-// basal pressures, SubmergedTank) without a format change. Snapshots are kept beside the checkpoints, one
-// file per snapshot (`snapshot-<k>.gfsn`), so a checkpoint does not grow with them; resume rewrites them
-// into the new result file.
+// run (spec hash, build, threads); resume refuses a checkpoint of another run. Sections: "run" (RunState: the
+// loop's counters and the rows already written, run_loop.hpp) and those of the scenario's engines: a
+// collapse "dem" (dem::EngineState), a submerged (CFD-DEM) collapse also "fluid" (fluid::FluidState) and
+// "coupling" (coupling::CouplingState and the t = 0 basal pressures, SubmergedTank); the settling grain
+// "dem", "fluid" and "coupling" (SubmergedTank too); the dam break "fluid". Snapshots are kept beside the
+// checkpoints, one file per snapshot (`snapshot-<k>.gfsn`), so a checkpoint does not grow with them; resume
+// rewrites them into the new result file.
 //
 // File format (version 1), machine byte order:
 //   "GFCKPT01" | u32 version | u32 byte-order mark 0x01020304 | u64 sequence | string spec_hash |
@@ -64,21 +65,26 @@ std::string encode_checkpoint(const Checkpoint& c);
 // Throws dem::StateFormatError for a truncated, corrupt, foreign or other-version file.
 Checkpoint decode_checkpoint(std::string_view bytes, const std::string& what);
 
-// The loop state and the output already written by a collapse run (section "run").
-struct CollapseRunState {
+// The state of a run (section "run"), every scenario's (run_loop.hpp): the loop's time and step counters and
+// output schedule, the rows already written, and the parts of the summary decided before the loop. The run
+// loop works on this struct itself; a checkpoint is its encoding.
+struct RunState {
   double next_series = 0.0, next_snapshot = 0.0;
   std::uint64_t snapshot_index = 0;
+  std::uint64_t steps = 0;  // the scenario's advances (settling: CFD steps)
+  // The kinetic-energy rest window of a collapse (start time, -1 when moving; armed once the grains moved)
+  // and the early end at rest of any scenario.
   double rest_since = -1.0;
   bool rest_armed = false, stopped_at_rest = false;
   bool events_done = false;  // this time's series row and snapshot were already taken (a stop mid-iteration)
-  collapse::CollapseMeasures last;
-  // Summary parts decided before the collapse.
+  collapse::CollapseMeasures last;  // a collapse's newest measures
+  // Summary parts decided before the loop.
   double phi0_achieved = 0.0;
   bool packing_from_cache = false;
   double packing_wall_s = 0.0;
   double wall_s = 0.0;  // wall time spent on the run up to this checkpoint (all earlier segments)
   std::vector<std::string> warnings;
-  // Rows already written: series (row-major, `series_names.size()` values a row) and profiles.
+  // Rows already written: series (row-major, `series_names.size()` values a row) and a collapse's profiles.
   std::vector<std::string> series_names;
   std::vector<double> series_rows;
   bool profile_bins_written = false;
@@ -87,8 +93,8 @@ struct CollapseRunState {
   std::vector<double> profile_eta;
 };
 
-std::string encode_run_state(const CollapseRunState& s);
-CollapseRunState decode_run_state(std::string_view bytes, const std::string& what);
+std::string encode_run_state(const RunState& s);
+RunState decode_run_state(std::string_view bytes, const std::string& what);
 
 // The grains of one snapshot, as written to the result file (the grid fields are recomputed from them).
 struct SnapshotRecord {

@@ -1,29 +1,23 @@
 #include "coupled_case.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <map>
 #include <numbers>
 #include <stdexcept>
 
 #include "dem_case.hpp"
 #include "grainflow/api/estimate.hpp"
-#include "grainflow/api/spec_io.hpp"
-#include "grainflow/solver/build_info.hpp"
 #include "grainflow/solver/coupling/coupling_state.hpp"
 #include "grainflow/solver/coupling/di_felice_drag.hpp"
 #include "grainflow/solver/dem/binary_io.hpp"
+#include "grainflow/solver/dem/engine_state.hpp"
 #include "grainflow/solver/fluid/fluid_state.hpp"
 #include "grainflow/solver/io/result_file.hpp"
-#include "result_provenance.hpp"
-#include "scoped_omp_threads.hpp"
+#include "run_loop.hpp"
 
 namespace grainflow::run {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 int cells_along(double length, double h, const char* field, bool slab) {
   const double n = length / h;
@@ -144,42 +138,57 @@ void SubmergedTank::restore_sections(std::string_view fluid, std::string_view co
   basal_still_ = std::move(basal);
 }
 
-std::vector<io::SnapshotField> SubmergedTank::snapshot_fields() {
-  const fluid::Grid& g = fluid_->grid();
+std::vector<io::SnapshotField> fluid_snapshot_fields(const fluid::FluidSolver& fluid,
+                                                     const std::vector<double>* void_fraction,
+                                                     FluidFieldBuffers& b) {
+  const fluid::Grid& g = fluid.grid();
   const std::size_t n = static_cast<std::size_t>(g.cells());
-  solid_.resize(n);
-  water_.resize(n);
-  pressure_.resize(n);
-  velocity_.resize(3 * n);
+  b.solid.resize(void_fraction ? n : 0);
+  b.water.resize(n);
+  b.pressure.resize(n);
+  b.velocity.resize(3 * n);
   std::size_t c = 0;
   for (int k = 0; k < g.n[2]; ++k)
     for (int j = 0; j < g.n[1]; ++j)
       for (int i = 0; i < g.n[0]; ++i, ++c) {
-        solid_[c] = 1.0 - coupling_->void_fraction()[c];
-        water_[c] = fluid_->alpha1()(i, j, k);
-        pressure_[c] = fluid_->dynamic_pressure()(i, j, k);
-        const fluid::Vec3 u = fluid_->cell_velocity(i, j, k);
-        for (std::size_t d = 0; d < 3; ++d) velocity_[3 * c + d] = u[d];
+        if (void_fraction) b.solid[c] = 1.0 - (*void_fraction)[c];
+        b.water[c] = fluid.alpha1()(i, j, k);
+        b.pressure[c] = fluid.dynamic_pressure()(i, j, k);
+        const fluid::Vec3 u = fluid.cell_velocity(i, j, k);
+        for (std::size_t d = 0; d < 3; ++d) b.velocity[3 * c + d] = u[d];
       }
   const std::vector<std::size_t> dims{static_cast<std::size_t>(g.n[2]), static_cast<std::size_t>(g.n[1]),
                                       static_cast<std::size_t>(g.n[0])};
   std::vector<std::size_t> dims3 = dims;
   dims3.push_back(3);
-  return {{"solid_fraction", "1", dims, solid_},
-          {"alpha_water", "1", dims, water_},
-          {"velocity", "m/s", dims3, velocity_},
-          {"pressure_dynamic", "Pa", dims, pressure_}};
+  std::vector<io::SnapshotField> fields;
+  if (void_fraction) fields.push_back({"solid_fraction", "1", dims, b.solid});
+  fields.push_back({"alpha_water", "1", dims, b.water});
+  fields.push_back({"velocity", "m/s", dims3, b.velocity});
+  fields.push_back({"pressure_dynamic", "Pa", dims, b.pressure});
+  return fields;
 }
 
-RunSummary run_settling(const api::JobSpec& spec, const RunOptions& options) {
-  const auto started = Clock::now();
-  const std::string start_time = utc_now();
-  const api::SpecEstimate est = api::estimate(spec);
-  const int threads = options.threads > 0 ? options.threads : static_cast<int>(spec.numerics.threads);
-  const ScopedOmpThreads team(threads);  // the fluid's loops
-  auto cancelled = [&options] { return options.cancel && options.cancel->load(std::memory_order_relaxed); };
+std::vector<io::SnapshotField> SubmergedTank::snapshot_fields() {
+  return fluid_snapshot_fields(*fluid_, &coupling_->void_fraction(), fields_);
+}
 
-  // The grain, released at rest above the middle of the box.
+void SubmergedTank::write_attributes(io::ResultWriter& writer) const {
+  const coupling::CouplingCost& cost = coupling_->cost();
+  writer.set_attribute("coupling", std::string("CFDEM model A: Di Felice drag alpha_f^(2-chi), -V_p grad P"));
+  writer.set_attribute("cost_split_s", "dem " + std::to_string(cost.dem_s) + ", void_fraction " +
+                                           std::to_string(cost.void_fraction_s) + ", forces " +
+                                           std::to_string(cost.forces_s) + ", fluid " +
+                                           std::to_string(cost.fluid_s));
+}
+
+// --- the settling grain (paper §4.2) ---------------------------------------------------------------------
+
+namespace {
+
+// One grain released at rest settling.release_height above still water of depth fluid.depth, above the
+// middle of the box.
+dem::ParticleStore settling_grain(const api::JobSpec& spec) {
   const double r = 0.5 * spec.grains.diameter;
   const double z0 = spec.fluid.depth + spec.settling.release_height;
   if (z0 + r > spec.tank.height)
@@ -188,116 +197,28 @@ RunSummary run_settling(const api::JobSpec& spec, const RunOptions& options) {
                                 std::to_string(spec.tank.height) + " m)");
   dem::ParticleStore grains;
   grains.add(0, {0.5 * spec.tank.length, 0.5 * spec.tank.width, z0}, r, spec.grains.density);
+  return grains;
+}
+
+dem::EngineConfig settling_config(const api::JobSpec& spec, int threads) {
+  dem::EngineConfig ecfg;
+  ecfg.gravity = {0.0, 0.0, -api::gravity};
+  set_tank_and_step(ecfg, spec, threads);
+  return ecfg;
+}
+
+dem::MaterialSet settling_materials(const api::JobSpec& spec) {
   const dem::Material glass{"grain", spec.grains.density, spec.grains.youngs_modulus,
                             spec.grains.poisson_ratio};
-  const dem::Interaction contact = grain_grain_interaction(spec);
-  const dem::Interaction wall = grain_wall_interaction(spec);
-  dem::EngineConfig ecfg;
-  ecfg.dt = dem_time_step(spec);
-  ecfg.gravity = {0.0, 0.0, -api::gravity};
-  ecfg.skin = spec.numerics.neighbor_skin * spec.grains.diameter;
-  ecfg.threads = threads;
-  ecfg.tank.length = spec.tank.length;
-  ecfg.tank.width = spec.tank.width;
-  ecfg.tank.height = spec.tank.height;
-  ecfg.tank.periodic_y = spec.tank.sides == "periodic";
-  dem::MaterialSet materials = dem::MaterialSet::single(glass, contact, glass, wall);
+  dem::MaterialSet materials =
+      dem::MaterialSet::single(glass, grain_grain_interaction(spec), glass, grain_wall_interaction(spec));
   materials.normal_model = normal_model(spec);
   materials.characteristic_velocity = spec.grains.characteristic_velocity;
-  dem::Engine engine(ecfg, materials, grains);
+  return materials;
+}
 
-  fluid::FluidSolver fluid(tank_fluid_config(spec));
-  set_still_water(fluid, spec.fluid.depth);
-  coupling::CfdDemCoupling coupled(engine, fluid, coupling_config(spec));
-
-  RunSummary summary;
-  summary.grains = 1;
-  summary.warnings = coupled.warnings();
-  for (const auto& w : engine.warnings()) summary.warnings.push_back(w);
-
-  io::ResultWriter writer(options.output);
-  for (const auto& [name, units] :
-       std::vector<std::pair<std::string, std::string>>{{"t", "s"},
-                                                        {"T", "1"},
-                                                        {"particle_z", "m"},
-                                                        {"particle_vz", "m/s"},
-                                                        {"void_fraction_at_grain", "1"}})
-    writer.declare_series(name, units);
-  const fluid::Grid& grid = fluid.grid();
-  const double origin[3] = {grid.origin[0], grid.origin[1], grid.origin[2]};
-  const double spacing[3] = {grid.h[0], grid.h[1], grid.h[2]};
-  writer.set_grid(origin, spacing);
-
-  auto write_snapshot = [&](std::size_t k) {
-    const dem::ParticleStore& p = engine.particles();
-    const std::vector<double> pos{p.x[0], p.y[0], p.z[0]}, vel{p.vx[0], p.vy[0], p.vz[0]};
-    io::SnapshotParticles sp{p.id, pos, vel, p.radius, p.color};
-    const std::size_t n = static_cast<std::size_t>(grid.cells());
-    std::vector<double> solid(n), water(n), pressure(n), velocity(3 * n);
-    std::size_t c = 0;
-    for (int kk = 0; kk < grid.n[2]; ++kk)
-      for (int j = 0; j < grid.n[1]; ++j)
-        for (int i = 0; i < grid.n[0]; ++i, ++c) {
-          solid[c] = 1.0 - coupled.void_fraction()[c];
-          water[c] = fluid.alpha1()(i, j, kk);
-          pressure[c] = fluid.dynamic_pressure()(i, j, kk);
-          const fluid::Vec3 u = fluid.cell_velocity(i, j, kk);
-          for (int d = 0; d < 3; ++d)
-            velocity[3 * c + static_cast<std::size_t>(d)] = u[static_cast<std::size_t>(d)];
-        }
-    const std::vector<std::size_t> dims{static_cast<std::size_t>(grid.n[2]),
-                                        static_cast<std::size_t>(grid.n[1]),
-                                        static_cast<std::size_t>(grid.n[0])};
-    std::vector<std::size_t> dims3 = dims;
-    dims3.push_back(3);
-    writer.write_snapshot(k, coupled.time(), coupled.time() / est.time_scale, sp,
-                          {{"solid_fraction", "1", dims, solid},
-                           {"alpha_water", "1", dims, water},
-                           {"velocity", "m/s", dims3, velocity},
-                           {"pressure_dynamic", "Pa", dims, pressure}});
-  };
-
-  const double series_dt = spec.output.series_interval_T * est.time_scale;
-  const double snapshot_dt = spec.output.snapshot_interval_T * est.time_scale;
-  double next_series = 0.0, next_snapshot = 0.0, last_progress = -1.0;
-  std::size_t snapshot = 0;
-  long steps = 0;
-  while (true) {
-    const double t = coupled.time();
-    if (t >= next_series - 1e-12) {
-      const dem::ParticleStore& p = engine.particles();
-      writer.append_series({{"t", t},
-                            {"T", t / est.time_scale},
-                            {"particle_z", p.z[0]},
-                            {"particle_vz", p.vz[0]},
-                            {"void_fraction_at_grain", coupled.void_fraction_at_grain(0)}});
-      next_series += series_dt;
-    }
-    if (t >= next_snapshot - 1e-12) {
-      write_snapshot(snapshot++);
-      next_snapshot += snapshot_dt;
-    }
-    // The grain rests on the floor: nothing more to see.
-    const bool on_floor = engine.particles().z[0] < 1.05 * r && std::abs(engine.particles().vz[0]) < 1e-4;
-    if (t >= est.end_time || cancelled() || (spec.numerics.stop_at_rest && on_floor)) break;
-    coupled.step();
-    ++steps;
-    const double wall = std::chrono::duration<double>(Clock::now() - started).count();
-    if (options.on_progress && wall - last_progress >= options.progress_interval_s) {
-      last_progress = wall;
-      Progress pr;
-      pr.phase = "settling";
-      pr.fraction = std::min(1.0, coupled.time() / est.end_time);
-      pr.t = coupled.time();
-      pr.T = coupled.time() / est.time_scale;
-      pr.wall_s = wall;
-      pr.eta_s = pr.fraction > 0 ? wall * (1.0 - pr.fraction) / pr.fraction : 0.0;
-      pr.particle_steps_per_s = static_cast<double>(engine.stats().steps) / std::max(wall, 1e-9);
-      options.on_progress(pr);
-    }
-  }
-  // Terminal velocity of the same grain in unbounded water with the same drag law (alpha_f = 1), by
-  // bisection.
+// Terminal velocity of the grain in unbounded water with the same drag law (alpha_f = 1), by bisection.
+double terminal_velocity(const api::JobSpec& spec) {
   const double d = spec.grains.diameter, V = std::numbers::pi * d * d * d / 6.0;
   const double weight = (spec.grains.density - spec.fluid.water_density) * V * api::gravity;
   double lo = 0.0, hi = 100.0;
@@ -308,23 +229,98 @@ RunSummary run_settling(const api::JobSpec& spec, const RunOptions& options) {
          ? hi
          : lo) = v;
   }
+  return 0.5 * (lo + hi);
+}
 
-  summary.status = cancelled() ? "cancelled" : "succeeded";
-  summary.final_t = coupled.time();
-  summary.final_T = coupled.time() / est.time_scale;
-  summary.wall_time_s = std::chrono::duration<double>(Clock::now() - started).count();
-  summary.collapse_wall_s = summary.wall_time_s;
-  write_provenance(writer, spec, summary, threads, start_time);
-  writer.set_attribute("coupling", std::string("CFDEM model A: Di Felice drag alpha_f^(2-chi), -V_p grad P"));
-  writer.set_attribute("terminal_velocity_reference", 0.5 * (lo + hi));
-  const coupling::CouplingCost& cost = coupled.cost();
-  writer.set_attribute("cost_split_s", "dem " + std::to_string(cost.dem_s) + ", void_fraction " +
-                                           std::to_string(cost.void_fraction_s) + ", forces " +
-                                           std::to_string(cost.forces_s) + ", fluid " +
-                                           std::to_string(cost.fluid_s));
-  writer.set_attribute("cfd_steps", static_cast<std::int64_t>(steps));
-  writer.finish();
-  return summary;
+// Series t, T (T = t / sqrt(fluid.depth / g)), particle_z, particle_vz, void_fraction_at_grain; snapshots
+// with the fields. The grain and the water advance one CFD step (of the coupling's own length) at a time;
+// each output is written at the first step at or past its time.
+class SettlingScenario final : public Scenario {
+ public:
+  SettlingScenario(const ScenarioSetup& setup, RunSummary& summary)
+      : spec_(setup.spec),
+        est_(api::estimate(spec_)),
+        engine_(settling_config(spec_, setup.threads), settling_materials(spec_), settling_grain(spec_)),
+        tank_(spec_, engine_) {
+    if (!setup.resume) {
+      summary.warnings = tank_.warnings();
+      for (const auto& w : engine_.warnings()) summary.warnings.push_back(w);
+      return;
+    }
+    const Checkpoint& c = *setup.resume;
+    const dem::EngineState grain =
+        dem::decode_engine_state(required_section(c, "dem", setup.what, "a settling run"), setup.what);
+    const std::string& fluid = required_section(c, "fluid", setup.what, "a settling run");
+    const std::string& coupling = required_section(c, "coupling", setup.what, "a settling run");
+    restore_or_mismatch([&] {
+      engine_.restore_state(grain);
+      tank_.restore_sections(fluid, coupling, setup.what);
+    });
+  }
+
+  const char* phase() const override { return "settling"; }
+  double time() const override { return tank_.coupling().time(); }
+  double time_scale() const override { return est_.time_scale; }
+  double end_time() const override { return est_.end_time; }
+  double time_tolerance() const override { return 1e-12; }
+  std::uint64_t particle_steps() const override { return engine_.stats().steps; }
+  SeriesColumns series_columns() const override {
+    return {
+        {"t", "s"}, {"T", "1"}, {"particle_z", "m"}, {"particle_vz", "m/s"}, {"void_fraction_at_grain", "1"}};
+  }
+  void configure(io::ResultWriter& writer) override {
+    const fluid::Grid& grid = tank_.fluid().grid();
+    const double origin[3] = {grid.origin[0], grid.origin[1], grid.origin[2]};
+    const double spacing[3] = {grid.h[0], grid.h[1], grid.h[2]};
+    writer.set_grid(origin, spacing);
+  }
+  void replay(io::ResultWriter&, const RunState&) override {}
+  SeriesRow measure(io::ResultWriter&, RunState&, bool) override {
+    const double t = time();
+    const dem::ParticleStore& p = engine_.particles();
+    return {{"t", t},
+            {"T", t / est_.time_scale},
+            {"particle_z", p.z[0]},
+            {"particle_vz", p.vz[0]},
+            {"void_fraction_at_grain", tank_.coupling().void_fraction_at_grain(0)}};
+  }
+  SnapshotRecord snapshot() override {
+    return snapshot_record(time(), time() / est_.time_scale, engine_.particles(), tank_.snapshot_fields());
+  }
+  void write_snapshot(io::ResultWriter& writer, std::size_t k, const SnapshotRecord& record) override {
+    write_record(writer, k, record, field_views(record));
+  }
+  // The grain rests on the floor: nothing more to see.
+  bool at_rest(const RunState&) const override {
+    const dem::ParticleStore& p = engine_.particles();
+    return spec_.numerics.stop_at_rest && p.z[0] < 1.05 * (0.5 * spec_.grains.diameter) &&
+           std::abs(p.vz[0]) < 1e-4;
+  }
+  void advance(double, const std::function<bool()>&) override { tank_.step(); }
+  void save(Checkpoint& c) const override {
+    c.set_section("dem", dem::encode_engine_state(engine_.capture_state()));
+    c.set_section("fluid", tank_.fluid_section());
+    c.set_section("coupling", tank_.coupling_section());
+  }
+  void finish(RunSummary&, const RunState&) override {}
+  void write_attributes(io::ResultWriter& writer, const RunState& state) const override {
+    tank_.write_attributes(writer);
+    writer.set_attribute("terminal_velocity_reference", terminal_velocity(spec_));
+    writer.set_attribute("cfd_steps", static_cast<std::int64_t>(state.steps));
+  }
+
+ private:
+  const api::JobSpec& spec_;
+  const api::SpecEstimate est_;
+  dem::Engine engine_;
+  SubmergedTank tank_;
+};
+
+}  // namespace
+
+std::unique_ptr<Scenario> make_settling(const ScenarioSetup& setup, RunState&, RunSummary& summary) {
+  summary.grains = 1;
+  return std::make_unique<SettlingScenario>(setup, summary);
 }
 
 }  // namespace grainflow::run

@@ -24,15 +24,25 @@ coupling::CouplingConfig coupling_config(const api::JobSpec& s);
 // Still water of the given depth over the whole grid (pores included) with its hydrostatic pressure.
 void set_still_water(fluid::FluidSolver& fluid, double depth);
 
+// The grid fields of a snapshot from `fluid`: solid_fraction (1 - void_fraction; only when given), then
+// alpha_water, velocity and pressure_dynamic, viewing the vectors of `buffers`.
+struct FluidFieldBuffers {
+  std::vector<double> solid, water, velocity, pressure;
+};
+std::vector<io::SnapshotField> fluid_snapshot_fields(const fluid::FluidSolver& fluid,
+                                                     const std::vector<double>* void_fraction,
+                                                     FluidFieldBuffers& buffers);
+
 // The water and air of a submerged collapse (fluid.depth > 0), coupled to the collapse's DEM engine: still
 // water of depth fluid.depth over the whole tank (the column's pores included) at t = 0; the gate exists
-// for the grains only.
+// for the grains only. The settling grain falls into the same tank.
 class SubmergedTank {
  public:
   SubmergedTank(const api::JobSpec& spec, dem::Engine& engine);
   // Coupled steps of at most max_cfd_step until time t (the last one or two shortened evenly to land on t, to
   // within one DEM step; CfdDemCoupling::advance_to). keep_going() is asked before each CFD step.
   void advance_to(double t, double max_cfd_step, const std::function<bool()>& keep_going);
+  void step() { coupling_->step(); }  // one CFD step of the coupling's own length
   std::vector<std::string> warnings() const { return coupling_->warnings(); }
   const coupling::CfdDemCoupling& coupling() const { return *coupling_; }
   const fluid::FluidSolver& fluid() const { return *fluid_; }
@@ -47,6 +57,8 @@ class SubmergedTank {
   // The grid fields of a snapshot (solid_fraction, alpha_water, velocity, pressure_dynamic); the returned
   // fields view storage owned by this object until the next call.
   std::vector<io::SnapshotField> snapshot_fields();
+  // The result attributes `coupling` (the model) and `cost_split_s` (wall time per part).
+  void write_attributes(io::ResultWriter& writer) const;
 
   // Checkpoint sections (api/result_format.md "Checkpoints"): "fluid" (fluid::FluidState) and "coupling"
   // (coupling::CouplingState, then the still-water basal pressures of t = 0 that
@@ -63,11 +75,7 @@ class SubmergedTank {
   std::unique_ptr<fluid::FluidSolver> fluid_;
   std::unique_ptr<coupling::CfdDemCoupling> coupling_;
   std::vector<double> basal_still_;  // P of the floor cells under the column at t = 0
-  std::vector<double> solid_, water_, velocity_, pressure_;
+  FluidFieldBuffers fields_;
 };
-
-// Paper §4.2: one grain released at rest settling.release_height above still water of depth fluid.depth.
-// Series t, T (T = t / sqrt(fluid.depth / g)), particle_z, particle_vz; snapshots with the fields.
-RunSummary run_settling(const api::JobSpec& spec, const RunOptions& options);
 
 }  // namespace grainflow::run

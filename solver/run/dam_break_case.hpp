@@ -15,10 +15,10 @@ double water_front_x(const fluid::FluidSolver& fluid);
 // Residual column height at the x = 0 wall: eta of the first cell column (averaged over y) [m].
 double residual_column_height(const fluid::FluidSolver& fluid);
 
-// Runs the case to numerics.end_time (or end_T) and writes the result (api/result_format.md): series t, T,
-// T_mm = n t sqrt(g/a) (n^2 = height/a; Martin & Moyce's front time, t sqrt(2g/a) for the preset), tau_mm =
-// t sqrt(g/a) (their height time), water_front_x, water_front_over_a, residual_height_over_height, and
-// snapshots of alpha_water, velocity and pressure_dynamic on the grid.
-RunSummary run_dam_break(const api::JobSpec& spec, const RunOptions& options);
+// The scenario (make_dam_break, run_loop.hpp) runs to numerics.end_time (or end_T) and writes
+// (api/result_format.md) the series t, T, T_mm = n t sqrt(g/a) (n^2 = height/a; Martin & Moyce's front time,
+// t sqrt(2g/a) for the preset), tau_mm = t sqrt(g/a) (their height time), water_front_x,
+// water_front_over_a, residual_height_over_height, and snapshots of alpha_water, velocity and
+// pressure_dynamic on the grid.
 
 }  // namespace grainflow::run

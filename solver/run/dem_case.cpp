@@ -65,8 +65,7 @@ dem::PackingConfig packing_config(const api::JobSpec& s, int threads) {
   return p;
 }
 
-dem::EngineConfig collapse_config(const api::JobSpec& s, const dem::PackingConfig& packing, int threads) {
-  dem::EngineConfig e = dem::packing_engine_config(packing);
+void set_tank_and_step(dem::EngineConfig& e, const api::JobSpec& s, int threads) {
   e.dt = dem_time_step(s);
   e.skin = s.numerics.neighbor_skin * s.grains.diameter;
   e.threads = threads;
@@ -74,6 +73,11 @@ dem::EngineConfig collapse_config(const api::JobSpec& s, const dem::PackingConfi
   e.tank.width = s.tank.width;
   e.tank.height = s.tank.height;
   e.tank.periodic_y = s.tank.sides == "periodic";
+}
+
+dem::EngineConfig collapse_config(const api::JobSpec& s, const dem::PackingConfig& packing, int threads) {
+  dem::EngineConfig e = dem::packing_engine_config(packing);
+  set_tank_and_step(e, s, threads);
   e.gate.mode = s.gate.release == "instantaneous" ? dem::GateMode::instant : dem::GateMode::lifting;
   e.gate.face_x = s.column.l0;
   e.gate.thickness = s.gate.thickness;

@@ -16,6 +16,9 @@ dem::NormalModel normal_model(const api::JobSpec& spec);
 
 dem::PackingConfig packing_config(const api::JobSpec& spec, int threads);
 
+// The spec's DEM step, neighbour skin, thread count and tank box (all runs with grains) into `e`.
+void set_tank_and_step(dem::EngineConfig& e, const api::JobSpec& spec, int threads);
+
 // The collapse: the packed column in the full tank, the gate lifted (or removed) from t = 0.
 dem::EngineConfig collapse_config(const api::JobSpec& spec, const dem::PackingConfig& packing, int threads);
 

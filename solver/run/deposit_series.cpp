@@ -73,7 +73,7 @@ void DepositSeries::feed(double T, double max_height, const std::map<std::string
   detector_.add({T, row.at("front_deposit_x"), max_height, row.at("mean_speed")});
 }
 
-void DepositSeries::replay(const CollapseRunState& rows) {
+void DepositSeries::replay(const RunState& rows) {
   const std::size_t cols = rows.series_names.size();
   if (cols == 0) return;
   for (std::size_t i = 0; i < rows.series_rows.size() / cols; ++i) {

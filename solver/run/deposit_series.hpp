@@ -30,7 +30,7 @@ class DepositSeries {
                std::map<std::string, double>& row);
   // A resumed run: feeds the rows written before the checkpoint again, so the state is that of an
   // uninterrupted run.
-  void replay(const CollapseRunState& rows);
+  void replay(const RunState& rows);
 
   // The deposit criterion holds (stop_at_rest with numerics.rest_criterion = deposit ends the run).
   bool at_rest() const { return detector_.at_rest(); }

@@ -29,7 +29,7 @@ Checkpoint sample(double t) {
   c.identity = checkpoint_identity("abc123", 2);
   c.t = t;
   c.T = 10.0 * t;
-  CollapseRunState s;
+  RunState s;
   s.next_series = 0.5;
   s.snapshot_index = 0;
   s.series_names = {"t", "T"};
@@ -64,7 +64,7 @@ TEST(Checkpoint, SectionsAndRunStateRoundTrip) {
   ASSERT_EQ(d.sections.size(), 2u);
   EXPECT_EQ(*d.section("dem"), std::string("\0\1\2engine", 9));
   EXPECT_EQ(d.section("fluid"), nullptr);
-  const CollapseRunState s = decode_run_state(*d.section("run"), "x");
+  const RunState s = decode_run_state(*d.section("run"), "x");
   EXPECT_EQ(s.series_rows, (std::vector<double>{0.0, 0.0, 0.1, 1.0}));
   EXPECT_EQ(s.profile_h.size(), 6u);
   EXPECT_EQ(s.warnings, std::vector<std::string>{"a warning"});
@@ -182,7 +182,7 @@ TEST(Checkpoint, SubmergedSnapshotFieldsAndWaterSurfaceRowsRoundTrip) {
   EXPECT_EQ(back.fields[0].values, r.fields[0].values);
   store.remove_all();
 
-  CollapseRunState s = decode_run_state(*sample(0.1).section("run"), "run");
+  RunState s = decode_run_state(*sample(0.1).section("run"), "run");
   EXPECT_TRUE(s.profile_eta.empty());  // dry
   s.profile_eta = {0.1, 0.1, 0.1, 0.2, 0.2, 0.2};
   EXPECT_EQ(decode_run_state(encode_run_state(s), "run").profile_eta, s.profile_eta);
