@@ -23,3 +23,7 @@ target_include_directories(test_dam_break_run PRIVATE ${PROJECT_SOURCE_DIR}/solv
 # The deposit rest criterion (T_stop) ending a tiny D1, and resumed inside its window.
 grainflow_add_gtest(NAME test_rest_run LABEL integration TIMEOUT 300 SOURCES test_rest_run.cpp LIBS grainflow_run)
 target_compile_definitions(test_rest_run PRIVATE GRAINFLOW_TEST_CACHE="${CMAKE_BINARY_DIR}/test-packing-cache")
+# The settling grain and the dam break stopped and resumed from their checkpoints (the one run loop).
+grainflow_add_gtest(NAME test_scenario_resume LABEL verification TIMEOUT 600 SOURCES test_scenario_resume.cpp
+                    LIBS grainflow_run)
+target_include_directories(test_scenario_resume PRIVATE ${PROJECT_SOURCE_DIR}/solver/run)
