@@ -1,7 +1,8 @@
 #pragma once
-// Running one job spec end to end: build the case, pack the column (or load the cached packing), run the
-// collapse to the end time or until the grains are at rest, measure, and write the HDF5 result.
-// This is the solver's entry point for the CLI's `grainflow run` and the daemon's workers.
+// Running one job spec end to end: its scenario (a collapse: the column packed or loaded from the packing
+// cache, released, run to the end time or until the grains are at rest; the settling grain; the dam break)
+// through the one run loop of solver/run/run_loop.hpp, which measures, checkpoints and writes the HDF5
+// result. This is the solver's entry point for the CLI's `grainflow run` and the daemon's workers.
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
@@ -16,9 +17,9 @@
 namespace grainflow::run {
 
 struct Progress {
-  std::string phase;      // "packing", "collapse", "writing"
+  std::string phase;      // "packing", then "collapse", "settling" or "dam_break", then "writing"
   double fraction = 0.0;  // of the whole job, 0..1
-  double t = 0.0;         // simulated time of the collapse, s
+  double t = 0.0;         // simulated time, s
   double T = 0.0;         // t / sqrt(h0/g)
   double wall_s = 0.0;
   double eta_s = 0.0;  // estimated wall time left (0 when unknown)
@@ -32,12 +33,13 @@ struct RunOptions {
   int threads = 0;                          // 0 = the spec's numerics.threads (0 there = all cores)
   double progress_interval_s = 1.0;         // wall time between progress reports
   std::function<void(const Progress&)> on_progress;
-  const std::atomic<bool>* cancel = nullptr;  // checked between engine chunks (<< 1 s of wall time)
+  const std::atomic<bool>* cancel = nullptr;  // checked between engine chunks and CFD steps (<< 1 s)
 
-  // Checkpoints (solver/run/checkpoint.hpp, api/result_format.md "Checkpoints"); "" = none. One every
-  // checkpoint_interval_s of wall time (< 0: the default, 60 s or GRAINFLOW_CHECKPOINT_INTERVAL_S; 0: after
-  // every engine chunk) and one when the run is cancelled (SIGINT/SIGTERM, the daemon's shutdown). The
-  // newest two are kept; they are removed when the run succeeds.
+  // Checkpoints of every scenario (solver/run/checkpoint.hpp, api/result_format.md "Checkpoints"); "" =
+  // none. One every checkpoint_interval_s of wall time (< 0: the default, 60 s or
+  // GRAINFLOW_CHECKPOINT_INTERVAL_S; 0: after every engine chunk or CFD step) and one when the run is
+  // cancelled (SIGINT/SIGTERM, the daemon's shutdown). The newest two are kept; they are removed when the
+  // run succeeds.
   std::filesystem::path checkpoint_dir;
   double checkpoint_interval_s = -1.0;
   // Continue from the newest valid checkpoint in checkpoint_dir (none there: start from the beginning and
