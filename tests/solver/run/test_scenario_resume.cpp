@@ -47,26 +47,26 @@ api::JobSpec spec_of(const char* preset, const char* resolution, double end_time
   return spec;
 }
 
-struct Scenario {
+struct Case {
   const char* phase;
   api::JobSpec spec;
   std::vector<std::string> particle_datasets;  // of each snapshot (none for the dam break)
   std::vector<std::string> fields;
 };
 
-Scenario settling() {
+Case settling() {
   return {"settling",
           spec_of("settling", "paper", 0.2),
           {"id", "position", "velocity", "radius", "strip"},
           {"solid_fraction", "alpha_water", "velocity", "pressure_dynamic"}};
 }
 
-Scenario dam_break() {
+Case dam_break() {
   return {
       "dam_break", spec_of("dam_break", "tiny", 0.16), {}, {"alpha_water", "velocity", "pressure_dynamic"}};
 }
 
-std::map<std::string, std::vector<double>> datasets(const std::filesystem::path& path, const Scenario& s) {
+std::map<std::string, std::vector<double>> datasets(const std::filesystem::path& path, const Case& s) {
   io::ResultReader r(path);
   std::map<std::string, std::vector<double>> all;
   for (const auto& name : r.series_names()) all["series/" + name] = r.series(name);
@@ -78,7 +78,7 @@ std::map<std::string, std::vector<double>> datasets(const std::filesystem::path&
   return all;
 }
 
-void expect_same_datasets(const std::filesystem::path& a, const std::filesystem::path& b, const Scenario& s) {
+void expect_same_datasets(const std::filesystem::path& a, const std::filesystem::path& b, const Case& s) {
   const auto da = datasets(a, s), db = datasets(b, s);
   ASSERT_EQ(da.size(), db.size());
   for (const auto& [name, values] : da) {
@@ -91,7 +91,7 @@ void expect_same_datasets(const std::filesystem::path& a, const std::filesystem:
 }
 
 // Stops the run (as SIGTERM would) once it passes t = stop_t.
-RunSummary run_and_stop(const Scenario& s, RunOptions options, double stop_t) {
+RunSummary run_and_stop(const Case& s, RunOptions options, double stop_t) {
   std::atomic<bool> cancel{false};
   options.cancel = &cancel;
   options.progress_interval_s = 0.0;
@@ -109,10 +109,10 @@ std::vector<std::filesystem::path> checkpoint_files(const std::filesystem::path&
   return files;
 }
 
-class ScenarioResume : public ::testing::TestWithParam<Scenario (*)()> {};
+class ScenarioResume : public ::testing::TestWithParam<Case (*)()> {};
 
 TEST_P(ScenarioResume, StoppedAtHalfTimeAndResumedEqualsAnUninterruptedRun) {
-  const Scenario s = GetParam()();
+  const Case s = GetParam()();
   const double half = 0.5 * *s.spec.numerics.end_time;
   const auto whole = temp_path(std::string(s.phase) + "-whole.h5");
   const auto resumed = temp_path(std::string(s.phase) + "-resumed.h5");
@@ -171,7 +171,7 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, ScenarioResume, ::testing::Values(&settling,
 
 // A settling checkpoint rewritten without its "coupling" section is refused, naming it.
 TEST(ScenarioResumeRefusal, SettlingCheckpointWithoutItsCouplingSectionIsRefused) {
-  const Scenario s = settling();
+  const Case s = settling();
   const auto out = temp_path("settling-nocoupling.h5");
   const auto dir = temp_path("settling-nocoupling-ckpt");
   std::filesystem::remove_all(dir);
