@@ -10,7 +10,7 @@
 
 #include <omp.h>
 
-#include "grainflow/solver/coupling/di_felice_drag.hpp"
+#include "grainflow/solver/coupling/drag_models.hpp"
 
 namespace grainflow::coupling {
 
@@ -54,7 +54,7 @@ CfdDemCoupling::CfdDemCoupling(dem::Engine& engine, fluid::FluidSolver& fluid, C
   }
   if (tank.periodic_y != fluid_.config().bc.periodic(1))
     throw std::invalid_argument("coupling: the DEM tank and the fluid must agree on periodicity in y");
-  engine_.particles().enable_fluid_drag();
+  engine_.particles().enable_held_force();
   initialize();
 }
 
@@ -99,34 +99,38 @@ void CfdDemCoupling::update_grain_forces() {
   dem::ParticleStore& p = engine_.particles();
   const long n = static_cast<long>(p.size());
   const int threads = engine_.config().threads > 0 ? engine_.config().threads : omp_get_max_threads();
+  // The drag law is the only part that depends on the model: chosen here, once, the loop compiled per law.
+  with_drag_model(cfg_.drag_model, [&](auto law) {
 #pragma omp parallel for schedule(static) num_threads(threads)
-  for (long ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    double alpha = 0.0;
-    fluid::Vec3 gp{0.0, 0.0, 0.0};
-    for (std::uint32_t e = map_.offset[i]; e < map_.offset[i + 1]; ++e) {
-      const double w = map_.weight[e];
-      alpha += w * alpha_f_[map_.cell[e]];
-      const fluid::Vec3& gc = grad[map_.cell[e]];
-      for (int d = 0; d < 3; ++d) gp[d] += w * gc[d];
+    for (long ii = 0; ii < n; ++ii) {
+      const auto i = static_cast<std::size_t>(ii);
+      double alpha = 0.0;
+      fluid::Vec3 gp{0.0, 0.0, 0.0};
+      for (std::uint32_t e = map_.offset[i]; e < map_.offset[i + 1]; ++e) {
+        const double w = map_.weight[e];
+        alpha += w * alpha_f_[map_.cell[e]];
+        const fluid::Vec3& gc = grad[map_.cell[e]];
+        for (int d = 0; d < 3; ++d) gp[d] += w * gc[d];
+      }
+      const fluid::Vec3 x{p.x[i], p.y[i], p.z[i]};
+      const fluid::Vec3 u = fluid_.velocity_at(x);
+      const double rho = fluid_.density_at(x), mu = fluid_.viscosity_at(x);
+      const double du[3] = {u[0] - p.vx[i], u[1] - p.vy[i], u[2] - p.vz[i]};
+      const double slip = std::sqrt(du[0] * du[0] + du[1] * du[1] + du[2] * du[2]);
+      const double r = p.radius[i];
+      const DragCoefficient c = law.coefficient(2.0 * r, rho, mu, std::min(alpha, 1.0), slip);
+      // The drag, held by the engine as the linear relaxation beta (u_f - v) towards the fluid velocity.
+      p.held_beta[i] = c.beta;
+      p.held_ux[i] = u[0];
+      p.held_uy[i] = u[1];
+      p.held_uz[i] = u[2];
+      // Pressure-gradient force -V_p grad P (model A; includes the buoyancy through the hydrostatic part).
+      const double vp = sphere_volume(r);
+      p.ex[i] = -vp * gp[0];
+      p.ey[i] = -vp * gp[1];
+      p.ez[i] = -vp * gp[2];
     }
-    const fluid::Vec3 x{p.x[i], p.y[i], p.z[i]};
-    const fluid::Vec3 u = fluid_.velocity_at(x);
-    const double rho = fluid_.density_at(x), mu = fluid_.viscosity_at(x);
-    const double du[3] = {u[0] - p.vx[i], u[1] - p.vy[i], u[2] - p.vz[i]};
-    const double slip = std::sqrt(du[0] * du[0] + du[1] * du[1] + du[2] * du[2]);
-    const double r = p.radius[i];
-    const DragCoefficient c = di_felice_drag(2.0 * r, rho, mu, std::min(alpha, 1.0), slip);
-    p.drag_beta[i] = c.beta;
-    p.fluid_ux[i] = u[0];
-    p.fluid_uy[i] = u[1];
-    p.fluid_uz[i] = u[2];
-    // Pressure-gradient force -V_p grad P (model A; includes the buoyancy through the hydrostatic part).
-    const double vp = sphere_volume(r);
-    p.ex[i] = -vp * gp[0];
-    p.ey[i] = -vp * gp[1];
-    p.ez[i] = -vp * gp[2];
-  }
+  });
 }
 
 long CfdDemCoupling::choose_substeps(double max_dt) const {
@@ -181,9 +185,9 @@ CouplingStepReport CfdDemCoupling::step_substeps(long substeps) {
     engine_.run(static_cast<std::uint64_t>(std::max(rep.substeps, 0)));
   } else {
     for (std::size_t i = 0; i < p.size(); ++i) {  // fixed grains: v = 0 throughout the step
-      p.drag_impulse_x[i] += p.drag_beta[i] * p.fluid_ux[i] * rep.dt;
-      p.drag_impulse_y[i] += p.drag_beta[i] * p.fluid_uy[i] * rep.dt;
-      p.drag_impulse_z[i] += p.drag_beta[i] * p.fluid_uz[i] * rep.dt;
+      p.held_impulse_x[i] += p.held_beta[i] * p.held_ux[i] * rep.dt;
+      p.held_impulse_y[i] += p.held_beta[i] * p.held_uy[i] * rep.dt;
+      p.held_impulse_z[i] += p.held_beta[i] * p.held_uz[i] * rep.dt;
     }
     engine_.set_time(engine_.time() + rep.dt);
   }
@@ -202,15 +206,15 @@ CouplingStepReport CfdDemCoupling::step_substeps(long substeps) {
   std::vector<double> ksum(cells, 0.0);
   std::vector<fluid::Vec3> fsum(cells, fluid::Vec3{0.0, 0.0, 0.0});
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const double imp[3] = {p.drag_impulse_x[i], p.drag_impulse_y[i], p.drag_impulse_z[i]};
+    const double imp[3] = {p.held_impulse_x[i], p.held_impulse_y[i], p.held_impulse_z[i]};
     for (int d = 0; d < 3; ++d) ledger_.drag_on_grains[d] += imp[d];
     for (std::uint32_t e = map_.offset[i]; e < map_.offset[i + 1]; ++e) {
       const double w = map_.weight[e];
       const std::uint32_t c = map_.cell[e];
-      ksum[c] += w * p.drag_beta[i];
+      ksum[c] += w * p.held_beta[i];
       for (int d = 0; d < 3; ++d) fsum[c][d] += w * imp[d];
     }
-    p.drag_impulse_x[i] = p.drag_impulse_y[i] = p.drag_impulse_z[i] = 0.0;
+    p.held_impulse_x[i] = p.held_impulse_y[i] = p.held_impulse_z[i] = 0.0;
   }
   fluid::Array3& K = fluid_.particle_implicit_coefficient();
   auto& S = fluid_.particle_explicit_source();
@@ -321,13 +325,13 @@ std::vector<std::string> CfdDemCoupling::warnings() const {
       << "coupling step)";
     w.push_back(s.str());
   }
-  // Explicit drag in the DEM step: stable for beta dt / m < 2; warn beyond 0.5 (Stokes estimate at
-  // alpha_min).
+  // Explicit drag in the DEM step: stable for beta dt / m < 2; warn beyond 0.5 (the run's law at zero slip
+  // and alpha_min).
   const double dt = engine_.config().dt;
   double ratio = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const DragCoefficient c = di_felice_drag(2.0 * p.radius[i], fluid_.config().water.rho,
-                                             fluid_.config().water.mu, cfg_.alpha_min, 0.0);
+    const DragCoefficient c = drag_coefficient(cfg_.drag_model, 2.0 * p.radius[i], fluid_.config().water.rho,
+                                               fluid_.config().water.mu, cfg_.alpha_min, 0.0);
     ratio = std::max(ratio, c.beta * dt * p.inv_mass[i]);
   }
   if (ratio > 0.5) {

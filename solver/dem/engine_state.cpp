@@ -21,11 +21,11 @@ void put_particles(BinaryWriter& w, const ParticleStore& p) {
   w.put_vector(p.id);
   w.put_vector(p.type);
   w.put_vector(p.color);
-  // The held fluid drag of a coupled run (empty and off for a dry one).
-  w.put<std::uint8_t>(p.fluid_drag_enabled() ? 1 : 0);
-  if (p.fluid_drag_enabled())
-    for (const auto* v : {&p.drag_beta, &p.fluid_ux, &p.fluid_uy, &p.fluid_uz, &p.drag_impulse_x,
-                          &p.drag_impulse_y, &p.drag_impulse_z})
+  // The held force (a coupled run's drag; empty and off for a dry run).
+  w.put<std::uint8_t>(p.held_force_enabled() ? 1 : 0);
+  if (p.held_force_enabled())
+    for (const auto* v : {&p.held_beta, &p.held_ux, &p.held_uy, &p.held_uz, &p.held_impulse_x,
+                          &p.held_impulse_y, &p.held_impulse_z})
       w.put_vector(*v);
 }
 
@@ -38,11 +38,11 @@ void get_particles(BinaryReader& r, ParticleStore& p) {
   p.id = r.get_vector<std::uint32_t>("particle ids", n);
   p.type = r.get_vector<std::uint16_t>("particle types", n);
   p.color = r.get_vector<std::int32_t>("particle strips", n);
-  if (r.get<std::uint8_t>("fluid drag flag") != 0) {
-    p.enable_fluid_drag();
-    for (auto* v : {&p.drag_beta, &p.fluid_ux, &p.fluid_uy, &p.fluid_uz, &p.drag_impulse_x, &p.drag_impulse_y,
-                    &p.drag_impulse_z})
-      *v = r.get_vector<double>("fluid drag array", n);
+  if (r.get<std::uint8_t>("held force flag") != 0) {
+    p.enable_held_force();
+    for (auto* v : {&p.held_beta, &p.held_ux, &p.held_uy, &p.held_uz, &p.held_impulse_x, &p.held_impulse_y,
+                    &p.held_impulse_z})
+      *v = r.get_vector<double>("held force array", n);
   }
 }
 

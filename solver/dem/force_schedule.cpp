@@ -39,7 +39,7 @@ force_loop::WallPass Engine::wall_pass() {
   w.time = time_;
   w.limit_force = cfg_.limit_normal_force;
   w.shear_update = !compute_forces_setup_;
-  w.drag = p_.fluid_drag_enabled() && !compute_forces_setup_ ? &p_ : nullptr;
+  w.held_force = p_.held_force_enabled() && !compute_forces_setup_ ? &p_ : nullptr;
   return w;
 }
 

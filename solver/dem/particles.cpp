@@ -21,18 +21,18 @@ std::size_t ParticleStore::add(std::uint32_t pid, Vec3 pos, double r, double den
   id.push_back(pid);
   type.push_back(material);
   color.push_back(strip);
-  if (drag_enabled_)
-    for (auto* v : drag_arrays()) v->push_back(0.0);
+  if (held_force_enabled_)
+    for (auto* v : held_force_arrays()) v->push_back(0.0);
   return x.size() - 1;
 }
 
-std::vector<std::vector<double>*> ParticleStore::drag_arrays() {
-  return {&drag_beta, &fluid_ux, &fluid_uy, &fluid_uz, &drag_impulse_x, &drag_impulse_y, &drag_impulse_z};
+std::vector<std::vector<double>*> ParticleStore::held_force_arrays() {
+  return {&held_beta, &held_ux, &held_uy, &held_uz, &held_impulse_x, &held_impulse_y, &held_impulse_z};
 }
 
-void ParticleStore::enable_fluid_drag() {
-  drag_enabled_ = true;
-  for (auto* v : drag_arrays()) v->assign(size(), 0.0);
+void ParticleStore::enable_held_force() {
+  held_force_enabled_ = true;
+  for (auto* v : held_force_arrays()) v->assign(size(), 0.0);
 }
 
 void ParticleStore::set_velocity(std::size_t i, Vec3 v) {
@@ -62,8 +62,8 @@ void ParticleStore::permute(const std::vector<std::uint32_t>& order) {
   for (auto* v : {&x,  &y,  &z,  &vx, &vy, &vz, &wx, &wy,     &wz,   &fx,       &fy,
                   &fz, &tx, &ty, &tz, &ex, &ey, &ez, &radius, &mass, &inv_mass, &inv_inertia})
     apply(*v, order, tmp);
-  if (drag_enabled_)
-    for (auto* v : drag_arrays()) apply(*v, order, tmp);
+  if (held_force_enabled_)
+    for (auto* v : held_force_arrays()) apply(*v, order, tmp);
   std::vector<std::uint32_t> t32;
   apply(id, order, t32);
   std::vector<std::uint16_t> t16;

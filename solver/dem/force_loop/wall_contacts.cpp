@@ -93,15 +93,16 @@ template <class Normal, bool kRolling>
   if (!touching_gate) clear_wall(w.nplanes);
 }
 
-// Fluid drag with the held coefficient and fluid velocity, at this step's (half-step) velocity v_i:
-// F = beta (u_f - v_i) (Di Felice 1994 linearised per CFD step; solver/coupling/cfd_dem_coupling.cpp); its
-// impulse F dt is accumulated for the fluid.
-[[gnu::always_inline]] inline Vec3 held_drag(ParticleStore& p, std::size_t i, Vec3 vi, double dt) {
-  const double beta = p.drag_beta[i];
-  const Vec3 fd{beta * (p.fluid_ux[i] - vi.x), beta * (p.fluid_uy[i] - vi.y), beta * (p.fluid_uz[i] - vi.z)};
-  p.drag_impulse_x[i] += fd.x * dt;
-  p.drag_impulse_y[i] += fd.y * dt;
-  p.drag_impulse_z[i] += fd.z * dt;
+// The held force at this step's (half-step) velocity v_i: F = beta (u_ref - v_i) with beta and u_ref held
+// (ParticleStore::held_beta ...; the coupling's drag, whatever its law); its impulse F dt is accumulated for
+// the owner (the coupling gives it to the fluid).
+[[gnu::always_inline]] inline Vec3 held_relaxation_force(ParticleStore& p, std::size_t i, Vec3 vi,
+                                                         double dt) {
+  const double beta = p.held_beta[i];
+  const Vec3 fd{beta * (p.held_ux[i] - vi.x), beta * (p.held_uy[i] - vi.y), beta * (p.held_uz[i] - vi.z)};
+  p.held_impulse_x[i] += fd.x * dt;
+  p.held_impulse_y[i] += fd.y * dt;
+  p.held_impulse_z[i] += fd.z * dt;
   return fd;
 }
 
@@ -113,13 +114,13 @@ template <class Normal, bool kRolling>
 void add_wall_and_held_forces(const WallPass& w, const ForceLoopArrays& a, std::size_t i0, std::size_t i1,
                               double& max_ratio) {
   const GrainSums& out = a.sums;
-  ParticleStore* const drag = w.drag;
+  ParticleStore* const held_force = w.held_force;
   // Local copies: the byte stores below may alias anything, so members of `w` would be reloaded per grain.
   const std::uint8_t* const near = w.near;
   std::uint8_t* const held_bits = w.held;
   for (std::size_t i = i0; i < i1; ++i) {
     const bool walls_near = near[i] != 0U;
-    if (!walls_near && drag == nullptr) continue;
+    if (!walls_near && held_force == nullptr) continue;
     Vec3 f{out.fx[i], out.fy[i], out.fz[i]};
     Vec3 tq{out.tx[i], out.ty[i], out.tz[i]};
     if (walls_near) {
@@ -127,7 +128,8 @@ void add_wall_and_held_forces(const WallPass& w, const ForceLoopArrays& a, std::
       add_wall_contacts<Normal, kRolling>(w, a, i, held, f, tq, max_ratio);
       held_bits[i] = static_cast<std::uint8_t>(held);
     }
-    if (drag != nullptr) f += held_drag(*drag, i, Vec3{a.grains.vx[i], a.grains.vy[i], a.grains.vz[i]}, w.dt);
+    if (held_force != nullptr)
+      f += held_relaxation_force(*held_force, i, Vec3{a.grains.vx[i], a.grains.vy[i], a.grains.vz[i]}, w.dt);
     out.fx[i] = f.x;
     out.fy[i] = f.y;
     out.fz[i] = f.z;

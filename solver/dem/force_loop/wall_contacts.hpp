@@ -31,8 +31,8 @@ struct WallPass {
   std::uint8_t* near = nullptr;
   double dt = 0.0, time = 0.0;
   bool limit_force = false, shear_update = true;
-  // The fluid drag held over the DEM sub-steps (ParticleStore::drag_beta ...): null when off.
-  ParticleStore* drag = nullptr;
+  // The held per-grain force (ParticleStore::held_beta ...; a coupled run's drag): null when off.
+  ParticleStore* held_force = nullptr;
 };
 
 // near[i] for grains [i0, i1): a held wall history, a plane closer than r_i, or the gate's x range
@@ -42,7 +42,7 @@ void mark_wall_candidates(const WallPass& w, const GrainArrays& g, std::size_t i
 
 // The wall law (the pair law composed with `Normal`, with R* = r_i, m* = m_i) for every marked grain of [i0,
 // i1) against each plane it touches and the gate, histories cleared where a contact ended; then the held
-// drag. Added to the grain's sums after its pairs (the order of a one-pass loop); the largest overlap folded
+// force. Added to the grain's sums after its pairs (the order of a one-pass loop); the largest overlap folded
 // into max_ratio.
 template <class Normal, bool kRolling>
 void add_wall_and_held_forces(const WallPass& w, const ForceLoopArrays& a, std::size_t i0, std::size_t i1,

@@ -63,7 +63,7 @@ TEST(CouplingGolden, FinalStateOfATinySubmergedBoxMatchesTheReferenceBitwise) {
   grainflow::test::GoldenRecord rec;
   grainflow::test::add_engine_state(rec, t.engine, "grains.");
   const dem::ParticleStore& p = t.engine.particles();
-  rec.add("grains.drag_beta_by_slot", p.drag_beta);
+  rec.add("grains.drag_beta_by_slot", p.held_beta);
   rec.add("fluid.alpha1", t.water.alpha1().raw());
   rec.add("fluid.void_fraction", t.water.void_fraction().raw());
   rec.add("fluid.dynamic_pressure", t.water.dynamic_pressure().raw());

@@ -24,7 +24,7 @@ void expect_bitwise_equal(const Tank& a, const Tank& b) {
   EXPECT_EQ(p.z, q.z);
   EXPECT_EQ(p.vx, q.vx);
   EXPECT_EQ(p.vz, q.vz);
-  EXPECT_EQ(p.drag_beta, q.drag_beta);
+  EXPECT_EQ(p.held_beta, q.held_beta);
   EXPECT_EQ(a.water.alpha1().raw(), b.water.alpha1().raw());
   EXPECT_EQ(a.water.dynamic_pressure().raw(), b.water.dynamic_pressure().raw());
   for (std::size_t d = 0; d < 3; ++d)

@@ -15,7 +15,8 @@
 //        evaluated force); the implicit part K (u^n - u^{n+1}) only damps the change of u within the step
 //        (it vanishes as the flow settles) and is reported in the momentum ledger;
 //     3. VOF + PISO (FluidSolver::step) — the fluid feels -alpha_f grad P;
-//     4. fluid -> grains: new beta_p (Di Felice, di_felice_drag.hpp), u_f at the grain (trilinear from the
+//     4. fluid -> grains: new beta_p (the run's drag law, drag_models.hpp), u_f at the grain (trilinear from
+//     the
 //        faces), grad P (kernel average of the cell gradients), with rho_f and mu_f of the local water/air
 //        mixture (alpha_1 at the grain), so a grain in air feels air and one in water feels water.
 //   dt follows the fluid's Courant-limited step (or a fixed coupling interval), rounded down to a whole
@@ -25,6 +26,7 @@
 #include <vector>
 
 #include "grainflow/solver/coupling/coupling_state.hpp"
+#include "grainflow/solver/coupling/drag_models.hpp"
 #include "grainflow/solver/coupling/grain_cell_map.hpp"
 #include "grainflow/solver/dem/engine.hpp"
 #include "grainflow/solver/fluid/fluid_solver.hpp"
@@ -32,6 +34,8 @@
 namespace grainflow::coupling {
 
 struct CouplingConfig {
+  // The drag law (drag_models.hpp): fluid.drag_model. The pressure-gradient force is the same for all.
+  DragModel drag_model = DragModel::di_felice;
   // Lower bound of the void fraction [-], (0, 1). Dense random packings reach alpha_f ~ 0.36 in a cell;
   // 0.3 (CFDEM's usual alphaMin) only catches cells overfilled by grain overlaps. The solid volume removed by
   // clipping is reported (VoidFractionStats::clipped_volume).
@@ -67,7 +71,7 @@ struct MomentumLedger {
 
 class CfdDemCoupling {
  public:
-  // Both solvers must describe the same box; the engine's grains get fluid drag enabled.
+  // Both solvers must describe the same box; the engine's grains get the held force (the drag) enabled.
   CfdDemCoupling(dem::Engine& engine, fluid::FluidSolver& fluid, CouplingConfig cfg);
 
   // alpha_f from the grains now (also as the fluid's "previous" void fraction) and the held fluid forces.

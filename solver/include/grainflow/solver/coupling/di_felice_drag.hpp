@@ -15,14 +15,11 @@
 // In the Stokes limit (Re_p -> 0) C_d -> 23.04/Re_p, chi -> 3.7 and F_d -> 2.88 pi mu d alpha_f^(1 - chi) du,
 // 0.96 x the Stokes drag 3 pi mu d du for a single grain (alpha_f = 1): beta stays finite at zero slip.
 #include <cmath>
+#include <string_view>
+
+#include "grainflow/solver/coupling/drag_coefficient.hpp"
 
 namespace grainflow::coupling {
-
-struct DragCoefficient {
-  double reynolds = 0.0;  // Re_p [-]
-  double chi = 3.7;       // voidage exponent [-]
-  double beta = 0.0;      // F_d = beta (u_f - v_p) [N s/m], >= 0
-};
 
 // slip_speed = |u_f - v_p| [m/s]; d [m]; rho_f [kg/m^3]; mu_f [Pa s] > 0; alpha_f in (0, 1].
 inline DragCoefficient di_felice_drag(double d, double rho_f, double mu_f, double alpha_f,
@@ -40,5 +37,14 @@ inline DragCoefficient di_felice_drag(double d, double rho_f, double mu_f, doubl
   c.beta = 0.125 * root * root * rho_f * pi * d * d * std::pow(alpha_f, 2.0 - c.chi);
   return c;
 }
+
+// The registered law (drag_models.hpp).
+struct DiFeliceDrag {
+  static constexpr std::string_view kName = "di_felice";
+  static constexpr std::string_view kDescription = "Di Felice (1994) drag alpha_f^(2-chi)";
+  static DragCoefficient coefficient(double d, double rho_f, double mu_f, double alpha_f, double slip_speed) {
+    return di_felice_drag(d, rho_f, mu_f, alpha_f, slip_speed);
+  }
+};
 
 }  // namespace grainflow::coupling

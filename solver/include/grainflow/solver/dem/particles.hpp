@@ -21,14 +21,16 @@ struct ParticleStore {
   std::vector<std::uint16_t> type;            // material index into MaterialSet::grains
   std::vector<std::int32_t> color;            // strip colour (assigned from initial x by packing)
 
-  // Linear fluid drag held over the DEM sub-steps of one CFD step (CFD-DEM coupling, solver/coupling):
-  // F_drag = beta (u_fluid - v), re-evaluated every DEM step with the grain's current velocity, while
-  // beta [N s/m] and u_fluid [m/s] stay fixed. drag_impulse accumulates F_drag dt [N s] (the coupling reads
-  // and resets it). Empty unless enable_fluid_drag() was called; permuted with the other arrays.
-  std::vector<double> drag_beta, fluid_ux, fluid_uy, fluid_uz;
-  std::vector<double> drag_impulse_x, drag_impulse_y, drag_impulse_z;
-  bool fluid_drag_enabled() const { return drag_enabled_; }
-  void enable_fluid_drag();
+  // A held per-grain force, a linear relaxation of the grain's velocity towards a reference velocity:
+  // F_held = beta (u_ref - v), evaluated every DEM step with the grain's current velocity v while
+  // beta [N s/m] and u_ref [m/s] stay fixed (whoever sets them holds them over a number of steps).
+  // held_impulse accumulates F_held dt [N s] (the owner reads and resets it). The CFD-DEM coupling
+  // (solver/coupling/cfd_dem_coupling.cpp) sets the drag this way: beta from its drag law, u_ref the fluid
+  // velocity at the grain. Empty unless enable_held_force() was called; permuted with the other arrays.
+  std::vector<double> held_beta, held_ux, held_uy, held_uz;
+  std::vector<double> held_impulse_x, held_impulse_y, held_impulse_z;
+  bool held_force_enabled() const { return held_force_enabled_; }
+  void enable_held_force();
 
   std::size_t size() const { return x.size(); }
   // Appends a solid sphere at rest; returns its slot.
@@ -45,8 +47,8 @@ struct ParticleStore {
   std::size_t slot_of(std::uint32_t pid) const;
 
  private:
-  std::vector<std::vector<double>*> drag_arrays();
-  bool drag_enabled_ = false;
+  std::vector<std::vector<double>*> held_force_arrays();
+  bool held_force_enabled_ = false;
 };
 
 }  // namespace grainflow::dem
