@@ -70,6 +70,7 @@ void set_still_water(fluid::FluidSolver& fluid, double depth) {
 coupling::CouplingConfig coupling_config(const api::JobSpec& s) {
   coupling::CouplingConfig c;
   c.alpha_min = s.numerics.min_void_fraction;
+  c.drag_model = coupling::drag_model_from_name(s.fluid.drag_model);
   if (s.numerics.coupling_interval) c.coupling_interval = *s.numerics.coupling_interval;
   return c;
 }
@@ -303,10 +304,9 @@ RunSummary run_settling(const api::JobSpec& spec, const RunOptions& options) {
   double lo = 0.0, hi = 100.0;
   for (int it = 0; it < 200; ++it) {
     const double v = 0.5 * (lo + hi);
-    (coupling::di_felice_drag(d, spec.fluid.water_density, spec.fluid.water_viscosity, 1.0, v).beta * v >
-             weight
-         ? hi
-         : lo) = v;
+    const coupling::DragCoefficient c = coupling::drag_coefficient(
+        coupled.config().drag_model, d, spec.fluid.water_density, spec.fluid.water_viscosity, 1.0, v);
+    (c.beta * v > weight ? hi : lo) = v;
   }
 
   summary.status = cancelled() ? "cancelled" : "succeeded";

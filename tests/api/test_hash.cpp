@@ -26,8 +26,10 @@ TEST(Hash, PinnedValueOfTheD1Preset) {
   // caught: result reuse across versions depends on it. Update it only with an intended physics change to
   // the table or the D1 preset, and say so in the commit. (Changed for numerics.min_void_fraction, issue 5,
   // for the calibrated grains.rolling_friction = 0.14 of the collapse presets, issue 6, and for the deposit
-  // rest criterion numerics.rest_criterion / rest_window_T / rest_speed, which decide when a run ends.)
-  EXPECT_EQ(spec_hash(d1()), "a96c40ff21833f98e380f4eb34356fc42e5cf882f8fb9b75b7350f282683b11a");
+  // rest criterion numerics.rest_criterion / rest_window_T / rest_speed, which decide when a run ends, and
+  // for the contact-law parameters grains.contact_model / characteristic_velocity / wall_restitution.
+  // fluid.drag_model leaves it: the fluid group is not hashed for a dry collapse.)
+  EXPECT_EQ(spec_hash(d1()), "8f68729cebf2af1be78f135a60c26392978a3e17b4768894b7ee3e9c5af9040f");
 }
 
 TEST(Hash, ThreadsOutputAndLabelsDoNotChangeIt) {
