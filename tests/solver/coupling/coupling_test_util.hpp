@@ -6,7 +6,7 @@
 #include <string>
 
 #include "grainflow/solver/coupling/cfd_dem_coupling.hpp"
-#include "grainflow/solver/coupling/di_felice_drag.hpp"
+#include "grainflow/solver/coupling/drag_models.hpp"
 
 namespace grainflow::coupling::test {
 
@@ -46,14 +46,15 @@ inline fluid::FluidConfig box_fluid(double lx, double ly, double lz, double h, f
   return c;
 }
 
-// Terminal velocity of one sphere in an unbounded fluid with the Di Felice law at alpha_f = 1:
-// beta(v) v = (rho_p - rho_f) V g, solved by bisection.
-inline double terminal_velocity(double d, double rho_p, double rho_f, double mu, double g = 9.81) {
+// Terminal velocity of one sphere in a fluid at rest with the drag law `model` at void fraction alpha_f (1:
+// unbounded): beta(v) v = (rho_p - rho_f) V g, solved by bisection.
+inline double terminal_velocity(double d, double rho_p, double rho_f, double mu, double g = 9.81,
+                                DragModel model = DragModel::di_felice, double alpha_f = 1.0) {
   const double weight = (rho_p - rho_f) * M_PI * d * d * d / 6.0 * g;
   double lo = 0.0, hi = 100.0;
   for (int it = 0; it < 200; ++it) {
     const double v = 0.5 * (lo + hi);
-    (di_felice_drag(d, rho_f, mu, 1.0, v).beta * v > weight ? hi : lo) = v;
+    (drag_coefficient(model, d, rho_f, mu, alpha_f, v).beta * v > weight ? hi : lo) = v;
   }
   return 0.5 * (lo + hi);
 }

@@ -1,5 +1,5 @@
-// Two verification cases of the CFD-DEM coupling (issue 5) that test the drag law and the pressure-gradient
-// force of model A through the coupled fluid, not against themselves:
+// Two verification cases of the CFD-DEM coupling (issue 5), for each drag law, that test the drag law and the
+// pressure-gradient force of model A through the coupled fluid, not against themselves:
 //
 // 1. Ergun packed bed. A random dense packing of equal spheres (d = 1 mm) fills a fully periodic box of
 //    4^3 cells of 3 d; the grains are fixed (move_grains = false) and the flow is driven by a uniform imposed
@@ -87,18 +87,18 @@ double ergun(double eps, double u, const fluid::Phase& f, double d) {
          1.75 * f.rho * (1 - eps) * u * u / (eps * eps * eps * d);
 }
 
-// Homogeneous model-A bed: alpha_f G = n_p beta(w) w with w = U / eps, n_p = (1 - eps) / V_p.
-double di_felice_bed(double eps, double u, const fluid::Phase& f, double d) {
+// Homogeneous model-A bed of the law `m`: alpha_f G = n_p beta(w) w with w = U / eps, n_p = (1 - eps) / V_p.
+double homogeneous_bed(double eps, double u, const fluid::Phase& f, double d, DragModel m) {
   const double w = u / eps;
-  return (1 - eps) / sphere_volume(d) * di_felice_drag(d, f.rho, f.mu, eps, w).beta * w / eps;
+  return (1 - eps) / sphere_volume(d) * drag_coefficient(m, d, f.rho, f.mu, eps, w).beta * w / eps;
 }
 
 // U of the homogeneous model at pressure gradient g (bisection; the bed law is increasing in U).
-double di_felice_bed_velocity(double eps, double g, const fluid::Phase& f, double d) {
+double homogeneous_bed_velocity(double eps, double g, const fluid::Phase& f, double d, DragModel m) {
   double lo = 0.0, hi = 10.0;
   for (int it = 0; it < 200; ++it) {
     const double u = 0.5 * (lo + hi);
-    (di_felice_bed(eps, u, f, d) > g ? hi : lo) = u;
+    (homogeneous_bed(eps, u, f, d, m) > g ? hi : lo) = u;
   }
   return 0.5 * (lo + hi);
 }
@@ -115,7 +115,7 @@ const test::PeriodicPacking& bed_packing() {
   return pack;
 }
 
-BedResult run_bed(double g) {
+BedResult run_bed(double g, DragModel model) {
   const test::PeriodicPacking& pack = bed_packing();
   const dem::MaterialSet mats = test::glass_set();
   dem::EngineConfig ecfg = test::box_engine(kBedSide, kBedSide, kBedSide, true, 1.0, 0.0);
@@ -129,6 +129,7 @@ BedResult run_bed(double g) {
   fluid.set_alpha1([](double, double, double) { return 1.0; });
 
   CouplingConfig cfg;
+  cfg.drag_model = model;
   cfg.move_grains = false;
   cfg.coupling_interval = 1e-3;  // ~2.5 fluid relaxation times rho eps / K at the lowest Re; Courant < 0.05
   cfg.imposed_pressure_gradient = {-g, 0.0, 0.0};  // pressure falls along +x: flow in +x
@@ -199,7 +200,7 @@ TEST(CouplingBeds, ErgunPressureDropOverReynoldsSweep) {
   for (double re_target : {0.1, 1.0, 10.0, 50.0}) {
     const double u_target = re_target * kBedFluid.mu / (kBedFluid.rho * kD);
     const double g = ergun(eps, u_target, kBedFluid, kD);
-    const BedResult r = run_bed(g);
+    const BedResult r = run_bed(g, DragModel::di_felice);
     const double re = kBedFluid.rho * r.u * kD / kBedFluid.mu;
     std::printf(
         "Re_p = rho U d / mu = %.3g: G = %.5e Pa/m, U = %.5e m/s after %d steps (|dU|/U %.1e), cell "
@@ -211,7 +212,48 @@ TEST(CouplingBeds, ErgunPressureDropOverReynoldsSweep) {
     EXPECT_LT(test::report(what, ergun(eps, r.u, kBedFluid, kD), g, 0.10, "issue 5: Ergun within 10%"), 0.10);
     // Not asserted: the discretisation alone (cell-to-cell alpha_f and the non-linear alpha_f^(2-chi)).
     std::snprintf(what, sizeof what, "  Re %.3g: homogeneous Di Felice bed U vs simulated", re);
-    test::report(what, di_felice_bed_velocity(eps, g, kBedFluid, kD), r.u, 0.0, "information only");
+    test::report(what, homogeneous_bed_velocity(eps, g, kBedFluid, kD, DragModel::di_felice), r.u, 0.0,
+                 "information only");
+  }
+}
+
+// Beetstra et al. (2007) in the same bed. The law is not Ergun: its viscous limit is the Carman-Kozeny bed
+// (10 phi / alpha_f^2 in F, 180 in place of Ergun's 150), which is what lattice-Boltzmann simulations of
+// random arrays give ("markedly different from the Ergun equation", Beetstra et al. 2007; van der Hoef et al.
+// 2005). The homogeneous law lies 20.6% / 18.7% / 10.4% / 6.5% above Ergun at eps = 0.375 and Re_p = 0.1 / 1
+// / 10 / 50 (from the formulas). The bed is driven at the law's own gradient for each target Re_p and
+// asserted against the homogeneous law within the issue's 10% (the discretisation's bound, as for Di Felice);
+// the comparison with Ergun is printed with the law's expected deviation next to it.
+TEST(CouplingBeds, BeetstraBedOverReynoldsSweep) {
+  const double eps = 1 - bed_packing().solid_fraction;
+  // Viscous limit of the law against Ergun: 18 F0 eps^2 / (150 phi) = 1.2 (Carman-Kozeny 180 / Ergun 150)
+  // times 1 + eps^4 (1 + 1.5 sqrt(phi)) / (10 phi) (the dilute term, 0.7% here).
+  const double viscous =
+      homogeneous_bed(eps, 1e-9, kBedFluid, kD, DragModel::beetstra) / ergun(eps, 1e-9, kBedFluid, kD);
+  EXPECT_LT(test::report("Beetstra / Ergun, viscous limit, vs Carman-Kozeny 180/150", 1.2, viscous, 0.01,
+                         "Carman (1937) 180 vs Ergun (1952) 150; +0.7% dilute term"),
+            0.01);
+  for (double re_target : {0.1, 1.0, 10.0, 50.0}) {
+    const double u_target = re_target * kBedFluid.mu / (kBedFluid.rho * kD);
+    const double g = homogeneous_bed(eps, u_target, kBedFluid, kD, DragModel::beetstra);
+    const BedResult r = run_bed(g, DragModel::beetstra);
+    const double re = kBedFluid.rho * r.u * kD / kBedFluid.mu;
+    std::printf(
+        "Beetstra bed, Re_p = %.3g: G = %.5e Pa/m, U = %.5e m/s after %d steps (|dU|/U %.1e), cell alpha_f "
+        "in "
+        "[%.3f, %.3f]\n",
+        re, g, r.u, r.steps, r.last_change, r.alpha_lo, r.alpha_hi);
+    EXPECT_LT(r.last_change, 1e-6) << "not steady";
+    char what[96];
+    std::snprintf(what, sizeof what, "  Re %.3g: homogeneous Beetstra G(U) vs imposed G", re);
+    EXPECT_LT(test::report(what, homogeneous_bed(eps, r.u, kBedFluid, kD, DragModel::beetstra), g, 0.10,
+                           "issue 5: the unresolved bed within 10%"),
+              0.10);
+    const double law_vs_ergun =
+        homogeneous_bed(eps, r.u, kBedFluid, kD, DragModel::beetstra) / ergun(eps, r.u, kBedFluid, kD) - 1;
+    std::snprintf(what, sizeof what, "  Re %.3g: Ergun dP/L(U) vs imposed G (law: %+.1f%%)", re,
+                  100 * law_vs_ergun);
+    test::report(what, ergun(eps, r.u, kBedFluid, kD), g, 0.0, "information: the law is not Ergun");
   }
 }
 
@@ -223,12 +265,12 @@ constexpr double kSusCell = 3.0 * kD;
 constexpr double kG = 9.81;
 
 // Slip w with F = eps (rho_p - rho_f) V g (see the file comment); returns the grain speed eps w.
-double hindered_velocity(double eps, double d, const fluid::Phase& f) {
+double hindered_velocity(double eps, double d, const fluid::Phase& f, DragModel m) {
   const double target = eps * (kRhoP - f.rho) * sphere_volume(d) * kG;
   double lo = 0.0, hi = 10.0;
   for (int it = 0; it < 200; ++it) {
     const double w = 0.5 * (lo + hi);
-    (di_felice_drag(d, f.rho, f.mu, eps, w).beta * w > target ? hi : lo) = w;
+    (drag_coefficient(m, d, f.rho, f.mu, eps, w).beta * w > target ? hi : lo) = w;
   }
   return eps * 0.5 * (lo + hi);
 }
@@ -242,7 +284,7 @@ struct SettlingResult {
   std::size_t grains = 0, measured = 0;
 };
 
-SettlingResult run_suspension(double phi) {
+SettlingResult run_suspension(double phi, DragModel model) {
   const double lx = kSusCells[0] * kSusCell, ly = kSusCells[1] * kSusCell, lz = kSusCells[2] * kSusCell;
   // phi is the solid fraction of the volume open to centres (no centre within 0.51 d of the floor and lid).
   const double wall_gap = 0.51 * kD;
@@ -268,6 +310,7 @@ SettlingResult run_suspension(double phi) {
   fluid.set_hydrostatic_pressure();
 
   CouplingConfig cfg;
+  cfg.drag_model = model;
   cfg.coupling_interval = 10 * ecfg.dt;  // tau_p / 11
   CfdDemCoupling coupling(engine, fluid, cfg);
   for (const std::string& w : coupling.warnings()) std::printf("  warning: %s\n", w.c_str());
@@ -331,8 +374,8 @@ TEST(CouplingBeds, HinderedSettlingFollowsRichardsonZaki) {
       kRhoP * kD * kD / (18 * kViscous.mu));
   double sxx = 0, sxy_sim = 0, sxy_ref = 0;
   for (double phi : {0.05, 0.1, 0.2, 0.3}) {
-    const SettlingResult r = run_suspension(phi);
-    const double ref = hindered_velocity(r.eps, kD, kViscous);
+    const SettlingResult r = run_suspension(phi, DragModel::di_felice);
+    const double ref = hindered_velocity(r.eps, kD, kViscous, DragModel::di_felice);
     std::printf(
         "phi %.2f: %zu grains (%zu in the middle half), eps %.4f (box %.4f, mean alpha_f at the grains "
         "%.4f); "
@@ -349,6 +392,37 @@ TEST(CouplingBeds, HinderedSettlingFollowsRichardsonZaki) {
   // Least-squares n of v / v_t0 = eps^n (through the origin in log-log).
   EXPECT_LT(test::report("Richardson-Zaki exponent n (fit over the four fractions)", sxy_ref / sxx,
                          sxy_sim / sxx, 0.10, "consistent with the Di Felice voidage function"),
+            0.10);
+}
+
+// Beetstra et al. (2007) in the same suspensions, against the law's own equilibrium (F = F0 + F1 at the slip
+// w of the same derivation; Stokes regime: v_p / v_t0 = alpha_f / F0(phi)) within the issue's 10%. The law is
+// a fit to fixed random arrays; Richardson & Zaki (1954, n = 4.65 for Re < 0.2) describe freely settling
+// suspensions, and the law's equilibrium lies well below them: alpha_f / F0 vs alpha_f^4.65 is 31% / 40% /
+// 46% / 48% lower at phi = 0.05 / 0.1 / 0.2 / 0.3 (from the formulas; an effective exponent of ~7), which the
+// test prints.
+TEST(CouplingBeds, BeetstraHinderedSettling) {
+  const double vt0 = test::terminal_velocity(kD, kRhoP, kViscous.rho, kViscous.mu, kG, DragModel::beetstra);
+  std::printf("Beetstra hindered settling: single grain v_t0 = %.4e m/s (Stokes %.4e)\n", vt0,
+              (kRhoP - kViscous.rho) * kG * kD * kD / (18 * kViscous.mu));
+  double sxx = 0, sxy_sim = 0, sxy_ref = 0;
+  for (double phi : {0.05, 0.1, 0.2, 0.3}) {
+    const SettlingResult r = run_suspension(phi, DragModel::beetstra);
+    const double ref = hindered_velocity(r.eps, kD, kViscous, DragModel::beetstra);
+    std::printf("phi %.2f: %zu grains, eps %.4f; v over [10, 20] tau_p %.4e, over [20, 40] tau_p %.4e m/s\n",
+                phi, r.grains, r.eps, r.v_early, r.v);
+    char what[96];
+    std::snprintf(what, sizeof what, "  phi %.2f: Beetstra hindered settling velocity [m/s]", phi);
+    EXPECT_LT(test::report(what, ref, r.v, 0.10, "issue 5: the model's equilibrium within 10%"), 0.10);
+    std::snprintf(what, sizeof what, "  phi %.2f: vs Richardson-Zaki v_t0 eps^4.65", phi);
+    test::report(what, vt0 * std::pow(r.eps, 4.65), r.v, 0.0, "information: fixed-array law, not RZ");
+    const double x = std::log(r.eps);
+    sxx += x * x;
+    sxy_sim += x * std::log(r.v / vt0);
+    sxy_ref += x * std::log(ref / vt0);
+  }
+  EXPECT_LT(test::report("Beetstra effective exponent n (fit over the four fractions)", sxy_ref / sxx,
+                         sxy_sim / sxx, 0.10, "consistent with the law's own equilibrium"),
             0.10);
 }
 

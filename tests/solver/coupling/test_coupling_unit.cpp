@@ -1,11 +1,14 @@
-// Unit tests of the coupling's parts: the Di Felice drag law and the grain-to-cell kernel.
+// Unit tests of the coupling's parts: the drag laws (Di Felice, Beetstra, the registry) and the grain-to-cell
+// kernel.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numeric>
 #include <random>
+#include <stdexcept>
 
 #include "grainflow/solver/coupling/di_felice_drag.hpp"
+#include "grainflow/solver/coupling/drag_models.hpp"
 #include "grainflow/solver/coupling/grain_cell_map.hpp"
 
 namespace grainflow::coupling {
@@ -44,6 +47,76 @@ TEST(CouplingDrag, NewtonRegimeAndVoidageExponent) {
     const double f = di_felice_drag(d, rho, mu, 0.5, u).beta * u;
     EXPECT_GT(f, last);
     last = f;
+  }
+}
+
+// Every registered law parses from its name and back; Di Felice through the registry is bit for bit the
+// function the coupling always called (the golden runs depend on it).
+TEST(CouplingDragModels, RegistryRoundTripAndDiFeliceUnchanged) {
+  for (const DragModel m : {DragModel::di_felice, DragModel::beetstra}) {
+    const auto parsed = parse_drag_model(drag_model_name(m));
+    ASSERT_TRUE(parsed.has_value());
+    EXPECT_EQ(*parsed, m);
+  }
+  EXPECT_FALSE(parse_drag_model("ergun").has_value());
+  EXPECT_THROW(drag_model_from_name("wen_yu"), std::invalid_argument);
+  for (double alpha : {1.0, 0.7, 0.4})
+    for (double slip : {0.0, 1e-4, 0.02, 1.5}) {
+      const DragCoefficient a = di_felice_drag(1e-3, 1000.0, 1e-3, alpha, slip);
+      const DragCoefficient b = drag_coefficient(DragModel::di_felice, 1e-3, 1000.0, 1e-3, alpha, slip);
+      EXPECT_EQ(a.beta, b.beta);
+      EXPECT_EQ(a.chi, b.chi);
+      EXPECT_EQ(a.reynolds, b.reynolds);
+    }
+}
+
+// Beetstra et al. (2007) as printed (the form of OpenFOAM's dragModels::Beetstra): F0 + F1 with the
+// Re_s^-0.343 and Re_s^(-(1 + 4 phi)/2) terms as written, against the overflow-free form in
+// beetstra_drag.hpp; 1e-13 relative is rounding.
+double beetstra_as_printed(double phi, double re) {
+  const double a = 1.0 - phi;
+  const double f0 = 10.0 * phi / (a * a) + a * a * (1.0 + 1.5 * std::sqrt(phi));
+  const double f1 = 0.413 * re / (24.0 * a * a) * (1.0 / a + 3.0 * phi * a + 8.4 * std::pow(re, -0.343)) /
+                    (1.0 + std::pow(10.0, 3.0 * phi) * std::pow(re, -(1.0 + 4.0 * phi) / 2.0));
+  return f0 + f1;
+}
+
+TEST(CouplingDragModels, BeetstraMatchesThePrintedCorrelation) {
+  const double d = 1e-3, rho = 1000.0, mu = 1e-3;
+  for (double phi : {0.0, 0.1, 0.3, 0.45, 0.6})
+    for (double re : {1e-3, 0.1, 1.0, 10.0, 100.0, 1000.0}) {
+      const double a = 1.0 - phi, slip = re * mu / (a * rho * d);
+      const DragCoefficient c = beetstra_drag(d, rho, mu, a, slip);
+      EXPECT_NEAR(c.reynolds / re, 1.0, 1e-13);
+      const double expected = 3.0 * kPi * mu * d * a * beetstra_as_printed(phi, re);
+      EXPECT_NEAR(c.beta / expected, 1.0, 1e-13) << "phi " << phi << " Re " << re;
+    }
+}
+
+// Limits: zero slip is finite (F1 -> 0) and gives F0; a single grain at zero slip feels exactly Stokes'
+// 3 pi mu d (F0(0) = 1, van der Hoef et al. 2005); dense beds at low Re give Carman-Kozeny's 10 phi/alpha^2
+// plus the dilute correction alpha^2 (1 + 1.5 sqrt(phi)), 0.7% of it at phi = 0.625.
+TEST(CouplingDragModels, BeetstraStokesAndCarmanKozenyLimits) {
+  const double d = 2e-4, rho = 1000.0, mu = 1e-3;
+  EXPECT_NEAR(beetstra_drag(d, rho, mu, 1.0, 0.0).beta / (3.0 * kPi * mu * d), 1.0, 1e-15);
+  for (double phi : {0.1, 0.375, 0.625}) {
+    const double a = 1.0 - phi;
+    const DragCoefficient c = beetstra_drag(d, rho, mu, a, 0.0);
+    ASSERT_TRUE(std::isfinite(c.beta));
+    const double f = c.beta / (3.0 * kPi * mu * d * a);
+    EXPECT_NEAR(f, 10.0 * phi / (a * a) + a * a * (1.0 + 1.5 * std::sqrt(phi)), 1e-12 * f);
+  }
+  const double phi = 0.625, a = 1.0 - phi;
+  const double f = beetstra_drag(d, rho, mu, a, 0.0).beta / (3.0 * kPi * mu * d * a);
+  EXPECT_NEAR(f / (10.0 * phi / (a * a)), 1.0, 0.008);  // + a^2 (1 + 1.5 sqrt(phi)) / (10 phi / a^2) = 0.69%
+  // Force F = beta |du| grows monotonically with the slip, for every solid fraction.
+  for (double alpha : {1.0, 0.7, 0.4}) {
+    double last = 0.0;
+    for (double u = 1e-6; u < 10.0; u *= 1.7) {
+      const double force = beetstra_drag(1e-3, rho, mu, alpha, u).beta * u;
+      EXPECT_GT(force, last);
+      last = force;
+    }
   }
 }
 
