@@ -57,6 +57,7 @@ TEST(CouplingDragModels, RegistryRoundTripAndDiFeliceUnchanged) {
     const auto parsed = parse_drag_model(drag_model_name(m));
     ASSERT_TRUE(parsed.has_value());
     EXPECT_EQ(*parsed, m);
+    EXPECT_FALSE(drag_model_description(m).empty());
   }
   EXPECT_FALSE(parse_drag_model("ergun").has_value());
   EXPECT_THROW(drag_model_from_name("wen_yu"), std::invalid_argument);

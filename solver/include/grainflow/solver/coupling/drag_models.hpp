@@ -39,6 +39,18 @@ inline std::string_view drag_model_name(DragModel m) {
   return "unknown";
 }
 
+// One line for result metadata, e.g. "Beetstra, van der Hoef & Kuipers (2007) drag".
+inline std::string_view drag_model_description(DragModel m) {
+  switch (m) {
+#define GRAINFLOW_DRAG_DESCRIPTION(e, law) \
+  case DragModel::e:                       \
+    return law::kDescription;
+    GRAINFLOW_FOR_EACH_DRAG_MODEL(GRAINFLOW_DRAG_DESCRIPTION)
+#undef GRAINFLOW_DRAG_DESCRIPTION
+  }
+  return "unknown";
+}
+
 inline std::optional<DragModel> parse_drag_model(std::string_view name) {
 #define GRAINFLOW_DRAG_PARSE(e, law) \
   if (name == law::kName) return DragModel::e;
