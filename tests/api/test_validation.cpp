@@ -188,5 +188,14 @@ TEST(Validation, OutOfRangeValuesSetInCodeAreCaught) {
   EXPECT_NE(find(report.errors, "tank.sides"), nullptr);
 }
 
+// fluid.drag_model takes the registered laws (solver/include/grainflow/solver/coupling/drag_models.hpp) only.
+TEST(Validation, DragModelIsOneOfTheLaws) {
+  auto s = preset("S1");
+  s.fluid.drag_model = "beetstra";
+  EXPECT_TRUE(validate(s).ok()) << validate(s).to_json().dump(2);
+  s.fluid.drag_model = "wen_yu";
+  expect_error(s, "fluid.drag_model", "one of");
+}
+
 }  // namespace
 }  // namespace grainflow::api
