@@ -21,6 +21,9 @@ option(GRAINFLOW_FUZZ "Build only the libFuzzer targets of tests/fuzz and what t
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GrainflowWarnings)
 include(GrainflowArch)
+# nlohmann-json would write an enum as its integer: every enum that reaches JSON says how (the job spec's
+# enumerations by name, api/include/grainflow/api/job_enums.hpp).
+add_compile_definitions(JSON_DISABLE_ENUM_SERIALIZATION=1)
 
 # The fuzz build (preset "fuzz") needs neither the solver nor the service's storage: tests/fuzz adds the api
 # library and the few server sources its targets link, with the fuzzer and sanitizer flags.

@@ -105,10 +105,11 @@ int run_local(const RunOptionsCli& o) {
     std::cout << nlohmann::json{{"summary", summary.to_json()}}.dump() << std::endl;
   } else {
     for (const auto& w : summary.warnings) std::cerr << "warning: " << w << "\n";
-    if (spec.scenario.kind != "collapse") {  // the dam break and the settling grain: no runout, no packing
+    if (spec.scenario.kind !=
+        api::scenario_kind::collapse) {  // the dam break and the settling grain: no runout, no packing
       std::cout << std::setprecision(4) << "status            " << summary.status << "\n"
                 << "final T           " << summary.final_T << " (t = " << summary.final_t << " s)\n";
-      if (spec.scenario.kind == "dam_break")
+      if (spec.scenario.kind == api::scenario_kind::dam_break)
         std::cout << "water front       " << summary.final_front_x << " m (x/a "
                   << summary.final_front_x / spec.dam_break.width << ")\n";
       std::cout << "wall time         " << summary.wall_time_s << " s\n"

@@ -2,7 +2,8 @@
 # It knows nothing of HTTP, SQLite or the service's file layout.
 add_library(grainflow_solver STATIC build_info.cpp)
 target_include_directories(grainflow_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(grainflow_solver PUBLIC grainflow_options OpenMP::OpenMP_CXX Eigen3::Eigen)
+target_link_libraries(grainflow_solver PUBLIC grainflow_options grainflow_physical_constants OpenMP::OpenMP_CXX
+                      Eigen3::Eigen)
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _gf_bt)
 set_source_files_properties(build_info.cpp PROPERTIES COMPILE_DEFINITIONS
   "GRAINFLOW_VERSION=\"${PROJECT_VERSION}\";GRAINFLOW_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\";GRAINFLOW_CXX_FLAGS=\"${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_gf_bt}}\"")

@@ -40,17 +40,17 @@ double rayleigh_time(double radius, double density, double youngs_modulus, doubl
 
 SpecEstimate estimate(const JobSpec& s) {
   SpecEstimate e;
-  const std::string& kind = s.scenario.kind;
+  const scenario_kind kind = s.scenario.kind;
   e.aspect_ratio = s.column.h0 / s.column.l0;
-  e.reference_height = kind == "collapse"    ? s.column.h0
-                       : kind == "dam_break" ? s.dam_break.height
-                                             : std::max(s.fluid.depth, s.grains.diameter);
-  e.time_scale = std::sqrt(e.reference_height / gravity);
+  e.reference_height = kind == scenario_kind::collapse    ? s.column.h0
+                       : kind == scenario_kind::dam_break ? s.dam_break.height
+                                                          : std::max(s.fluid.depth, s.grains.diameter);
+  e.time_scale = std::sqrt(e.reference_height / physical_constants::gravity);
   e.end_time = s.numerics.end_time ? *s.numerics.end_time : s.numerics.end_T * e.time_scale;
 
   e.d_min = s.grains.diameter * (1.0 - s.grains.size_spread);
   e.d_max = s.grains.diameter * (1.0 + s.grains.size_spread);
-  if (kind == "collapse") {
+  if (kind == scenario_kind::collapse) {
     // Mean volume of a sphere whose diameter is uniform on [d(1-s), d(1+s)]:
     // E[d^3] = d^3 (1 + s^2), so V = pi/6 d^3 (1 + s^2).
     const double spread = s.grains.size_spread;
@@ -58,7 +58,7 @@ SpecEstimate estimate(const JobSpec& s) {
         std::numbers::pi / 6.0 * std::pow(s.grains.diameter, 3) * (1.0 + spread * spread);
     e.grains =
         saturating_count(std::round(s.column.phi0 * s.column.l0 * s.column.h0 * s.tank.width / mean_volume));
-  } else if (kind == "settling") {
+  } else if (kind == scenario_kind::settling) {
     e.grains = 1;
   }
 
@@ -70,7 +70,7 @@ SpecEstimate estimate(const JobSpec& s) {
     e.dem_steps = saturating_count(e.end_time / e.dem_dt);
   }
 
-  e.solves_fluid = kind != "collapse" || s.fluid.depth > 0.0 || s.fluid.air_in_dry_runs;
+  e.solves_fluid = kind != scenario_kind::collapse || s.fluid.depth > 0.0 || s.fluid.air_in_dry_runs;
   if (e.solves_fluid) {
     const double h = s.numerics.cell_size;
     const double nx = cells_along(s.tank.length, h), ny = cells_along(s.tank.width, h),
@@ -79,7 +79,7 @@ SpecEstimate estimate(const JobSpec& s) {
     e.cell_count = saturating_count(nx * ny * nz);
     // The adaptive step obeys dt <= max_courant h / |u|; the free-fall speed from the reference height
     // is the speed the collapse or the dam break reaches, so fewer steps than this cannot be taken.
-    const double free_fall_speed = std::sqrt(2.0 * gravity * e.reference_height);
+    const double free_fall_speed = std::sqrt(2.0 * physical_constants::gravity * e.reference_height);
     const double cfd_dt = s.numerics.coupling_interval ? *s.numerics.coupling_interval
                                                        : s.numerics.max_courant * h / free_fall_speed;
     e.cfd_steps = saturating_count(e.end_time / cfd_dt);

@@ -9,17 +9,9 @@
 namespace grainflow::api {
 namespace {
 
-std::vector<std::string> split_allowed(std::string_view allowed) {
-  std::vector<std::string> out;
-  std::size_t start = 0;
-  while (start <= allowed.size()) {
-    const std::size_t bar = allowed.find('|', start);
-    const std::size_t end = bar == std::string_view::npos ? allowed.size() : bar;
-    out.emplace_back(allowed.substr(start, end - start));
-    if (bar == std::string_view::npos) break;
-    start = bar + 1;
-  }
-  return out;
+template <SpecEnum E>
+std::vector<std::string> enum_names() {
+  return {EnumTraits<E>::names.begin(), EnumTraits<E>::names.end()};
 }
 
 std::vector<Parameter> build_table() {
@@ -93,12 +85,14 @@ std::vector<Parameter> build_table() {
                             nlohmann::json(bool{def}),                                       \
                             [](const JobSpec& s) { return nlohmann::json(s.group_.name_); }, \
                             [](JobSpec& s, const nlohmann::json& v) { s.group_.name_ = v.get<bool>(); }});
-#define GF_ENUM(group_, name_, def, allowed_, physics_, doc_)                                       \
-  table.push_back(                                                                                  \
-      Parameter{#group_, #name_, #group_ "." #name_, ParameterKind::Enum, "", 0, 0, Bounds::Closed, \
-                split_allowed(allowed_), physics_, doc_, nlohmann::json(std::string(def)),          \
-                [](const JobSpec& s) { return nlohmann::json(s.group_.name_); },                    \
-                [](JobSpec& s, const nlohmann::json& v) { s.group_.name_ = v.get<std::string>(); }});
+#define GF_ENUM(group_, name_, def, allowed_, physics_, doc_)                                            \
+  table.push_back(                                                                                       \
+      Parameter{#group_, #name_, #group_ "." #name_, ParameterKind::Enum, "", 0, 0, Bounds::Closed,      \
+                enum_names<group_##_##name_>(), physics_, doc_, nlohmann::json(std::string(#def)),       \
+                [](const JobSpec& s) { return nlohmann::json(std::string(enum_name(s.group_.name_))); }, \
+                [](JobSpec& s, const nlohmann::json& v) {                                                \
+                  s.group_.name_ = enum_from_name<group_##_##name_>(v.get<std::string>());               \
+                }});
 #include "grainflow/api/job_parameters.def"
 #undef GF_GROUP
 #undef GF_END_GROUP

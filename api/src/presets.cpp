@@ -27,15 +27,15 @@ constexpr std::array<PresetInfo, 6> presets_table = {{
 // Quasi-2-D: a periodic slab 5 d = 4 mm wide instead of the 0.1 m tank.
 JobSpec paper_collapse(double l0, double h0, double water_depth) {
   JobSpec s;
-  s.scenario.kind = "collapse";
+  s.scenario.kind = scenario_kind::collapse;
   s.tank.length = 0.30;
   s.tank.height = 0.15;
   s.tank.width = 0.004;
-  s.tank.sides = "periodic";
+  s.tank.sides = tank_sides::periodic;
   s.column.l0 = l0;
   s.column.h0 = h0;
   s.column.phi0 = 0.61;
-  s.gate.release = "lift";
+  s.gate.release = gate_release::lift;
   s.gate.speed = 1.0;
   s.grains.diameter = 0.0008;
   s.grains.density = 2500.0;
@@ -60,11 +60,11 @@ JobSpec paper_collapse(double l0, double h0, double water_depth) {
 
 JobSpec settling_case() {
   JobSpec s;
-  s.scenario.kind = "settling";
+  s.scenario.kind = scenario_kind::settling;
   s.tank.length = 0.004;
   s.tank.width = 0.004;
   s.tank.height = 0.008;
-  s.tank.sides = "walls";
+  s.tank.sides = tank_sides::walls;
   s.grains.diameter = 0.0002;
   s.grains.density = 2500.0;
   s.fluid.depth = 0.004;
@@ -81,12 +81,12 @@ JobSpec settling_case() {
 
 JobSpec dam_break_case() {
   JobSpec s;
-  s.scenario.kind = "dam_break";
+  s.scenario.kind = scenario_kind::dam_break;
   s.tank.length = 0.6;
   s.tank.height = 0.3;
   s.numerics.cell_size = 0.6 / 210.0;   // 210 x 105 cells, 40 over the column height
   s.tank.width = s.numerics.cell_size;  // one periodic cell: 2-D
-  s.tank.sides = "periodic";
+  s.tank.sides = tank_sides::periodic;
   s.dam_break.width = 0.05715;
   s.dam_break.height = 2.0 * 0.05715;
   s.fluid.depth = 0.0;
@@ -97,16 +97,18 @@ JobSpec dam_break_case() {
 // Multiplies the grain size by k, with everything that must follow it.
 void scale_grains(JobSpec& s, double k) {
   s.grains.diameter *= k;
-  s.numerics.cell_size *= k;                          // keeps cell / d
-  if (s.tank.sides == "periodic") s.tank.width *= k;  // keeps the slab at the same number of grains wide
-  if (s.numerics.dem_dt) *s.numerics.dem_dt *= k;     // the Rayleigh time scales with r
+  s.numerics.cell_size *= k;  // keeps cell / d
+  if (s.tank.sides == tank_sides::periodic)
+    s.tank.width *= k;                             // keeps the slab at the same number of grains wide
+  if (s.numerics.dem_dt) *s.numerics.dem_dt *= k;  // the Rayleigh time scales with r
   if (s.numerics.coupling_interval) *s.numerics.coupling_interval *= k;  // Courant scales with the cell
 }
 
 // Coarsens the grid of a grain-free (or single-grain) case by k.
 void scale_grid(JobSpec& s, double k) {
   s.numerics.cell_size *= k;
-  if (s.tank.sides == "periodic" && s.tank.width <= s.numerics.cell_size / k * 1.000001) s.tank.width *= k;
+  if (s.tank.sides == tank_sides::periodic && s.tank.width <= s.numerics.cell_size / k * 1.000001)
+    s.tank.width *= k;
   if (s.numerics.coupling_interval) *s.numerics.coupling_interval *= k;
 }
 
@@ -131,7 +133,7 @@ bool make_preset(std::string_view name, JobSpec& spec) {
     spec = dam_break_case();
   else
     return false;
-  spec.scenario.preset = std::string(name);
+  spec.scenario.preset = enum_from_name<scenario_preset>(name);
   return true;
 }
 
@@ -151,9 +153,9 @@ SpecReport apply_resolution(std::string_view resolution, JobSpec& spec) {
                                    "\" is not allowed (one of paper, coarse, tiny)");
     return report;
   }
-  spec.scenario.resolution = std::string(resolution);
-  if (resolution == "paper" || spec.scenario.kind == "settling") return report;
-  if (spec.scenario.kind == "dam_break") {
+  spec.scenario.resolution = enum_from_name<scenario_resolution>(resolution);
+  if (resolution == "paper" || spec.scenario.kind == scenario_kind::settling) return report;
+  if (spec.scenario.kind == scenario_kind::dam_break) {
     scale_grid(spec, resolution == "coarse" ? 2.0 : 4.0);
     return report;
   }

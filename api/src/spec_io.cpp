@@ -38,12 +38,13 @@ std::string unknown_message(const std::string& path) {
 
 // Groups a scenario does not use are left out of the hash: their values cannot change the result.
 bool group_used(std::string_view group, const JobSpec& spec) {
-  const std::string& kind = spec.scenario.kind;
-  if (group == "column" || group == "gate") return kind == "collapse";
-  if (group == "grains") return kind != "dam_break";
-  if (group == "settling") return kind == "settling";
-  if (group == "dam_break") return kind == "dam_break";
-  if (group == "fluid") return kind != "collapse" || spec.fluid.depth > 0.0 || spec.fluid.air_in_dry_runs;
+  const scenario_kind kind = spec.scenario.kind;
+  if (group == "column" || group == "gate") return kind == scenario_kind::collapse;
+  if (group == "grains") return kind != scenario_kind::dam_break;
+  if (group == "settling") return kind == scenario_kind::settling;
+  if (group == "dam_break") return kind == scenario_kind::dam_break;
+  if (group == "fluid")
+    return kind != scenario_kind::collapse || spec.fluid.depth > 0.0 || spec.fluid.air_in_dry_runs;
   return true;
 }
 

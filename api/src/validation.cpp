@@ -40,7 +40,7 @@ void check_collapse(const JobSpec& s, const SpecEstimate& e, SpecReport& r) {
     r.error("column.h0", "column.h0: " + m(s.column.h0) +
                              " holds fewer than 4 grains of the largest diameter " + m(d_max) +
                              "; make it at least " + m(4.0 * d_max));
-  if (s.tank.sides == "periodic") {
+  if (s.tank.sides == tank_sides::periodic) {
     if (s.tank.width < 2.0 * d_max)
       r.error("tank.width", "tank.width: a periodic slab of " + m(s.tank.width) +
                                 " is narrower than two of the largest grains (" + m(2.0 * d_max) +
@@ -189,9 +189,9 @@ SpecReport validate(const JobSpec& s, const ValidationLimits& limits) {
   if (!r.ok()) return r;  // cross-field rules assume each value is in range
 
   const SpecEstimate e = estimate(s);
-  if (s.scenario.kind == "collapse") check_collapse(s, e, r);
-  if (s.scenario.kind == "settling") check_settling(s, e, r);
-  if (s.scenario.kind == "dam_break") check_dam_break(s, r);
+  if (s.scenario.kind == scenario_kind::collapse) check_collapse(s, e, r);
+  if (s.scenario.kind == scenario_kind::settling) check_settling(s, e, r);
+  if (s.scenario.kind == scenario_kind::dam_break) check_dam_break(s, r);
   check_numerics(s, e, limits, r);
   return r;
 }

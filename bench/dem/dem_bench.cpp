@@ -39,6 +39,7 @@
 #include <omp.h>
 
 #include "bench_registry.hpp"
+#include "grainflow/api/physical_constants.hpp"
 #include "grainflow/solver/dem/engine.hpp"
 #include "grainflow/solver/dem/engine_state.hpp"
 #include "grainflow/solver/dem/packing.hpp"
@@ -97,7 +98,8 @@ ParticleStore reference_packing(int threads) {
             r.particles.radius[i], 2500.0, 0, strip);
     }
   Engine eng(packing_engine_config(full), packing_materials(full, false), std::move(p));
-  const double ke_scale = static_cast<double>(eng.particles().size()) * eng.particles().mass[0] * 9.81 * kD;
+  const double ke_scale = static_cast<double>(eng.particles().size()) * eng.particles().mass[0] *
+                          physical_constants::gravity * kD;
   for (int k = 0; k < 20; ++k) {
     eng.run(1000);
     const double ke = eng.kinetic_energy() / ke_scale;

@@ -118,8 +118,13 @@ void add_job_routes(Router& router, JobServices s) {
           request, http::status::too_many_requests,
           "the queue is full (" + std::to_string(s.config.max_queued) + " jobs); retry later");
     const auto e = api::estimate(spec);
-    NewJob job{api::to_json(spec),     hash, spec.scenario.preset, spec.scenario.resolution, e.aspect_ratio,
-               spec.fluid.depth > 0.0, ""};
+    NewJob job{api::to_json(spec),
+               hash,
+               std::string(api::enum_name(spec.scenario.preset)),
+               std::string(api::enum_name(spec.scenario.resolution)),
+               e.aspect_ratio,
+               spec.fluid.depth > 0.0,
+               ""};
     JobRecord created;
     try {
       created = s.store.create(job, key.key ? &*key.key : nullptr);

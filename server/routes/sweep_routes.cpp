@@ -126,7 +126,7 @@ api::SpecReport plan_sweep(const json& body, const api::ValidationLimits& limits
   api::JobSpec base_spec;
   report.merge(api::build_spec(base, base_spec, limits));
   if (!report.ok()) return report;
-  if (base_spec.scenario.kind != "collapse") {
+  if (base_spec.scenario.kind != api::scenario_kind::collapse) {
     report.error("preset",
                  "preset: a sweep varies the column's aspect ratio; " + base.preset + " has no column");
     return report;
@@ -246,8 +246,9 @@ void add_sweep_routes(Router& router, JobServices s) {
     for (std::size_t i = 0; i < plan.specs.size(); ++i) {
       const auto& spec = plan.specs[i];
       // The requested ratio, not h0/l0 recomputed (which differs in the last bits).
-      new_jobs.push_back(NewJob{api::to_json(spec), api::spec_hash(spec), spec.scenario.preset,
-                                spec.scenario.resolution, plan.ratios[i], spec.fluid.depth > 0.0, ""});
+      new_jobs.push_back(NewJob{
+          api::to_json(spec), api::spec_hash(spec), std::string(api::enum_name(spec.scenario.preset)),
+          std::string(api::enum_name(spec.scenario.resolution)), plan.ratios[i], spec.fluid.depth > 0.0, ""});
     }
     std::vector<JobRecord> created;
     SweepRecord sweep;

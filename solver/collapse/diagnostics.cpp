@@ -4,12 +4,13 @@
 #include <cmath>
 #include <numbers>
 
+#include "grainflow/api/physical_constants.hpp"
 #include "grainflow/solver/mapping/sphere_volume_split.hpp"
 
 namespace grainflow::collapse {
 namespace {
 
-constexpr double gravity = 9.81;
+constexpr double gravity = physical_constants::gravity;
 
 }  // namespace
 

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <random>
 #include <stdexcept>
+#include "grainflow/api/physical_constants.hpp"
 
 namespace grainflow::dem {
 
@@ -143,7 +144,7 @@ PackingResult pack_column(const PackingConfig& cfg) {
   Engine eng(ecfg, packing_materials(cfg, true), std::move(p));
   double total_mass = 0.0;
   for (double mass : eng.particles().mass) total_mass += mass;
-  const double g = 9.81;
+  const double g = physical_constants::gravity;
   const double ke_scale = total_mass * g * d;  // N m g d with m the mean grain mass
   PackingResult res;
   std::uint64_t total_steps = 0;

@@ -11,6 +11,7 @@
 #include "coupled_case.hpp"
 #include "dem_case.hpp"
 #include "deposit_series.hpp"
+#include "grainflow/api/physical_constants.hpp"
 #include "grainflow/solver/collapse/diagnostics.hpp"
 #include "grainflow/solver/dem/engine_state.hpp"
 #include "grainflow/solver/mapping/solid_fraction_field.hpp"
@@ -20,7 +21,7 @@
 namespace grainflow::run {
 namespace {
 
-constexpr double gravity = 9.81;
+constexpr double gravity = physical_constants::gravity;
 
 collapse::GrainState grain_state(const dem::ParticleStore& p) {
   return {p.x, p.y, p.z, p.radius, p.vx, p.vy, p.vz, p.mass, p.wx, p.wy, p.wz};
@@ -47,7 +48,7 @@ const SeriesColumns submerged_series = {{"water_surface_max", "m"}, {"basal_exce
 // slab narrower than two cells one cell across (its y spacing is then the slab width).
 mapping::UniformGrid tank_grid(const api::JobSpec& spec) {
   mapping::UniformGrid grid;
-  const bool periodic = spec.tank.sides == "periodic";
+  const bool periodic = spec.tank.sides == api::tank_sides::periodic;
   const double extent[3] = {spec.tank.length, spec.tank.width, spec.tank.height};
   for (int a = 0; a < 3; ++a) {
     const double n = extent[a] / spec.numerics.cell_size;
@@ -194,7 +195,7 @@ CollapseScenario::CollapseScenario(const ScenarioSetup& setup, const dem::Packin
   for (double m : engine_.particles().mass) total_mass += m;
   rest_energy_ = spec_.numerics.rest_kinetic_energy * total_mass * gravity * h0_;
   rest_duration_ = spec_.numerics.rest_duration_T * time_scale_;
-  gate_clear_time_ = spec_.gate.release == "instantaneous" ? 0.0 : h0_ / spec_.gate.speed;
+  gate_clear_time_ = spec_.gate.release == api::gate_release::instantaneous ? 0.0 : h0_ / spec_.gate.speed;
   profile_settings_.tank_length = spec_.tank.length;
   profile_settings_.slab_width = spec_.tank.width;
   profile_settings_.grain_diameter = spec_.grains.diameter;
@@ -287,12 +288,14 @@ void CollapseScenario::update_rest(double t, RunState& state) const {
   if (t > gate_clear_time_ && energy > rest_energy_) state.rest_armed = true;
   if (state.rest_armed && energy < rest_energy_) {
     if (state.rest_since < 0.0) state.rest_since = t;
-    if (stop && spec_.numerics.rest_criterion == "kinetic_energy" && t - state.rest_since >= rest_duration_)
+    if (stop && spec_.numerics.rest_criterion == api::numerics_rest_criterion::kinetic_energy &&
+        t - state.rest_since >= rest_duration_)
       state.stopped_at_rest = true;
   } else {
     state.rest_since = -1.0;
   }
-  if (stop && spec_.numerics.rest_criterion == "deposit" && deposit_->at_rest()) state.stopped_at_rest = true;
+  if (stop && spec_.numerics.rest_criterion == api::numerics_rest_criterion::deposit && deposit_->at_rest())
+    state.stopped_at_rest = true;
 }
 
 SnapshotRecord CollapseScenario::snapshot() {

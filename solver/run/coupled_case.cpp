@@ -7,6 +7,7 @@
 
 #include "dem_case.hpp"
 #include "grainflow/api/estimate.hpp"
+#include "grainflow/api/physical_constants.hpp"
 #include "grainflow/solver/coupling/coupling_state.hpp"
 #include "grainflow/solver/coupling/di_felice_drag.hpp"
 #include "grainflow/solver/dem/binary_io.hpp"
@@ -35,7 +36,7 @@ int cells_along(double length, double h, const char* field, bool slab) {
 fluid::FluidConfig tank_fluid_config(const api::JobSpec& s) {
   fluid::FluidConfig c;
   const double h = s.numerics.cell_size;
-  const bool slab = s.tank.sides == "periodic";
+  const bool slab = s.tank.sides == api::tank_sides::periodic;
   const int nx = cells_along(s.tank.length, h, "tank.length", false);
   const int ny = cells_along(s.tank.width, h, "tank.width", slab);
   const int nz = cells_along(s.tank.height, h, "tank.height", false);
@@ -44,7 +45,7 @@ fluid::FluidConfig tank_fluid_config(const api::JobSpec& s) {
   if (!slab) c.bc.at(1, 0).kind = c.bc.at(1, 1).kind = fluid::BcKind::kWall;
   c.water = {s.fluid.water_density, s.fluid.water_viscosity};
   c.air = {s.fluid.air_density, s.fluid.air_viscosity};
-  c.gravity = {0.0, 0.0, -api::gravity};
+  c.gravity = {0.0, 0.0, -physical_constants::gravity};
   c.sigma = s.fluid.surface_tension;
   c.c_alpha = s.fluid.interface_compression;
   c.dt.max_courant = s.numerics.max_courant;
@@ -64,7 +65,7 @@ void set_still_water(fluid::FluidSolver& fluid, double depth) {
 coupling::CouplingConfig coupling_config(const api::JobSpec& s) {
   coupling::CouplingConfig c;
   c.alpha_min = s.numerics.min_void_fraction;
-  c.drag_model = coupling::drag_model_from_name(s.fluid.drag_model);
+  c.drag_model = coupling::drag_model_from_name(api::enum_name(s.fluid.drag_model));
   if (s.numerics.coupling_interval) c.coupling_interval = *s.numerics.coupling_interval;
   return c;
 }
@@ -203,7 +204,7 @@ dem::ParticleStore settling_grain(const api::JobSpec& spec) {
 
 dem::EngineConfig settling_config(const api::JobSpec& spec, int threads) {
   dem::EngineConfig ecfg;
-  ecfg.gravity = {0.0, 0.0, -api::gravity};
+  ecfg.gravity = {0.0, 0.0, -physical_constants::gravity};
   set_tank_and_step(ecfg, spec, threads);
   return ecfg;
 }
@@ -221,12 +222,13 @@ dem::MaterialSet settling_materials(const api::JobSpec& spec) {
 // Terminal velocity of the grain in unbounded water with the same drag law (alpha_f = 1), by bisection.
 double terminal_velocity(const api::JobSpec& spec) {
   const double d = spec.grains.diameter, V = std::numbers::pi * d * d * d / 6.0;
-  const double weight = (spec.grains.density - spec.fluid.water_density) * V * api::gravity;
+  const double weight = (spec.grains.density - spec.fluid.water_density) * V * physical_constants::gravity;
   double lo = 0.0, hi = 100.0;
   for (int it = 0; it < 200; ++it) {
     const double v = 0.5 * (lo + hi);
-    const coupling::DragCoefficient c = coupling::drag_coefficient(
-        coupled.config().drag_model, d, spec.fluid.water_density, spec.fluid.water_viscosity, 1.0, v);
+    const coupling::DragCoefficient c =
+        coupling::drag_coefficient(coupling::drag_model_from_name(api::enum_name(spec.fluid.drag_model)), d,
+                                   spec.fluid.water_density, spec.fluid.water_viscosity, 1.0, v);
     (c.beta * v > weight ? hi : lo) = v;
   }
   return 0.5 * (lo + hi);

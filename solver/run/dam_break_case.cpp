@@ -7,6 +7,7 @@
 
 #include "coupled_case.hpp"
 #include "grainflow/api/estimate.hpp"
+#include "grainflow/api/physical_constants.hpp"
 #include "grainflow/solver/fluid/fluid_state.hpp"
 #include "grainflow/solver/io/result_file.hpp"
 #include "run_loop.hpp"
@@ -134,7 +135,7 @@ DamBreakScenario::DamBreakScenario(const ScenarioSetup& setup, const RunState& s
       a_(setup.spec.dam_break.width),
       height_(setup.spec.dam_break.height),
       n_mm_(std::sqrt(height_ / a_)),
-      rate_tau_(std::sqrt(api::gravity / a_)),
+      rate_tau_(std::sqrt(physical_constants::gravity / a_)),
       fluid_(tank_fluid_config(setup.spec)) {
   const double a = a_, height = height_;
   fluid_.set_alpha1_indicator([a, height](double x, double, double z) { return x < a && z < height; });

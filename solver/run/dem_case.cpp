@@ -21,18 +21,24 @@ dem::Interaction grain_wall_interaction(const api::JobSpec& s) {
 }
 
 dem::NormalModel normal_model(const api::JobSpec& s) {
-  const auto m = dem::parse_normal_model(s.grains.contact_model);
+  // The spec's names and the solver's registry (contact/normal_models.hpp) list the same models
+  // (DemCase.EveryContactModelOfTheSpecIsRegistered).
+  const std::string_view name = api::enum_name(s.grains.contact_model);
+  const auto m = dem::parse_normal_model(name);
   if (!m)
-    throw std::invalid_argument("grains.contact_model: unknown model \"" + s.grains.contact_model + "\"");
+    throw std::invalid_argument("grains.contact_model: \"" + std::string(name) + "\" has no solver model");
   return *m;
 }
 
 void check_supported(const api::JobSpec& s) {
-  std::string missing;
-  auto add = [&missing](const std::string& what) { missing += (missing.empty() ? "" : "; ") + what; };
-  if (s.scenario.kind != "collapse" && s.scenario.kind != "settling" && s.scenario.kind != "dam_break")
-    add("scenario.kind: \"" + s.scenario.kind + "\" is not run by this build yet");
-  if (!missing.empty()) throw std::invalid_argument("cannot run this spec yet: " + missing);
+  // Every scenario kind of the parameter table has a runner: a kind added without one fails -Wswitch here.
+  switch (s.scenario.kind) {
+    case api::scenario_kind::collapse:
+    case api::scenario_kind::settling:
+    case api::scenario_kind::dam_break:
+      return;
+  }
+  throw std::invalid_argument("cannot run this spec yet: scenario.kind is not run by this build");
 }
 
 dem::PackingConfig packing_config(const api::JobSpec& s, int threads) {
@@ -40,7 +46,7 @@ dem::PackingConfig packing_config(const api::JobSpec& s, int threads) {
   p.column_length = s.column.l0;
   p.column_height = s.column.h0;
   p.width = s.tank.width;
-  p.side_walls = s.tank.sides == "walls";
+  p.side_walls = s.tank.sides == api::tank_sides::walls;
   p.diameter = s.grains.diameter;
   p.size_spread = s.grains.size_spread;
   p.phi_target = s.column.phi0;
@@ -72,13 +78,14 @@ void set_tank_and_step(dem::EngineConfig& e, const api::JobSpec& s, int threads)
   e.tank.length = s.tank.length;
   e.tank.width = s.tank.width;
   e.tank.height = s.tank.height;
-  e.tank.periodic_y = s.tank.sides == "periodic";
+  e.tank.periodic_y = s.tank.sides == api::tank_sides::periodic;
 }
 
 dem::EngineConfig collapse_config(const api::JobSpec& s, const dem::PackingConfig& packing, int threads) {
   dem::EngineConfig e = dem::packing_engine_config(packing);
   set_tank_and_step(e, s, threads);
-  e.gate.mode = s.gate.release == "instantaneous" ? dem::GateMode::instant : dem::GateMode::lifting;
+  e.gate.mode =
+      s.gate.release == api::gate_release::instantaneous ? dem::GateMode::instant : dem::GateMode::lifting;
   e.gate.face_x = s.column.l0;
   e.gate.thickness = s.gate.thickness;
   e.gate.lift_speed = s.gate.speed;

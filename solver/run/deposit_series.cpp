@@ -2,11 +2,12 @@
 
 #include <cmath>
 #include <cstdio>
+#include "grainflow/api/physical_constants.hpp"
 
 namespace grainflow::run {
 namespace {
 
-constexpr double gravity = 9.81;
+constexpr double gravity = physical_constants::gravity;
 
 std::string number(double v) {
   char text[32];

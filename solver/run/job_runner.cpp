@@ -66,8 +66,8 @@ RunSummary run_job(const api::JobSpec& spec, const RunOptions& options) {
   // One loop for every scenario (run_loop.hpp): the collapse (dry or CFD-DEM), the settling grain (CFD-DEM)
   // and the grain-free dam break.
   MakeScenario make = make_collapse;
-  if (spec.scenario.kind == "settling") make = make_settling;
-  if (spec.scenario.kind == "dam_break") make = make_dam_break;
+  if (spec.scenario.kind == api::scenario_kind::settling) make = make_settling;
+  if (spec.scenario.kind == api::scenario_kind::dam_break) make = make_dam_break;
   return run_scenario(spec, options, make);
 }
 

@@ -39,8 +39,8 @@ TEST(Hash, ThreadsOutputAndLabelsDoNotChangeIt) {
   s.output.series_interval_T = 0.01;
   s.output.snapshot_interval_T = 2.0;
   s.output.checkpoint_interval_s = 60.0;
-  s.scenario.preset = "none";
-  s.scenario.resolution = "tiny";
+  s.scenario.preset = api::scenario_preset::none;
+  s.scenario.resolution = api::scenario_resolution::tiny;
   EXPECT_EQ(spec_hash(s), h);
 }
 

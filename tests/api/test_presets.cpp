@@ -27,7 +27,7 @@ TEST(Presets, TableOneGeometry) {
     EXPECT_DOUBLE_EQ(s.grains.diameter, 0.0008);
     EXPECT_DOUBLE_EQ(s.column.phi0, 0.61);
     EXPECT_DOUBLE_EQ(s.grains.youngs_modulus, 5e7);  // softened from 60 GPa, see presets.cpp
-    EXPECT_EQ(s.scenario.preset, r.name);
+    EXPECT_EQ(enum_name(s.scenario.preset), r.name);
   }
   JobSpec unknown;
   EXPECT_FALSE(make_preset("D3", unknown));
@@ -54,7 +54,7 @@ TEST(Presets, EveryPresetAndResolutionRoundTripsThroughJson) {
       EXPECT_TRUE(apply_json(nlohmann::json::parse(text), back).ok());
       EXPECT_EQ(back, spec) << p.name << " " << resolution;
       EXPECT_EQ(spec_hash(back), spec_hash(spec));
-      EXPECT_EQ(spec.scenario.resolution, resolution);
+      EXPECT_EQ(enum_name(spec.scenario.resolution), resolution);
     }
   }
 }

@@ -21,7 +21,7 @@ TEST(SpecIo, PartialDocumentOverlaysDefaults) {
       apply_json(json::parse(R"({"grains": {"diameter": 0.001}, "tank": {"sides": "walls"}})"), spec);
   EXPECT_TRUE(report.ok());
   EXPECT_DOUBLE_EQ(spec.grains.diameter, 0.001);
-  EXPECT_EQ(spec.tank.sides, "walls");
+  EXPECT_EQ(spec.tank.sides, tank_sides::walls);
   EXPECT_DOUBLE_EQ(spec.grains.density, JobSpec{}.grains.density);
 }
 

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "grainflow/api/presets.hpp"
+#include "grainflow/api/spec_io.hpp"
 #include "grainflow/api/validation.hpp"
 
 namespace grainflow::api {
@@ -73,7 +74,7 @@ TEST(Validation, GrainsMustFitTheSlabOrTheWalls) {
   s.tank.width = 0.0030;  // between 2 d and 5 d
   expect_warning(s, "tank.width");
   s = preset("D1");
-  s.tank.sides = "walls";
+  s.tank.sides = api::tank_sides::walls;
   s.tank.width = 0.0005;
   expect_error(s, "grains.diameter", "larger than tank.width");
 }
@@ -182,19 +183,33 @@ TEST(Validation, SeriesLongerThanSnapshotsWarns) {
 TEST(Validation, OutOfRangeValuesSetInCodeAreCaught) {
   auto s = preset("D1");
   s.grains.restitution = 1.5;
-  s.tank.sides = "open";
   const auto report = validate(s);
   EXPECT_NE(find(report.errors, "grains.restitution"), nullptr);
-  EXPECT_NE(find(report.errors, "tank.sides"), nullptr);
+}
+
+// An enumerated parameter is a C++ enum (job_enums.hpp): a value outside its list cannot be set in code, and
+// the JSON and --set paths refuse it with the field and the allowed names.
+TEST(Validation, EnumNamesOutsideTheListAreRefused) {
+  auto s = preset("D1");
+  const auto from_json = apply_json({{"tank", {{"sides", "open"}}}}, s);
+  ASSERT_FALSE(from_json.ok());
+  EXPECT_NE(from_json.to_json().dump().find("periodic, walls"), std::string::npos) << from_json.to_json();
+  const auto from_set = apply_set("gate.release=slow", s);
+  ASSERT_FALSE(from_set.ok());
+  EXPECT_NE(from_set.to_json().dump().find("lift, instantaneous"), std::string::npos) << from_set.to_json();
+  EXPECT_EQ(s.tank.sides, tank_sides::periodic);
+  EXPECT_EQ(s.gate.release, gate_release::lift);
 }
 
 // fluid.drag_model takes the registered laws (solver/include/grainflow/solver/coupling/drag_models.hpp) only.
 TEST(Validation, DragModelIsOneOfTheLaws) {
   auto s = preset("S1");
-  s.fluid.drag_model = "beetstra";
+  ASSERT_TRUE(apply_set("fluid.drag_model=beetstra", s).ok());
+  EXPECT_EQ(s.fluid.drag_model, fluid_drag_model::beetstra);
   EXPECT_TRUE(validate(s).ok()) << validate(s).to_json().dump(2);
-  s.fluid.drag_model = "wen_yu";
-  expect_error(s, "fluid.drag_model", "one of");
+  const auto unknown = apply_set("fluid.drag_model=wen_yu", s);
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.to_json().dump().find("di_felice, beetstra"), std::string::npos) << unknown.to_json();
 }
 
 }  // namespace

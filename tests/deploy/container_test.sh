@@ -119,10 +119,11 @@ else
   mkdir -p "$work/volume"
   chown 10001:10001 "$work/volume"
   # the ENTRYPOINT of the image, with the loopback address and the free port
-  mapfile -t entry < <(buildah inspect --type image --format '{{json .OCIv1.Config.Entrypoint}}' "$image" |
+  # (Debian 12's buildah has no `json` template function: the whole inspect document, read here.)
+  mapfile -t entry < <(buildah inspect --type image "$image" |
     "$python3" -c '
 import json, sys
-e = json.load(sys.stdin)
+e = json.load(sys.stdin)["OCIv1"]["config"]["Entrypoint"]
 e[e.index("--bind") + 1] = "127.0.0.1"
 e[e.index("--port") + 1] = sys.argv[1]
 print("\n".join(e))' "$port")

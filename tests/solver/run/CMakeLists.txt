@@ -27,3 +27,6 @@ target_compile_definitions(test_rest_run PRIVATE GRAINFLOW_TEST_CACHE="${CMAKE_B
 grainflow_add_gtest(NAME test_scenario_resume LABEL verification TIMEOUT 600 SOURCES test_scenario_resume.cpp
                     LIBS grainflow_run)
 target_include_directories(test_scenario_resume PRIVATE ${PROJECT_SOURCE_DIR}/solver/run)
+# The spec's enumerations against the solver's model registries (contact laws, drag laws).
+grainflow_add_gtest(NAME test_model_registries LABEL unit SOURCES test_model_registries.cpp LIBS grainflow_run)
+target_include_directories(test_model_registries PRIVATE ${PROJECT_SOURCE_DIR}/solver/run)

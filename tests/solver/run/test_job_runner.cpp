@@ -156,7 +156,7 @@ TEST(JobRunner, CancellationStopsWithinASecondAndKeepsThePartialResult) {
 
 TEST(JobRunner, WalledSlabKeepsTheGrainsBetweenTheWalls) {
   auto walled = tiny("D1", 1.5);
-  walled.tank.sides = "walls";
+  walled.tank.sides = api::tank_sides::walls;
   const auto periodic = tiny("D1", 1.5);
   const auto out_walls = temp_file("walls.h5"), out_periodic = temp_file("periodic.h5");
   const RunSummary w = run_job(walled, options_for(out_walls));

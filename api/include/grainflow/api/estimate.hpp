@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "grainflow/api/job_spec.hpp"
+#include "grainflow/api/physical_constants.hpp"
 
 namespace grainflow::api {
 
@@ -43,8 +44,6 @@ inline constexpr double count_cap = 1e18;
 
 // x rounded up to a count, saturated to [0, count_cap]; NaN counts as the cap (it comes from 0/0 or inf/inf).
 std::int64_t saturating_count(double x);
-
-inline constexpr double gravity = 9.81;  // m/s^2
 
 // Rayleigh time of a sphere of radius r: pi r sqrt(rho/G) / (0.1631 nu + 0.8766), G = Y / (2 (1 + nu)).
 // (Li, Xu & Thornton 2005; the form LIGGGHTS users quote.)

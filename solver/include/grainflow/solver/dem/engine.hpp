@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "grainflow/api/physical_constants.hpp"
 #include "grainflow/solver/dem/gate.hpp"
 #include "grainflow/solver/dem/material.hpp"
 #include "grainflow/solver/dem/neighbor_list.hpp"
@@ -24,11 +25,11 @@ struct WallPass;   // solver/dem/force_loop/wall_contacts.hpp
 struct EngineConfig {
   double dt = 2e-6;                   // s, > 0 (ignored when dt_rayleigh_fraction > 0)
   double dt_rayleigh_fraction = 0.0;  // if > 0: dt = this x Rayleigh time of the smallest grain (e.g. 0.1)
-  Vec3 gravity{0.0, 0.0, -9.81};      // m/s^2
-  double skin = 2e-4;                 // Verlet skin (m), >= 0; rebuild when a grain moved > skin/2
-  int reorder_every = 20;             // spatial sort by cell every N rebuilds (0: never)
-  int threads = 0;                    // OpenMP threads (0: omp_get_max_threads())
-  bool limit_normal_force = false;    // LIGGGHTS limitForce: clamp tensile Fn to 0 (default off, as LIGGGHTS)
+  Vec3 gravity{0.0, 0.0, -physical_constants::gravity};  // m/s^2
+  double skin = 2e-4;               // Verlet skin (m), >= 0; rebuild when a grain moved > skin/2
+  int reorder_every = 20;           // spatial sort by cell every N rebuilds (0: never)
+  int threads = 0;                  // OpenMP threads (0: omp_get_max_threads())
+  bool limit_normal_force = false;  // LIGGGHTS limitForce: clamp tensile Fn to 0 (default off, as LIGGGHTS)
   TankConfig tank;
   GateConfig gate;
 };

@@ -2,6 +2,7 @@
 // Standard fluid set-ups shared by the verification tests and the benchmark.
 #include <cmath>
 
+#include "grainflow/api/physical_constants.hpp"
 #include "grainflow/solver/fluid/config.hpp"
 #include "grainflow/solver/fluid/fluid_solver.hpp"
 
@@ -44,8 +45,10 @@ struct DamBreak {
     const double t = (a0 - 0.5) / std::max(a0 - a1, 1e-12);
     return (g.center(0, last) + t * g.h[0]) / a;
   }
-  static double tau(double t) { return t * std::sqrt(9.81 / a); }      // height time scale
-  static double T(double t) { return t * std::sqrt(2.0 * 9.81 / a); }  // front time scale, n sqrt(g/a) t
+  static double tau(double t) { return t * std::sqrt(physical_constants::gravity / a); }  // height time scale
+  static double T(double t) {
+    return t * std::sqrt(2.0 * physical_constants::gravity / a);
+  }  // front time scale, n sqrt(g/a) t
 };
 
 }  // namespace grainflow::fluid::cases

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "grainflow/api/physical_constants.hpp"
 #include "grainflow/solver/fluid/grid.hpp"
 
 namespace grainflow::fluid {
@@ -26,15 +27,15 @@ struct TimeStepControl {
 struct FluidConfig {
   Grid grid;
   Boundaries bc = Boundaries::open_tank();
-  Phase water{998.2, 1.0e-3};     // phase 1 (alpha_1 = 1), water at 20 C
-  Phase air{1.2, 1.8e-5};         // phase 2 (alpha_1 = 0), air at 20 C
-  Vec3 gravity{0.0, 0.0, -9.81};  // [m/s^2]
-  double sigma = 0.0;             // surface tension [N/m], >= 0 (0 switches CSF off); water/air 0.07
-  double c_alpha = 1.0;           // interface compression factor in u_r = c_alpha |u| n (eq 4) [-], [0, 4]
-  int n_correctors = 2;           // PISO pressure correctors [-], [1, 10]; the paper uses PISO (>= 2)
-  double pressure_tol = 1.0e-8;   // relative residual |b - A p| / |b| of each pressure solve [-], (0, 1e-3]
-  int pressure_max_iter = 400;    // MG-PCG iteration cap [-], >= 1
-  int alpha_subcycles_max = 8;    // VOF sub-steps allowed when the flux Courant exceeds the bound [-], >= 1
+  Phase water{998.2, 1.0e-3};                            // phase 1 (alpha_1 = 1), water at 20 C
+  Phase air{1.2, 1.8e-5};                                // phase 2 (alpha_1 = 0), air at 20 C
+  Vec3 gravity{0.0, 0.0, -physical_constants::gravity};  // [m/s^2]
+  double sigma = 0.0;            // surface tension [N/m], >= 0 (0 switches CSF off); water/air 0.07
+  double c_alpha = 1.0;          // interface compression factor in u_r = c_alpha |u| n (eq 4) [-], [0, 4]
+  int n_correctors = 2;          // PISO pressure correctors [-], [1, 10]; the paper uses PISO (>= 2)
+  double pressure_tol = 1.0e-8;  // relative residual |b - A p| / |b| of each pressure solve [-], (0, 1e-3]
+  int pressure_max_iter = 400;   // MG-PCG iteration cap [-], >= 1
+  int alpha_subcycles_max = 8;   // VOF sub-steps allowed when the flux Courant exceeds the bound [-], >= 1
   TimeStepControl dt;
 
   void validate() const {
