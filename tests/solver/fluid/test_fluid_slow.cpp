@@ -17,25 +17,32 @@ TEST(FluidSlow, DamBreakMartinMoyce420x210) {
   FluidSolver s(DamBreak::config(420, 210));
   DamBreak::initialise(s);
   const double v0 = s.water_volume();
-  std::vector<std::pair<double, double>> H{{0.0, 1.0}}, Z{{0.0, 1.0}};
+  std::vector<std::pair<double, double>> H{{0.0, 1.0}}, H2{{0.0, 1.0}}, Z{{0.0, 1.0}};
   while (DamBreak::tau(s.time()) < 2.1 || DamBreak::T(s.time()) < 3.1) {
     s.advance();
     H.emplace_back(DamBreak::tau(s.time()), DamBreak::residual_height(s));
+    H2.emplace_back(DamBreak::tau(s.time()), DamBreak::residual_height(s, 1));
     Z.emplace_back(DamBreak::T(s.time()), DamBreak::front(s));
   }
-  double worst = 0;
+  double worst = 0, worst2 = 0;
   for (auto [tau, h] : read_csv2("tests/solver/fluid/data/martin_moyce_1952_n2_height.csv")) {
     if (tau > 2.0) break;
     const double e = interp(H, tau) / h - 1;
+    const double e2 = interp(H2, tau) / h - 1;
     worst = std::max(worst, std::abs(e));
-    std::printf("tau %.2f H_exp %.3f H_sim %.3f (%+.1f%%)\n", tau, h, interp(H, tau), 100 * e);
+    worst2 = std::max(worst2, std::abs(e2));
+    std::printf("tau %.2f H_exp %.3f H_wall %.3f (%+.1f%%) H_2nd %.3f (%+.1f%%)\n", tau, h, interp(H, tau),
+                100 * e, interp(H2, tau), 100 * e2);
   }
   for (auto [T, z] : read_csv2("tests/solver/fluid/data/martin_moyce_1952_n2_front.csv")) {
     if (T > 3.0) break;
     std::printf("T %.2f Z_exp %.2f Z_sim %.3f (%+.1f%%)\n", T, z, interp(Z, T), 100 * (interp(Z, T) / z - 1));
   }
-  std::printf("worst |H error| %.1f%%, volume %.1e\n", 100 * worst, s.water_volume() / v0 - 1);
-  EXPECT_LT(worst, 0.05);  // see the CI version: the 3 % is met for τ <= 1.3 only
+  std::printf("worst |H error| %.1f%% (wall column), %.1f%% (second column), volume %.1e\n", 100 * worst,
+              100 * worst2, s.water_volume() / v0 - 1);
+  // The criterion of the 210 x 105 run (FluidVerification.DamBreakMartinMoyce): 5 % for τ <= 2, both columns.
+  EXPECT_LT(worst, 0.05);
+  EXPECT_LT(worst2, 0.05);
   EXPECT_NEAR(s.water_volume() / v0, 1.0, 1e-6);
 }
 

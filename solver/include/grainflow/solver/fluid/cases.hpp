@@ -25,11 +25,12 @@ struct DamBreak {
     s.set_alpha1_indicator([](double x, double, double z) { return x < a && z < height; });
     s.set_hydrostatic_pressure();
   }
-  // Residual column height at the left wall, H = η/(2a), η = Σ_k α_1 Δz over the first column.
-  static double residual_height(const FluidSolver& s) {
+  // Residual column height H = η/(2a), η = Σ_k α_1 Δz over cell column i (0: the one at the left wall,
+  // where Martin & Moyce read the height; 1: the second, free of wall-cell artefacts).
+  static double residual_height(const FluidSolver& s, int i = 0) {
     const Grid& g = s.grid();
     double eta = 0.0;
-    for (int k = 0; k < g.n[2]; ++k) eta += s.alpha1()(0, 0, k) * g.h[2];
+    for (int k = 0; k < g.n[2]; ++k) eta += s.alpha1()(i, 0, k) * g.h[2];
     return eta / height;
   }
   // Surge front: x where α_1 along the bottom cell row last crosses 0.5 (linear between centres), over a.
