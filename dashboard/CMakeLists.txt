@@ -1,4 +1,4 @@
-# The web dashboard served by grainflowd at / (issue 9): plain ES modules + uPlot, no bundler.
+# The web dashboard served by grainflowd at /: plain ES modules + uPlot, no bundler.
 # `npm ci` runs into ${CMAKE_BINARY_DIR}/dashboard-npm when its node_modules is missing or older than the
 # lockfile; tools/build.mjs copies the app and uPlot's dist files, content-hashed, to ${CMAKE_BINARY_DIR}/dashboard
 # (grainflowd's default --dashboard-dir).

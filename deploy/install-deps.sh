@@ -32,7 +32,7 @@ packages=(
   # the Slurm executor's integration test: a single-node slurmctld + slurmd on localhost
   # (tests/deploy/slurm_localhost.sh); systemd-analyze for the unit-file test
   slurm-wlm munge systemd
-  # dashboard (issue 9): the browser test drives chromium headless
+  # dashboard: the browser test drives chromium headless
   chromium
   # the container image built and run without Docker or a registry (tests/deploy/container_test.sh, labels
   # container and slow): a debootstrap'ed Debian 12 base, buildah (vfs storage, chroot isolation) and podman

@@ -1,5 +1,5 @@
 // grainflow-bench dem: DEM throughput (particle-steps/s) and peak memory per particle.
-//   --case reference : issue 3 D1 column (l0 = 0.0975 m, h0 = 0.049 m, d = 0.8 mm glass, slab 4 mm, ~43k
+//   --case reference : the D1 column (l0 = 0.0975 m, h0 = 0.049 m, d = 0.8 mm glass, slab 4 mm, ~43k
 //   grains),
 //                      settled packing (cached next to the binary), gate removed, timing the collapse phase.
 //   --case scaling   : the reference packing tiled in y (wider slabs) / cut in x: ~10k, ~100k, ~1M grains.
@@ -257,7 +257,7 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
 }
 
-// --interleave: the cost per particle-step at ~1M grains over that at ~10k (issue 3: within 1.3x), from
+// --interleave: the cost per particle-step at ~1M grains over that at ~10k (goal: within 1.3x), from
 // alternating segments restored to the same state each time (see the header).
 void scaling_interleaved(const ParticleStore& base, int threads, std::uint64_t steps, int rounds) {
   Engine small(collapse_config(kWidth, threads), reference_materials(0.0), cut_x(base, kCut10k));

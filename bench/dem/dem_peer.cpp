@@ -1,4 +1,4 @@
-// grainflow-bench dem-peer: the issue 3 peer check against LIGGGHTS. Runs the reference collapse (the cached
+// grainflow-bench dem-peer: the peer check against LIGGGHTS. Runs the reference collapse (the cached
 // ~43k-grain D1 packing of `grainflow-bench dem`, gate removed at t = 0, rolling resistance off as LIGGGHTS's
 // default, dt 2e-6 s, skin 0.2 mm) and writes the grains (id x y z radius) every --every steps, in the text
 // layout of a LIGGGHTS `dump custom`, so that bench/liggghts/peer_fronts.py measures both codes' fronts with

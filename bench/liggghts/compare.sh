@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Side-by-side: grainflow-bench dem vs LIGGGHTS 3.8 (Debian package) on the issue 3 reference case, from the
+# Side-by-side: grainflow-bench dem vs LIGGGHTS 3.8 (Debian package) on the DEM reference case, from the
 # same settled packing, same walls, contact law, dt and skin, same number of steps, on 1 and 2 cores.
 # Usage: bench/liggghts/compare.sh [path/to/grainflow-bench] [steps]
 # Prints both throughputs (particle-steps/s), memory per particle, and the ratio ours / LIGGGHTS-best.

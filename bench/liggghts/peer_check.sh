@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 3 peer check: the D1 reference collapse (rolling resistance off) run by grainflow and by LIGGGHTS 3.8
+# Peer check: the D1 reference collapse (rolling resistance off) run by grainflow and by LIGGGHTS 3.8
 # from the same packing; front positions at T = 1, 2 measured on both codes' dumps by peer_fronts.py.
 # Usage: bench/liggghts/peer_check.sh [path/to/grainflow-bench] [dumps] [out-dir]
 # Needs the cached reference packing (GRAINFLOW_BENCH_CACHE, see docs/dem.md). Per T = 1 on this 2-core

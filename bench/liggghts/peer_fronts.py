@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Front positions of the issue 3 peer check, measured the same way on both codes' grain dumps.
+"""Front positions of the peer check, measured the same way on both codes' grain dumps.
 
     bench/liggghts/peer_fronts.py OURS_DIR LIGGGHTS_DIR [--h0 0.049] [--l0 0.0975] [--dt 2e-6]
 
@@ -7,7 +7,7 @@ Each DIR holds dump.<step>.txt files (LIGGGHTS `dump custom ... id x y z radius`
 furthest x where the deposit is at least one grain diameter thick: along x, bins of two mean diameters; in
 each bin the equivalent thickness is the grains' volume over (bin width x slab width x phi0); the front is the
 right edge of the furthest bin at least d thick (robust to isolated grains). Prints a CSV row per dump time
-and the relative difference of the runouts (x_f - l0), which issue 3 wants within 5 % at T = 1 and 2.
+and the relative difference of the runouts (x_f - l0), which the peer check wants within 5 % at T = 1 and 2.
 
 Without rolling resistance, grains keep rolling out of the deposit until they reach the end wall, where they
 pile up: from then on the furthest bin at least d thick is the one at the wall. So two more measures:

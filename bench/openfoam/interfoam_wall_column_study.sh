@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Diagnostic (issue 4, Martin & Moyce H): interFoam's residual height per grid column next to the left wall,
+# Diagnostic (the Martin & Moyce H criterion): interFoam's residual height per grid column next to the left wall,
 # for a chosen left-wall velocity condition and momentum convection scheme. Same case as
 # run_interfoam_dam_break.sh (geometry, fluids, maxCo = maxAlphaCo = 0.5, damBreak tutorial numerics), fields
 # written every 2.5 ms up to t = 0.155 s (tau = 2.03). Prints, for columns 0..3 (column 0 touches the wall),

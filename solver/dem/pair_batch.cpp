@@ -11,7 +11,7 @@ namespace grainflow::dem {
 namespace {
 
 // The switches are template arguments so that the loop body has no branch left (a SIMD loop needs none; the
-// law itself selects between finished values, hertz_mindlin.hpp).
+// law itself selects between finished values, contact/contact_law.hpp).
 template <class Normal, bool kRolling, bool kShearUpdate, bool kLimitForce>
 void evaluate_pair_lanes(PairBatch& b, double dt) {
   const std::size_t n = b.size();
@@ -145,7 +145,7 @@ void gather_pair_fields(PairBatch& b, const GrainArrays& g, double period, const
     GRAINFLOW_IVDEP
     for (std::size_t m = 0; m < np; ++m) {
       const std::uint32_t i = bi[m], j = bj[m];
-      // The distance test's operations (engine.cpp, pass 1a): the same values.
+      // The distance test's operations (force_loop/pair_collect.cpp, pass 1a): the same values.
       const double ex = x[i] - x[j];
       const double ey = kPeriodic ? minimum_image(y[i] - y[j], period) : y[i] - y[j];
       const double ez = z[i] - z[j];

@@ -24,8 +24,8 @@ TEST(Hash, IsAStableSha256HexString) {
 TEST(Hash, PinnedValueOfTheD1Preset) {
   // Pinned so that an accidental change of the canonical form (formatting, key order, a renamed field) is
   // caught: result reuse across versions depends on it. Update it only with an intended physics change to
-  // the table or the D1 preset, and say so in the commit. (Changed for numerics.min_void_fraction, issue 5,
-  // for the calibrated grains.rolling_friction = 0.14 of the collapse presets, issue 6, and for the deposit
+  // the table or the D1 preset, and say so in the commit. (Changed for numerics.min_void_fraction,
+  // for the calibrated grains.rolling_friction = 0.14 of the collapse presets, and for the deposit
   // rest criterion numerics.rest_criterion / rest_window_T / rest_speed, which decide when a run ends, and
   // for the contact-law parameters grains.contact_model / characteristic_velocity / wall_restitution.
   // fluid.drag_model leaves it: the fluid group is not hashed for a dry collapse.)

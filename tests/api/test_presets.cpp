@@ -34,7 +34,7 @@ TEST(Presets, TableOneGeometry) {
 }
 
 TEST(Presets, PaperSlabHoldsAbout43kGrains) {
-  // DEM issue's reference case: the D1 column in a 4 mm slab of 0.8 mm grains at phi0 = 0.61, ~43k grains.
+  // The DEM reference case: the D1 column in a 4 mm slab of 0.8 mm grains at phi0 = 0.61, ~43k grains.
   JobSpec s;
   make_preset("D1", s);
   EXPECT_NEAR(static_cast<double>(estimate(s).grains), 43500.0, 500.0);
@@ -89,7 +89,8 @@ TEST(Presets, DamBreakResolutionsScaleTheGrid) {
     SpecRequest request{"dam_break", resolution, nullptr, {}, nullptr};
     JobSpec spec;
     ASSERT_TRUE(build_spec(request, spec).ok());
-    // 210 x 105 cells in the 0.6 x 0.3 m tank put 40.005 cells over the 2a = 0.1143 m column (issue: >= 40).
+    // 210 x 105 cells in the 0.6 x 0.3 m tank put 40.005 cells over the 2a = 0.1143 m column (the dam-break
+    // criterion: >= 40 cells over the column).
     const double cells = spec.dam_break.height / spec.numerics.cell_size;
     EXPECT_GE(cells, cells_over_height) << resolution;
     EXPECT_LT(cells, 1.001 * cells_over_height) << resolution;

@@ -1,4 +1,4 @@
-// Browser test of the dashboard (issue 9): a real grainflowd on a free port with a temporary data dir,
+// Browser test of the dashboard: a real grainflowd on a free port with a temporary data dir,
 // Debian's chromium driven headless by playwright-core. Submits a tiny three-ratio D1 sweep through the
 // form, watches it finish, checks that every plot has data, that the snapshot viewer draws grains (when the
 // daemon serves snapshots) and that the page logs no console errors. Screenshots go to --artifacts.

@@ -175,7 +175,7 @@ TEST(ServiceApi, FinishedResultsAreReusedUnlessForced) {
 }
 
 TEST(ServiceApi, EveryScenarioOfTheSchemaIsAccepted) {
-  // Since the collapse-run issue this build runs every scenario and option of the schema (dam break, air in
+  // This build runs every scenario and option of the schema (dam break, air in
   // dry runs); specs it could not run would be answered 422 naming the field (check_supported).
   Fixture f;
   EXPECT_EQ(f.api

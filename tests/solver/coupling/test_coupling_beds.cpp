@@ -1,4 +1,4 @@
-// Two verification cases of the CFD-DEM coupling (issue 5), for each drag law, that test the drag law and the
+// Two verification cases of the CFD-DEM coupling, for each drag law, that test the drag law and the
 // pressure-gradient force of model A through the coupled fluid, not against themselves:
 //
 // 1. Ergun packed bed. A random dense packing of equal spheres (d = 1 mm) fills a fully periodic box of
@@ -11,10 +11,11 @@
 //    Di Felice's law in the model-A form reproduces Ergun only approximately: in the Stokes limit the ratio
 //    is 17.28 eps^-1.7 / (150 (1 - eps)) (0.99 at eps = 0.37, 0.96 at 0.38, 0.91 at 0.40), and over
 //    Re_p = 1..50 the homogeneous model lies 0-7% below Ergun at eps = 0.37-0.38. So the bed is packed as
-//    densely as the growth algorithm allows (phi = 0.625, eps = 0.375, inside the issue's [0.37, 0.41]) and
-//    the test prints two comparisons per velocity: G against Ergun(U) (the issue's 10% criterion, asserted),
-//    and U against the homogeneous Di Felice bed at the same G (the discretisation error alone: cell-to-cell
-//    alpha_f and the non-linear alpha_f^(2-chi); printed only). Re_p = rho U d / mu = 0.1, 1, 10, 50.
+//    densely as the growth algorithm allows (phi = 0.625, eps = 0.375, inside the acceptance range [0.37,
+//    0.41]) and the test prints two comparisons per velocity: G against Ergun(U) (the 10% acceptance
+//    criterion, asserted), and U against the homogeneous Di Felice bed at the same G (the discretisation
+//    error alone: cell-to-cell alpha_f and the non-linear alpha_f^(2-chi); printed only). Re_p = rho U d / mu
+//    = 0.1, 1, 10, 50.
 //
 // 2. Hindered settling. A suspension of grains (d = 1 mm, rho_p = 2500) in a viscous fluid (rho_f = 1000,
 //    mu = 0.5 Pa s: Re_p ~ 3e-3) in a box periodic in x and y with a floor and a closed lid (zero net volume
@@ -78,7 +79,7 @@ dem::ParticleStore grains_at(const std::vector<dem::Vec3>& centres, double d) {
 
 const fluid::Phase kBedFluid{1000.0, 1e-3};  // water
 constexpr int kBedCells = 4;                 // cells per direction
-constexpr double kBedCell = 3.0 * kD;        // cell size: 3 d (the unresolved minimum, issue 5)
+constexpr double kBedCell = 3.0 * kD;        // cell size: 3 d (the unresolved minimum)
 constexpr double kBedSide = kBedCells * kBedCell;
 constexpr double kBedPhi = 0.625;  // aimed solid fraction; eps = 0.375
 
@@ -209,7 +210,9 @@ TEST(CouplingBeds, ErgunPressureDropOverReynoldsSweep) {
     EXPECT_LT(r.last_change, 1e-6) << "not steady";
     char what[96];
     std::snprintf(what, sizeof what, "  Re %.3g: Ergun dP/L(U) vs imposed G", re);
-    EXPECT_LT(test::report(what, ergun(eps, r.u, kBedFluid, kD), g, 0.10, "issue 5: Ergun within 10%"), 0.10);
+    EXPECT_LT(
+        test::report(what, ergun(eps, r.u, kBedFluid, kD), g, 0.10, "acceptance criterion: Ergun within 10%"),
+        0.10);
     // Not asserted: the discretisation alone (cell-to-cell alpha_f and the non-linear alpha_f^(2-chi)).
     std::snprintf(what, sizeof what, "  Re %.3g: homogeneous Di Felice bed U vs simulated", re);
     test::report(what, homogeneous_bed_velocity(eps, g, kBedFluid, kD, DragModel::di_felice), r.u, 0.0,
@@ -222,8 +225,8 @@ TEST(CouplingBeds, ErgunPressureDropOverReynoldsSweep) {
 // random arrays give ("markedly different from the Ergun equation", Beetstra et al. 2007; van der Hoef et al.
 // 2005). The homogeneous law lies 20.6% / 18.7% / 10.4% / 6.5% above Ergun at eps = 0.375 and Re_p = 0.1 / 1
 // / 10 / 50 (from the formulas). The bed is driven at the law's own gradient for each target Re_p and
-// asserted against the homogeneous law within the issue's 10% (the discretisation's bound, as for Di Felice);
-// the comparison with Ergun is printed with the law's expected deviation next to it.
+// asserted against the homogeneous law within the 10% acceptance criterion (the discretisation's bound, as
+// for Di Felice); the comparison with Ergun is printed with the law's expected deviation next to it.
 TEST(CouplingBeds, BeetstraBedOverReynoldsSweep) {
   const double eps = 1 - bed_packing().solid_fraction;
   // Viscous limit of the law against Ergun: 18 F0 eps^2 / (150 phi) = 1.2 (Carman-Kozeny 180 / Ergun 150)
@@ -247,7 +250,7 @@ TEST(CouplingBeds, BeetstraBedOverReynoldsSweep) {
     char what[96];
     std::snprintf(what, sizeof what, "  Re %.3g: homogeneous Beetstra G(U) vs imposed G", re);
     EXPECT_LT(test::report(what, homogeneous_bed(eps, r.u, kBedFluid, kD, DragModel::beetstra), g, 0.10,
-                           "issue 5: the unresolved bed within 10%"),
+                           "acceptance criterion: the unresolved bed within 10%"),
               0.10);
     const double law_vs_ergun =
         homogeneous_bed(eps, r.u, kBedFluid, kD, DragModel::beetstra) / ergun(eps, r.u, kBedFluid, kD) - 1;
@@ -383,7 +386,9 @@ TEST(CouplingBeds, HinderedSettlingFollowsRichardsonZaki) {
         phi, r.grains, r.measured, r.eps, r.eps_box, r.eps_at_grains, r.v_early, r.v);
     char what[96];
     std::snprintf(what, sizeof what, "  phi %.2f: hindered settling velocity [m/s]", phi);
-    EXPECT_LT(test::report(what, ref, r.v, 0.10, "issue 5: Richardson-Zaki / Di Felice within 10%"), 0.10);
+    EXPECT_LT(
+        test::report(what, ref, r.v, 0.10, "acceptance criterion: Richardson-Zaki / Di Felice within 10%"),
+        0.10);
     const double x = std::log(r.eps);
     sxx += x * x;
     sxy_sim += x * std::log(r.v / vt0);
@@ -396,11 +401,11 @@ TEST(CouplingBeds, HinderedSettlingFollowsRichardsonZaki) {
 }
 
 // Beetstra et al. (2007) in the same suspensions, against the law's own equilibrium (F = F0 + F1 at the slip
-// w of the same derivation; Stokes regime: v_p / v_t0 = alpha_f / F0(phi)) within the issue's 10%. The law is
-// a fit to fixed random arrays; Richardson & Zaki (1954, n = 4.65 for Re < 0.2) describe freely settling
-// suspensions, and the law's equilibrium lies well below them: alpha_f / F0 vs alpha_f^4.65 is 31% / 40% /
-// 46% / 48% lower at phi = 0.05 / 0.1 / 0.2 / 0.3 (from the formulas; an effective exponent of ~7), which the
-// test prints.
+// w of the same derivation; Stokes regime: v_p / v_t0 = alpha_f / F0(phi)) within the 10% acceptance
+// criterion. The law is a fit to fixed random arrays; Richardson & Zaki (1954, n = 4.65 for Re < 0.2)
+// describe freely settling suspensions, and the law's equilibrium lies well below them: alpha_f / F0 vs
+// alpha_f^4.65 is 31% / 40% / 46% / 48% lower at phi = 0.05 / 0.1 / 0.2 / 0.3 (from the formulas; an
+// effective exponent of ~7), which the test prints.
 TEST(CouplingBeds, BeetstraHinderedSettling) {
   const double vt0 = test::terminal_velocity(kD, kRhoP, kViscous.rho, kViscous.mu, kG, DragModel::beetstra);
   std::printf("Beetstra hindered settling: single grain v_t0 = %.4e m/s (Stokes %.4e)\n", vt0,
@@ -413,7 +418,8 @@ TEST(CouplingBeds, BeetstraHinderedSettling) {
                 phi, r.grains, r.eps, r.v_early, r.v);
     char what[96];
     std::snprintf(what, sizeof what, "  phi %.2f: Beetstra hindered settling velocity [m/s]", phi);
-    EXPECT_LT(test::report(what, ref, r.v, 0.10, "issue 5: the model's equilibrium within 10%"), 0.10);
+    EXPECT_LT(test::report(what, ref, r.v, 0.10, "acceptance criterion: the model's equilibrium within 10%"),
+              0.10);
     std::snprintf(what, sizeof what, "  phi %.2f: vs Richardson-Zaki v_t0 eps^4.65", phi);
     test::report(what, vt0 * std::pow(r.eps, 4.65), r.v, 0.0, "information: fixed-array law, not RZ");
     const double x = std::log(r.eps);

@@ -18,8 +18,8 @@ double norm(const fluid::Vec3& v) {
 }
 
 // Grains thrown through still water without gravity or contacts: the drag the grains receive, integrated
-// over every DEM sub-step, equals minus the source the fluid receives (issue 5: 1e-10 relative), and it is
-// the grains' actual momentum change (up to the half step of velocity Verlet at the end).
+// over every DEM sub-step, equals minus the source the fluid receives (to 1e-10 relative: round-off), and it
+// is the grains' actual momentum change (up to the half step of velocity Verlet at the end).
 TEST(CouplingBalance, DragOnGrainsEqualsMinusFluidSource) {
   const double L = 0.008, h = 0.001, r = 2.5e-4;
   dem::ParticleStore grains;
@@ -61,14 +61,14 @@ TEST(CouplingBalance, DragOnGrainsEqualsMinusFluidSource) {
       "%d CFD steps: |drag on grains| %.4e N s, action-reaction residual %.2e, grain momentum change vs "
       "drag + pressure force %.2e, implicit correction %.3e N s\n",
       steps, scale, balance, actual, norm(m.drag_source_on_fluid) > 0 ? norm(m.implicit_correction) : 0.0);
-  EXPECT_LT(balance, 1e-10);  // issue 5: 1e-10 relative
+  EXPECT_LT(balance, 1e-10);  // 1e-10 relative: round-off
   // Velocity Verlet applies the last force evaluation only half: the residual is ~ dt_DEM |F| / |sum F dt|,
   // about 1 / (2 x number of DEM steps) at most.
   EXPECT_LT(actual, 1e-3);
 }
 
 // A column packed behind the closed gate, then covered with water: hydrostatic pore pressure, grains at rest,
-// no spurious flow (issue 5).
+// no spurious flow.
 TEST(CouplingRest, SubmergedColumnStaysAtRest) {
   dem::PackingConfig pc;
   pc.diameter = 0.0024;
@@ -139,11 +139,12 @@ TEST(CouplingRest, SubmergedColumnStaysAtRest) {
       vmax, umax, air_max, pairs, worst, coupling.cost().dem_s, coupling.cost().void_fraction_s,
       coupling.cost().forces_s, coupling.cost().fluid_s);
   ASSERT_GT(pairs, 0);
-  EXPECT_LT(vmax, 1e-3);  // issue 5: grains stay at rest (max speed < 1e-3 m/s)
+  EXPECT_LT(vmax, 1e-3);  // acceptance criterion: grains stay at rest (max speed < 1e-3 m/s)
   EXPECT_LT(umax, 1e-3);  // no spurious flow in the water
-  // Nor in the air (issue 5's 1e-3 m/s, as for the water). The grains' residual motion (~5e-5 m/s) makes
-  // alpha_f breathe; the air above used to pick up ~2.8e-2 m/s from the weight of the thin water film in
-  // the top cell row being placed above the cell centres (fixed in FluidSolver::compute_body; reproduced
+  // Nor in the air (the same 1e-3 m/s bound as for the water). The grains' residual motion (~5e-5 m/s) makes
+  // alpha_f breathe; with the arithmetic-mean face density the air above picks up ~2.8e-2 m/s from the
+  // weight of the thin water film in the top cell row placed above the cell centres
+  // (FluidSolver::compute_body weighs the water between the centres instead: docs/fluid.md; reproduced
   // without grains by FluidVerification.BreathingBedNoSpuriousAirFlow).
   EXPECT_LT(air_max, 1e-3);
   // Hydrostatic pore pressure: the balanced-force scheme makes still water with a varying alpha_f an exact

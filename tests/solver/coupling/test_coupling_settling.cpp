@@ -145,14 +145,14 @@ void check_fall(double cells_per_d, double tol_terminal, const char* tol_source,
 }
 
 // Paper resolution, 2.5 d cells: the flow the grain drives in its own cell (of order (d/h) v_t) reduces the
-// slip, so the grain falls faster than the unbounded-fluid ODE; 10% is the issue's bound (issue 5).
+// slip, so the grain falls faster than the unbounded-fluid ODE; 10% is the acceptance criterion.
 TEST(CouplingSettling, PaperCellsTwoAndAHalfDiameters) {
-  check_fall(2.5, 0.10, "issue 5: (d/h) v_t self-induced flow");
+  check_fall(2.5, 0.10, "(d/h) v_t self-induced flow");
 }
 
-// Cells of 5 d: the self-induced flow is diluted over an 8x larger cell volume: 3% (issue 5).
+// Cells of 5 d: the self-induced flow is diluted over an 8x larger cell volume: 3%.
 TEST(CouplingSettling, CoarseCellsFiveDiameters) {
-  check_fall(5.0, 0.03, "issue 5: cells >= 5 d");
+  check_fall(5.0, 0.03, "cells >= 5 d");
 }
 
 // Beetstra, van der Hoef & Kuipers (2007), the same two cases with the same bounds: the coupled grain against
@@ -166,11 +166,11 @@ TEST(CouplingSettling, CoarseCellsFiveDiameters) {
 // reference is therefore the law at the void fraction the grain sees (the alpha_f = 1 comparison is printed);
 // the coupled scheme, not the law, is under test here.
 TEST(CouplingSettling, BeetstraPaperCellsTwoAndAHalfDiameters) {
-  check_fall(2.5, 0.10, "issue 5: (d/h) v_t self-induced flow", DragModel::beetstra, true);
+  check_fall(2.5, 0.10, "(d/h) v_t self-induced flow", DragModel::beetstra, true);
 }
 
 TEST(CouplingSettling, BeetstraCoarseCellsFiveDiameters) {
-  check_fall(5.0, 0.03, "issue 5: cells >= 5 d", DragModel::beetstra, true);
+  check_fall(5.0, 0.03, "cells >= 5 d", DragModel::beetstra, true);
 }
 
 // The single-sphere limit (phi -> 0) of each law against the standard drag curve of Schiller & Naumann

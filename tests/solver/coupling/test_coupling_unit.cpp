@@ -134,7 +134,7 @@ dem::ParticleStore random_grains(int n, double lx, double ly, double lz, double 
   return p;
 }
 
-// Each grain's weights sum to 1 and the mapped solid volume equals the grains' volume to 1e-12 (issue 5),
+// Each grain's weights sum to 1 and the mapped solid volume equals the grains' volume to 1e-12,
 // with walls (folded) and periodic directions (wrapped), and for a single periodic cell (the slab).
 TEST(CouplingMap, ConservesSolidVolume) {
   for (bool slab : {false, true}) {

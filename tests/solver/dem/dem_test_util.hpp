@@ -1,5 +1,5 @@
 #pragma once
-// Shared set-up for the DEM tests: glass grains of the paper (issue 3 reference case) and small tanks.
+// Shared set-up for the DEM tests: glass grains of the paper (the DEM reference case) and small tanks.
 #include <cmath>
 #include <cstdio>
 #include <string>

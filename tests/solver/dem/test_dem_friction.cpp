@@ -61,7 +61,7 @@ TEST(DemOblique, GrossSlidingTangentialImpulseIsMuTimesNormal) {
   // rigid-body bound for sliding throughout: vt > 7/2 mu (1+e) vn; take 5x that
   const double vt = 5.0 * 3.5 * mu * 1.9 * vn;
   const Oblique o = oblique_impact(vn, vt, mu);
-  // tolerance 1%: Coulomb, |Ft| = mu |Fn| during the whole contact (issue 3)
+  // tolerance 1% (the DEM acceptance criterion): Coulomb, |Ft| = mu |Fn| during the whole contact
   EXPECT_LT(report("gross sliding: J_t vs mu*int|Fn|dt (N s)", mu * o.fn_impulse, o.jt, 0.01, "Coulomb"),
             0.01);
   EXPECT_LE(o.max_cone, 1.0 + 1e-9) << "spring force exceeded mu |Fn|";
@@ -168,7 +168,8 @@ TEST(DemOblique, FloorHistoryIsClearedWhenTheGrainLeavesAlsoAfterARestore) {
 TEST(DemIncline, RollsWithoutSlipBelowCriticalAngle) {
   const double theta = 20.0 * M_PI / 180.0, mu = 0.4;  // tan(20 deg) = 0.36 < 7 mu / 2 = 1.4
   const auto [a, slip] = incline(theta, mu);
-  // tolerance 1%: rigid rolling sphere a = 5/7 g sin(theta) (issue 3); the Mindlin spring adds a tiny creep
+  // tolerance 1% (the DEM acceptance criterion): rigid rolling sphere a = 5/7 g sin(theta); the Mindlin
+  // spring adds a tiny creep
   EXPECT_LT(report("incline rolling: a (m/s^2)", 5.0 / 7.0 * 9.81 * std::sin(theta), a, 0.01, "5/7 g sin"),
             0.01);
   EXPECT_NEAR(slip, 1.0, 1e-3) << "w r / v should be 1 when rolling without slip";
@@ -178,7 +179,7 @@ TEST(DemIncline, SlidesAboveCriticalAngle) {
   const double theta = 30.0 * M_PI / 180.0, mu = 0.1;  // tan(30 deg) = 0.58 > 7 mu / 2 = 0.35
   const auto [a, slip] = incline(theta, mu);
   const double expect = 9.81 * (std::sin(theta) - mu * std::cos(theta));
-  // tolerance 1%: Coulomb sliding a = g (sin - mu cos) (issue 3)
+  // tolerance 1% (the DEM acceptance criterion): Coulomb sliding a = g (sin - mu cos)
   EXPECT_LT(report("incline sliding: a (m/s^2)", expect, a, 0.01, "g(sin - mu cos)"), 0.01);
   EXPECT_LT(slip, 0.9) << "a sliding grain spins slower than rolling";
 }

@@ -65,9 +65,9 @@ TEST(DemGas, EnergyAndMomentumConserved) {
   const Vec3 p1 = eng.momentum();
   std::printf("gas: %llu rebuilds, max overlap %.3f%% of d\n",
               static_cast<unsigned long long>(eng.stats().rebuilds), 100 * eng.stats().max_overlap_ratio);
-  // tolerance 1e-3 over 1e5 steps: issue 3 (velocity Verlet is symplectic: bounded energy error)
-  EXPECT_LT(report("gas energy after 1e5 steps (J)", e0, e1, 1e-3, "issue 3"), 1e-3);
+  // tolerance 1e-3 over 1e5 steps (velocity Verlet is symplectic: bounded energy error)
+  EXPECT_LT(report("gas energy after 1e5 steps (J)", e0, e1, 1e-3, "symplectic Verlet"), 1e-3);
   const double dp = norm(p1 - p0) / scale;
-  std::printf("gas momentum change |dP| / sum m|v| = %.3e (tol 1e-12: issue 3)\n", dp);
+  std::printf("gas momentum change |dP| / sum m|v| = %.3e (tol 1e-12: round-off)\n", dp);
   EXPECT_LT(dp, 1e-12);
 }

@@ -124,10 +124,11 @@ TEST_P(HertzElastic, DurationAndPeakForceMatchHertz) {
   const Reduced red = reduced(wall, 1.0);
   const ImpactResult r = dem_impact(wall, 1.0, kV);
   const std::string tag = wall ? "sphere-wall e=1 " : "sphere-sphere e=1 ";
-  // tolerance 2%: issue 3 (Hertz 1882 duration constant 2.87 is itself within 0.1% of the exact 2.868)
-  EXPECT_LT(report(tag + "contact duration (s)", hertz_duration(red, kV), r.duration, 0.02, "issue 3, Hertz"),
+  // tolerance 2%: the DEM acceptance criterion against Hertz (1882) (the duration constant 2.87 is itself
+  // within 0.1% of the exact 2.868)
+  EXPECT_LT(report(tag + "contact duration (s)", hertz_duration(red, kV), r.duration, 0.02, "Hertz 1882"),
             0.02);
-  EXPECT_LT(report(tag + "peak force (N)", hertz_peak_force(red, kV), r.peak_force, 0.02, "issue 3, Hertz"),
+  EXPECT_LT(report(tag + "peak force (N)", hertz_peak_force(red, kV), r.peak_force, 0.02, "Hertz 1882"),
             0.02);
   // e = 1: no damping, the rebound is elastic (energy conserved by velocity Verlet to O(dt^2))
   EXPECT_LT(report(tag + "rebound ratio", 1.0, r.rebound_ratio, 1e-3, "energy conservation"), 1e-3);
@@ -151,10 +152,10 @@ TEST_P(HertzDamped, MatchesConvergedOde) {
   char tag[64];
   std::snprintf(tag, sizeof tag, "%s e=%.1f ", wall ? "sphere-wall" : "sphere-sphere", e);
   const std::string t = tag;
-  // tolerance 1% vs a converged RK4 integration of the same force law: issue 3
-  EXPECT_LT(report(t + "rebound ratio", ode.rebound_ratio, dem.rebound_ratio, 0.01, "issue 3, ODE"), 0.01);
-  EXPECT_LT(report(t + "contact duration (s)", ode.duration, dem.duration, 0.01, "issue 3, ODE"), 0.01);
-  EXPECT_LT(report(t + "peak force (N)", ode.peak_force, dem.peak_force, 0.01, "issue 3, ODE"), 0.01);
+  // tolerance 1% vs a converged RK4 integration of the same force law: the DEM acceptance criterion
+  EXPECT_LT(report(t + "rebound ratio", ode.rebound_ratio, dem.rebound_ratio, 0.01, "converged ODE"), 0.01);
+  EXPECT_LT(report(t + "contact duration (s)", ode.duration, dem.duration, 0.01, "converged ODE"), 0.01);
+  EXPECT_LT(report(t + "peak force (N)", ode.peak_force, dem.peak_force, 0.01, "converged ODE"), 0.01);
   // Documented, not asserted: with tensile force allowed at the end of the contact (LIGGGHTS limitForce off)
   // the rebound ratio of this Hertz + Tsuji-damping law is close to, but not exactly, the input e.
   std::printf("%s rebound ratio vs input e: %.4f vs %.4f (%.2f%%)\n", tag, dem.rebound_ratio, e,

@@ -54,13 +54,13 @@ TEST(DEM_PACKING_SUITE, ReachesTargetSolidFractionAndStaysAtRest) {
   std::printf("phi(z) profile (column interior, slabs of d):\n");
   for (const auto& s : r.profile) std::printf("  z = %.4f m  phi = %.3f\n", s.z, s.phi);
   EXPECT_TRUE(r.settled);
-  // tolerance 0.01: issue 3 (paper: 0.61 +- 0.005)
+  // tolerance 0.01 (paper: 0.61 +- 0.005)
   EXPECT_NEAR(r.phi, 0.61, 0.01) << "interior phi0";
-  std::printf("interior phi0: target 0.610, achieved %.4f (tol 0.01: issue 3)\n", r.phi);
+  std::printf("interior phi0: target 0.610, achieved %.4f (tol 0.01; paper 0.61 +- 0.005)\n", r.phi);
 
   // Closed gate, true friction, same engine (contact histories kept): the settled column stays at rest
-  // (issue 3: max speed < 1e-3 m/s).
-  std::printf("closed gate, %llu more steps: max speed %.3e m/s (tol 1e-3: issue 3)\n",
+  // (the packing's rest criterion: max speed < 1e-3 m/s).
+  std::printf("closed gate, %llu more steps: max speed %.3e m/s (tol 1e-3: at rest)\n",
               static_cast<unsigned long long>(cfg.rest_check_steps), r.rest_max_speed);
   EXPECT_LT(r.rest_max_speed, 1e-3);
 
@@ -162,8 +162,8 @@ TEST(DemPacking, PolydisperseColumnHasTheSizeDistributionAndReachesPhi0) {
   double volume = 0.0;
   for (double radius : r.particles.radius) volume += 4.0 / 3.0 * M_PI * radius * radius * radius;
   EXPECT_NEAR(volume / (kL0 * cfg.width * kH0), cfg.phi_target, 0.05 * cfg.phi_target);
-  // tolerance 0.01: issue 3, as for equal grains
+  // tolerance 0.01, as for equal grains (paper: 0.61 +- 0.005)
   EXPECT_NEAR(r.phi, 0.61, 0.01) << "interior phi0";
-  EXPECT_LT(r.rest_max_speed, 1e-3);  // issue 3: at rest behind the closed gate
+  EXPECT_LT(r.rest_max_speed, 1e-3);  // at rest behind the closed gate (max speed < 1e-3 m/s)
 }
 #endif  // GRAINFLOW_DEM_SLOW

@@ -1,5 +1,5 @@
 // The angle of repose of the glass beads against the sliding friction mu and the rolling friction mu_r: the
-// calibration test for mu_r of the DEM issue (the paper measured a friction angle of 22 deg for its beads).
+// calibration test for mu_r (the paper measured a friction angle of 22 deg for its beads).
 //
 // Method (the "ledge" or retaining-wall test of DEM calibration): a column packed behind the gate in a
 // periodic slab drains through the gate as it is lifted slowly, so that the grains leave the column

@@ -69,7 +69,8 @@ TEST(DemThreads, OneAndTwoThreadsAgreeAndTwoThreadRunsAreBitwiseIdentical) {
   const Engine two_b = column_run(2, steps);
   const double r1 = runout(one), r2 = runout(two_a);
   std::printf(
-      "runout after %d steps: 1 thread %.9f m, 2 threads %.9f m, |diff| %.3e m (tol 1e-6 m: issue 3)\n",
+      "runout after %d steps: 1 thread %.9f m, 2 threads %.9f m, |diff| %.3e m (tol 1e-6 m: the DEM "
+      "acceptance criterion)\n",
       steps, r1, r2, std::fabs(r1 - r2));
   EXPECT_GT(r1, 0.0155) << "the front should have moved";
   EXPECT_LT(std::fabs(r1 - r2), 1e-6);

@@ -35,7 +35,7 @@ TEST(FluidSlow, DamBreakMartinMoyce420x210) {
     std::printf("T %.2f Z_exp %.2f Z_sim %.3f (%+.1f%%)\n", T, z, interp(Z, T), 100 * (interp(Z, T) / z - 1));
   }
   std::printf("worst |H error| %.1f%%, volume %.1e\n", 100 * worst, s.water_volume() / v0 - 1);
-  EXPECT_LT(worst, 0.05);  // see the CI version: the 3 % is met for τ <= 1.3 only
+  EXPECT_LT(worst, 0.05);  // see the CI version: the 3 % criterion is met for τ <= 1.3 only
   EXPECT_NEAR(s.water_volume() / v0, 1.0, 1e-6);
 }
 

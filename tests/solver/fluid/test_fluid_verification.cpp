@@ -45,8 +45,8 @@ TEST(FluidVerification, StillWaterTank) {
       "still water after %.3f s (%ld steps): max|u| = %.3e m/s; bottom P analytic %.4f Pa, simulated %.4f Pa "
       "(rel err %.2e); volume rel change %.2e\n",
       s.time(), s.steps(), umax, p_exact, p_sim, std::abs(p_sim / p_exact - 1), s.water_volume() / v0 - 1);
-  EXPECT_LT(umax, 1e-5);                           // issue 4: max|u| < 1e-5 m/s after 1 s
-  EXPECT_NEAR(p_sim / p_exact, 1.0, 1e-3);         // issue 4: ρgh within 0.1 %
+  EXPECT_LT(umax, 1e-5);                           // acceptance criterion: max|u| < 1e-5 m/s after 1 s
+  EXPECT_NEAR(p_sim / p_exact, 1.0, 1e-3);         // acceptance criterion: ρgh within 0.1 %
   EXPECT_NEAR(s.water_volume() / v0, 1.0, 1e-10);  // closed for water: volume conserved
 }
 
@@ -71,7 +71,7 @@ TEST(FluidVerification, PorousRegionAtRestNoSpuriousFlow) {
   s.advance_to(0.5);
   std::printf("porous regions at rest after %.2f s: max|u| = %.3e m/s, volume rel change %.2e\n", s.time(),
               s.max_speed(), s.water_volume() / v0 - 1);
-  EXPECT_LT(s.max_speed(), 1e-5);  // same bound as the still tank (issue 4): rest to solver tolerance
+  EXPECT_LT(s.max_speed(), 1e-5);  // the still tank's acceptance criterion: rest to solver tolerance
   EXPECT_NEAR(s.water_volume() / v0, 1.0, 1e-10);
 }
 
@@ -107,9 +107,9 @@ TEST(FluidVerification, MovingVoidFractionKeepsAlphaBounded) {
       "moving alpha_f, 200 steps: alpha_1 in [%.3e, 1 + %.3e] before clipping, volume rel change %.2e, "
       "max|u| %.3f m/s\n",
       amin, amax - 1, dv, s.max_speed());
-  EXPECT_GE(amin, -1e-6);  // issue 4: 0 <= α_1 <= 1 within 1e-6
+  EXPECT_GE(amin, -1e-6);  // acceptance criterion: 0 <= α_1 <= 1 within 1e-6
   EXPECT_LE(amax, 1.0 + 1e-6);
-  EXPECT_LT(std::abs(dv), 1e-6);  // issue 4: water volume conserved to 1e-6
+  EXPECT_LT(std::abs(dv), 1e-6);  // acceptance criterion: water volume conserved to 1e-6
 }
 
 // A "breathing" bed: α_f = 0.6 + ε sin ωt (ε = 1e-4, period 0.2 s) in a bed region (0.2 < x < 0.4,
@@ -159,7 +159,7 @@ TEST(FluidVerification, BreathingBedNoSpuriousAirFlow) {
     // film weight (compute_body) the air reached 1.2e3 U.
     EXPECT_LT(ua, 10 * U);
     EXPECT_LT(uw, 10 * U);
-    EXPECT_NEAR(s.water_volume() / v0, 1.0, 1e-6);  // issue 4: water volume conserved to 1e-6
+    EXPECT_NEAR(s.water_volume() / v0, 1.0, 1e-6);  // acceptance criterion: water volume conserved to 1e-6
   }
 }
 
@@ -185,7 +185,7 @@ TEST(FluidVerification, LidDrivenCavityRe100Ghia) {
   for (auto [x, v] : gv) ev = std::max(ev, std::abs(s.velocity_at({x, 0.5 / n, 0.5})[2] - v));
   std::printf("cavity Re=100 %dx%d, t=%.1f: max |u - Ghia| = %.4f U, max |v - Ghia| = %.4f U\n", n, n,
               s.time(), eu, ev);
-  EXPECT_LT(eu, 0.02);  // issue 4: centre-lines within 0.02 U_lid of Ghia et al. (1982)
+  EXPECT_LT(eu, 0.02);  // acceptance criterion: centre-lines within 0.02 U_lid of Ghia et al. (1982)
   EXPECT_LT(ev, 0.02);
 }
 
@@ -249,23 +249,24 @@ TEST(FluidVerification, DamBreakMartinMoyce) {
   }
   std::printf("  worst |Z - Z_interFoam| = %.1f%% (T <= 3), worst |H - H_interFoam| = %.1f%% (tau <= 2)\n",
               100 * worst_of_z, 100 * worst_of_h);
-  EXPECT_LT(worst_of_z, 0.05);  // issue 4: front within 5 % of interFoam on the same grid
+  EXPECT_LT(worst_of_z, 0.05);  // acceptance criterion: front within 5 % of interFoam on the same grid
   const double dv = s.water_volume() / v0 - 1;
   std::printf(
       "  worst |H error| (tau <= 2) = %.1f%%, front lead for 1 <= T <= 3 in [%.1f%%, %.1f%%], volume %.1e, "
       "alpha_1 in [%.1e, 1+%.1e]\n",
       100 * worst_h, 100 * lead_min, 100 * lead_max, dv, amin, amax - 1);
-  // Issue 4 asks for H(τ) within 3 % of Martin & Moyce (1952) for τ <= 2. Measured on this grid: within 2 %
-  // up to τ = 1.3, then the simulated column falls slightly early (−3.4 %, −3.9 %, −4.5 % at τ = 1.46, 1.66,
-  // 1.84; −1.5 % at τ = 2), the same sign as the front lead (instantaneous release). OPEN ITEM: the 3 %
-  // criterion is met for τ <= 1.3 only; the guard below (5 %) catches regressions without hiding the gap.
-  EXPECT_LT(worst_early, 0.03);  // issue 4 criterion, τ <= 1.3
-  EXPECT_LT(worst_h, 0.05);      // regression guard for 1.3 < τ <= 2 (issue 4 wants 3 %: not met)
+  // The acceptance criterion asks for H(τ) within 3 % of Martin & Moyce (1952) for τ <= 2. Measured on this
+  // grid: within 2 % up to τ = 1.3, then the simulated column falls slightly early (−3.4 %, −3.9 %, −4.5 % at
+  // τ = 1.46, 1.66, 1.84; −1.5 % at τ = 2), the same sign as the front lead (instantaneous release). Known
+  // limit: the 3 % criterion is met for τ <= 1.3 only; the guard below (5 %) catches regressions without
+  // hiding the gap.
+  EXPECT_LT(worst_early, 0.03);  // the 3 % criterion, τ <= 1.3
+  EXPECT_LT(worst_h, 0.05);      // regression guard for 1.3 < τ <= 2 (the criterion is 3 %: not met)
   // Front: reported, not tuned. Simulations with an instantaneous release lead the experiment by ~5–15 %
   // (the gate took time to lift); this only guards against a broken front (lagging, or far ahead).
   EXPECT_GT(lead_min, -0.02);
   EXPECT_LT(lead_max, 0.30);
-  EXPECT_LT(std::abs(dv), 1e-6);  // issue 4: volume conserved (open top, but no water reaches it)
+  EXPECT_LT(std::abs(dv), 1e-6);  // acceptance criterion: volume conserved (no water reaches the open top)
   EXPECT_GE(amin, -1e-6);
   EXPECT_LE(amax, 1 + 1e-6);
 }

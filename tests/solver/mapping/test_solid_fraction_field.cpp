@@ -56,7 +56,7 @@ UniformGrid box_grid(long nx, long ny, long nz, double h, bool periodic_y) {
 }
 
 TEST(SolidFractionField, ConservesSolidVolumeTo1e12) {
-  // Issue 5: the mapping conserves the total solid volume to 1e-12 (relative) before clipping.
+  // Acceptance criterion: the mapping conserves the total solid volume to 1e-12 (relative) before clipping.
   const auto grid = box_grid(20, 3, 20, 0.0025, true);
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> ux(0.001, 0.049), uy(-0.002, 0.0095), uz(0.001, 0.049),

@@ -78,7 +78,7 @@ TEST(DamBreakRun, TinyGridFollowsMartinMoyceAndConservesWater) {
     EXPECT_NEAR(T_mm[i], t[i] * std::sqrt(2.0 * 9.81 / a), 1e-12 * (1.0 + T_mm[i]));
     EXPECT_NEAR(tau[i], t[i] * std::sqrt(9.81 / a), 1e-12 * (1.0 + tau[i]));
     EXPECT_DOUBLE_EQ(Z[i], front[i] / a);
-    // Issue 4: the water volume is conserved (none reaches the open top).
+    // The water volume is conserved (none reaches the open top).
     EXPECT_NEAR(volume[i] / volume.front(), 1.0, 1e-6);
     if (i > 0) {
       EXPECT_GE(front[i], front[i - 1] - 1e-12) << "the surge front went back at t = " << t[i];

@@ -49,7 +49,7 @@ TEST(JobRunner, TinyDryCollapseWritesACompleteResult) {
   EXPECT_EQ(summary.status, "succeeded");
   EXPECT_GT(summary.grains, 1000);
   EXPECT_LE(summary.grains, 2000);
-  // DEM issue: the packing reaches phi0 within +-0.01.
+  // The packing reaches phi0 within +-0.01 (paper: 0.61 +- 0.005).
   EXPECT_NEAR(summary.phi0_achieved, spec.column.phi0, 0.01);
   EXPECT_NEAR(summary.final_T, 1.5, 1e-3);
   ASSERT_FALSE(progress.empty());
@@ -146,7 +146,7 @@ TEST(JobRunner, CancellationStopsWithinASecondAndKeepsThePartialResult) {
   const auto summary = run_job(spec, options);
   const double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - requested).count();
   EXPECT_EQ(summary.status, "cancelled");
-  EXPECT_LT(latency, 1.0) << "the runner must honour cancellation within one second (collapse-run issue)";
+  EXPECT_LT(latency, 1.0) << "the runner must honour cancellation within one second";
   EXPECT_LT(summary.final_T, 4.0);
   io::ResultReader r(out);
   EXPECT_EQ(r.string_attribute("status"), "cancelled");
@@ -169,13 +169,14 @@ TEST(JobRunner, WalledSlabKeepsTheGrainsBetweenTheWalls) {
   // The same column volume and phi0 target: the same number of grains.
   EXPECT_EQ(w.grains, p.grains);
   // A 5 d slab between walls is all wall layers: phi0 over its width falls short of the target, and the
-  // summary says so (the DEM issue's +-0.01 is for the interior, which needs a slab >= 12 d wide).
+  // summary says so (the +-0.01 criterion is for the interior, which needs a slab >= 12 d wide).
   if (std::abs(w.phi0_achieved - walled.column.phi0) > 0.01) {
     bool warned = false;
     for (const auto& text : w.warnings) warned = warned || text.find("the packing reached phi0") == 0;
     EXPECT_TRUE(warned) << "phi0 " << w.phi0_achieved << " without a warning";
   }
-  // Every grain stays between the walls, overlapping one by at most the 1 % of d the DEM issue allows.
+  // Every grain stays between the walls, overlapping one by at most the 1 % of d the DEM acceptance criterion
+  // allows.
   io::ResultReader r(out_walls);
   const double d = walled.grains.diameter, radius = 0.5 * d;
   for (std::size_t k : {std::size_t{0}, r.snapshot_count() - 1}) {

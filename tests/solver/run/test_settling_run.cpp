@@ -45,7 +45,7 @@ TEST(SettlingRun, FallsThroughTheSurfaceToTerminalVelocity) {
   const auto fastest = std::min_element(vz.begin(), vz.end()) - vz.begin();
   EXPECT_GT(z[static_cast<std::size_t>(fastest)], spec.fluid.depth - spec.numerics.cell_size);
   // In the middle of the water column it moves at the terminal velocity of the same drag law (10% at the
-  // paper's 2.5 d cells, issue 5; the coupling tests measure the error: ~1%).
+  // paper's 2.5 d cells, the coupling's acceptance criterion; the coupling tests measure the error: ~1%).
   const double vt = r.number_attribute("terminal_velocity_reference");
   std::size_t mid = 0;
   while (mid < z.size() && z[mid] > 0.5 * spec.fluid.depth) ++mid;

@@ -60,7 +60,7 @@ struct Preflight {
   double dt_fraction = 0.0;    // dt / rayleigh_time
 };
 
-// Rayleigh time pi r sqrt(rho/G) / (0.1631 nu + 0.8766), G = Y / (2(1+nu))  (Li et al. 2005; issue 3)
+// Rayleigh time pi r sqrt(rho/G) / (0.1631 nu + 0.8766), G = Y / (2(1+nu))  (Li et al. 2005)
 double rayleigh_time(double radius, const Material& m);
 Preflight preflight(const EngineConfig& cfg, const MaterialSet& mats, const ParticleStore& p);
 // The configuration with dt resolved from dt_rayleigh_fraction (if set); throws std::invalid_argument when

@@ -73,8 +73,9 @@ class NeighborList {
   // history of the many non-touching entries).
   std::uint8_t& touching(std::uint32_t k) { return touch_[k]; }
   std::size_t entries() const { return j_.size(); }
-  // Raw arrays for the force loop (engine.cpp), whose stores to the touching bytes would otherwise make the
-  // compiler reload every vector's data pointer after each entry (a char store may alias anything).
+  // Raw arrays for the force loop (solver/dem/force_schedule.cpp, force_loop/), whose stores to the touching
+  // bytes would otherwise make the compiler reload every vector's data pointer after each entry (a char store
+  // may alias anything).
   const std::uint32_t* offsets_data() const { return offsets_.data(); }
   const std::uint32_t* neighbors_data() const { return j_.data(); }
   std::uint8_t* touching_data() { return touch_.data(); }

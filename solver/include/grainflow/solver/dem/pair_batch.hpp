@@ -2,14 +2,17 @@
 // A block of touching grain pairs in structure-of-arrays form, and the contact law applied to all of them in
 // one loop that the compiler turns into SIMD lanes (AVX-512: eight pairs per instruction).
 //
-// The engine's force loop (engine.cpp) works in three passes per block of neighbour-list rows:
+// The engine's force loop (solver/dem/force_schedule.cpp, the passes in solver/dem/force_loop/) works per
+// block of neighbour-list rows:
 //   1a. the distance test on every list entry, row by row; a touching pair's indices are appended without a
-//       branch;
-//   1b. gather_pair_fields(): the pair's separation, radii, masses, velocities, spins and history;
-//   2.  evaluate_pair_batch(): the law (hertz_mindlin.hpp, branch-free) on every pair of the block;
+//       branch (force_loop/pair_collect.cpp);
+//   1b. load_pair_constants() and gather_pair_fields(): the pair's constants, separation, radii, masses,
+//       velocities, spins and history;
+//   2.  evaluate_pair_batch(): the law (contact/contact_law.hpp, branch-free) on every pair of the block;
 //   3.  scatter, in flat loops over the pairs (no per-row loop, whose short and varying trip count is
 //       mispredicted at every row): the histories written back, the reactions added to the partners, each
-//       row's own pairs summed from zero and added to its grain; then the walls.
+//       row's own pairs summed from zero and added to its grain (force_loop/pair_scatter.cpp);
+//   4.  the walls, the gate and the held force (force_loop/wall_contacts.cpp).
 // Pass 3 makes the same additions in the same order as a loop that evaluates each pair where it finds it,
 // and the SIMD lanes make the same IEEE operations as the scalar law (no fused multiply-adds: the build uses
 // -ffp-contract=off), so the results are bit for bit those of the one-pass loop. (Pass 1a flat over the
