@@ -257,7 +257,8 @@ TEST(FluidVerification, DamBreakMartinMoyce) {
   EXPECT_LT(worst_of_z, 0.05);  // acceptance criterion: front within 5 % of interFoam on the same grid
   const double dv = s.water_volume() / v0 - 1;
   std::printf(
-      "  worst |H error| (tau <= 2) = %.1f%% (wall column), %.1f%% (second column); front lead for 1 <= T <= 3 "
+      "  worst |H error| (tau <= 2) = %.1f%% (wall column), %.1f%% (second column); front lead for 1 <= T <= "
+      "3 "
       "in [%.1f%%, %.1f%%], volume %.1e, alpha_1 in [%.1e, 1+%.1e]\n",
       100 * worst_h, 100 * worst_h2, 100 * lead_min, 100 * lead_max, dv, amin, amax - 1);
   // Residual height against Martin & Moyce (1952), τ <= 2, on this grid: within 5 % in the wall column (where
