@@ -124,89 +124,105 @@ void evaluate_pair_lanes(PairBatch& b, double dt, bool limit_force, bool shear_u
 
 }  // namespace
 
+namespace {
+
+// The gathers of gather_pair_fields, one short loop each: each keeps its few pointers in registers (one loop
+// over all 30 arrays spilled them). Flat loops over the pairs (a row's values re-read per pair, from L1): no
+// per-row loop with a data-dependent trip count.
+
 template <bool kPeriodic>
-void gather_pair_fields(PairBatch& b, const GrainArrays& g, double period, const ShearHistory* shear,
-                        const RollHistory* roll) {
+void gather_separations(PairBatch& b, const GrainArrays& g, double period) {
   const std::size_t np = b.size();
   const std::uint32_t* __restrict const bi = b.row();
   const std::uint32_t* __restrict const bj = b.partner();
+  const double* __restrict const x = g.x;
+  const double* __restrict const y = g.y;
+  const double* __restrict const z = g.z;
+  double* __restrict const dx = b.field(PairBatch::kDx);
+  double* __restrict const dy = b.field(PairBatch::kDy);
+  double* __restrict const dz = b.field(PairBatch::kDz);
+  double* __restrict const rsq = b.field(PairBatch::kRsq);
+  GRAINFLOW_IVDEP
+  for (std::size_t m = 0; m < np; ++m) {
+    const std::uint32_t i = bi[m], j = bj[m];
+    // The distance test's operations (force_loop/pair_collect.cpp, pass 1a): the same values.
+    const double ex = x[i] - x[j];
+    const double ey = kPeriodic ? minimum_image(y[i] - y[j], period) : y[i] - y[j];
+    const double ez = z[i] - z[j];
+    dx[m] = ex;
+    dy[m] = ey;
+    dz[m] = ez;
+    rsq[m] = ex * ex + ey * ey + ez * ez;
+  }
+}
+
+void gather_sizes(PairBatch& b, const GrainArrays& g) {
+  const std::size_t np = b.size();
+  const std::uint32_t* __restrict const bi = b.row();
+  const std::uint32_t* __restrict const bj = b.partner();
+  const double* __restrict const rad = g.radius;
+  const double* __restrict const mass = g.mass;
+  double* __restrict const ri = b.field(PairBatch::kRi);
+  double* __restrict const rj = b.field(PairBatch::kRj);
+  double* __restrict const mi = b.field(PairBatch::kMi);
+  double* __restrict const mj = b.field(PairBatch::kMj);
+  GRAINFLOW_IVDEP
+  for (std::size_t m = 0; m < np; ++m) {
+    const std::uint32_t i = bi[m], j = bj[m];
+    ri[m] = rad[i];
+    rj[m] = rad[j];
+    mi[m] = mass[i];
+    mj[m] = mass[j];
+  }
+}
+
+void gather_relative_velocities(PairBatch& b, const GrainArrays& g) {
+  const std::size_t np = b.size();
+  const std::uint32_t* __restrict const bi = b.row();
+  const std::uint32_t* __restrict const bj = b.partner();
+  const double* __restrict const vx = g.vx;
+  const double* __restrict const vy = g.vy;
+  const double* __restrict const vz = g.vz;
+  double* __restrict const rx = b.field(PairBatch::kVrx);
+  double* __restrict const ry = b.field(PairBatch::kVry);
+  double* __restrict const rz = b.field(PairBatch::kVrz);
+  GRAINFLOW_IVDEP
+  for (std::size_t m = 0; m < np; ++m) {
+    const std::uint32_t i = bi[m], j = bj[m];
+    rx[m] = vx[i] - vx[j];
+    ry[m] = vy[i] - vy[j];
+    rz[m] = vz[i] - vz[j];
+  }
+}
+
+void gather_spins(PairBatch& b, const GrainArrays& g) {
+  const std::size_t np = b.size();
+  const std::uint32_t* __restrict const bi = b.row();
+  const std::uint32_t* __restrict const bj = b.partner();
+  const double* __restrict const wx = g.wx;
+  const double* __restrict const wy = g.wy;
+  const double* __restrict const wz = g.wz;
+  double* __restrict const wix = b.field(PairBatch::kWix);
+  double* __restrict const wiy = b.field(PairBatch::kWiy);
+  double* __restrict const wiz = b.field(PairBatch::kWiz);
+  double* __restrict const wjx = b.field(PairBatch::kWjx);
+  double* __restrict const wjy = b.field(PairBatch::kWjy);
+  double* __restrict const wjz = b.field(PairBatch::kWjz);
+  GRAINFLOW_IVDEP
+  for (std::size_t m = 0; m < np; ++m) {
+    const std::uint32_t i = bi[m], j = bj[m];
+    wix[m] = wx[i];
+    wiy[m] = wy[i];
+    wiz[m] = wz[i];
+    wjx[m] = wx[j];
+    wjy[m] = wy[j];
+    wjz[m] = wz[j];
+  }
+}
+
+void gather_histories(PairBatch& b, const ShearHistory* shear, const RollHistory* roll) {
+  const std::size_t np = b.size();
   const std::uint32_t* __restrict const bk = b.entry();
-  // Several short loops rather than one: each keeps its few pointers in registers (one loop over all 30
-  // arrays spilled them). Flat loops over the pairs (a row's values re-read per pair, from L1): no per-row
-  // loop with a data-dependent trip count.
-  {
-    const double* __restrict const x = g.x;
-    const double* __restrict const y = g.y;
-    const double* __restrict const z = g.z;
-    double* __restrict const dx = b.field(PairBatch::kDx);
-    double* __restrict const dy = b.field(PairBatch::kDy);
-    double* __restrict const dz = b.field(PairBatch::kDz);
-    double* __restrict const rsq = b.field(PairBatch::kRsq);
-    GRAINFLOW_IVDEP
-    for (std::size_t m = 0; m < np; ++m) {
-      const std::uint32_t i = bi[m], j = bj[m];
-      // The distance test's operations (force_loop/pair_collect.cpp, pass 1a): the same values.
-      const double ex = x[i] - x[j];
-      const double ey = kPeriodic ? minimum_image(y[i] - y[j], period) : y[i] - y[j];
-      const double ez = z[i] - z[j];
-      dx[m] = ex;
-      dy[m] = ey;
-      dz[m] = ez;
-      rsq[m] = ex * ex + ey * ey + ez * ez;
-    }
-  }
-  {
-    const double* __restrict const rad = g.radius;
-    const double* __restrict const mass = g.mass;
-    double* __restrict const ri = b.field(PairBatch::kRi);
-    double* __restrict const rj = b.field(PairBatch::kRj);
-    double* __restrict const mi = b.field(PairBatch::kMi);
-    double* __restrict const mj = b.field(PairBatch::kMj);
-    GRAINFLOW_IVDEP
-    for (std::size_t m = 0; m < np; ++m) {
-      const std::uint32_t i = bi[m], j = bj[m];
-      ri[m] = rad[i];
-      rj[m] = rad[j];
-      mi[m] = mass[i];
-      mj[m] = mass[j];
-    }
-  }
-  {
-    const double* __restrict const vx = g.vx;
-    const double* __restrict const vy = g.vy;
-    const double* __restrict const vz = g.vz;
-    double* __restrict const rx = b.field(PairBatch::kVrx);
-    double* __restrict const ry = b.field(PairBatch::kVry);
-    double* __restrict const rz = b.field(PairBatch::kVrz);
-    GRAINFLOW_IVDEP
-    for (std::size_t m = 0; m < np; ++m) {
-      const std::uint32_t i = bi[m], j = bj[m];
-      rx[m] = vx[i] - vx[j];
-      ry[m] = vy[i] - vy[j];
-      rz[m] = vz[i] - vz[j];
-    }
-  }
-  {
-    const double* __restrict const wx = g.wx;
-    const double* __restrict const wy = g.wy;
-    const double* __restrict const wz = g.wz;
-    double* __restrict const wix = b.field(PairBatch::kWix);
-    double* __restrict const wiy = b.field(PairBatch::kWiy);
-    double* __restrict const wiz = b.field(PairBatch::kWiz);
-    double* __restrict const wjx = b.field(PairBatch::kWjx);
-    double* __restrict const wjy = b.field(PairBatch::kWjy);
-    double* __restrict const wjz = b.field(PairBatch::kWjz);
-    GRAINFLOW_IVDEP
-    for (std::size_t m = 0; m < np; ++m) {
-      const std::uint32_t i = bi[m], j = bj[m];
-      wix[m] = wx[i];
-      wiy[m] = wy[i];
-      wiz[m] = wz[i];
-      wjx[m] = wx[j];
-      wjy[m] = wy[j];
-      wjz[m] = wz[j];
-    }
-  }
   {
     const ShearHistory* __restrict const h = shear;
     double* __restrict const s0 = b.field(PairBatch::kS0);
@@ -233,6 +249,18 @@ void gather_pair_fields(PairBatch& b, const GrainArrays& g, double period, const
       m2[m] = e.roll[2];
     }
   }
+}
+
+}  // namespace
+
+template <bool kPeriodic>
+void gather_pair_fields(PairBatch& b, const GrainArrays& g, double period, const ShearHistory* shear,
+                        const RollHistory* roll) {
+  gather_separations<kPeriodic>(b, g, period);
+  gather_sizes(b, g);
+  gather_relative_velocities(b, g);
+  gather_spins(b, g);
+  gather_histories(b, shear, roll);
 }
 
 template void gather_pair_fields<true>(PairBatch&, const GrainArrays&, double, const ShearHistory*,

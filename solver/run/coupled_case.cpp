@@ -9,7 +9,7 @@
 #include "grainflow/api/estimate.hpp"
 #include "grainflow/api/physical_constants.hpp"
 #include "grainflow/solver/coupling/coupling_state.hpp"
-#include "grainflow/solver/coupling/di_felice_drag.hpp"
+#include "grainflow/solver/coupling/drag_models.hpp"
 #include "grainflow/solver/dem/binary_io.hpp"
 #include "grainflow/solver/dem/engine_state.hpp"
 #include "grainflow/solver/fluid/fluid_state.hpp"
@@ -177,7 +177,10 @@ std::vector<io::SnapshotField> SubmergedTank::snapshot_fields() {
 
 void SubmergedTank::write_attributes(io::ResultWriter& writer) const {
   const coupling::CouplingCost& cost = coupling_->cost();
-  writer.set_attribute("coupling", std::string("CFDEM model A: Di Felice drag alpha_f^(2-chi), -V_p grad P"));
+  writer.set_attribute(
+      "coupling",
+      "CFDEM model A: " + std::string(coupling::drag_model_description(coupling_->config().drag_model)) +
+          ", -V_p grad P");
   writer.set_attribute("cost_split_s", "dem " + std::to_string(cost.dem_s) + ", void_fraction " +
                                            std::to_string(cost.void_fraction_s) + ", forces " +
                                            std::to_string(cost.forces_s) + ", fluid " +

@@ -14,6 +14,7 @@
 
 #include "grainflow/solver/coupling/beetstra_drag.hpp"
 #include "grainflow/solver/coupling/di_felice_drag.hpp"
+#include "grainflow/solver/model_registry.hpp"
 
 namespace grainflow::coupling {
 
@@ -28,35 +29,20 @@ enum class DragModel : std::uint8_t {
 #undef GRAINFLOW_DRAG_ENUMERATOR
 };
 
+#define GRAINFLOW_DRAG_LAW(e, law) , law
+using DragModels = ModelRegistry<DragModel GRAINFLOW_FOR_EACH_DRAG_MODEL(GRAINFLOW_DRAG_LAW)>;
+#undef GRAINFLOW_DRAG_LAW
+
 inline std::string_view drag_model_name(DragModel m) {
-  switch (m) {
-#define GRAINFLOW_DRAG_NAME(e, law) \
-  case DragModel::e:                \
-    return law::kName;
-    GRAINFLOW_FOR_EACH_DRAG_MODEL(GRAINFLOW_DRAG_NAME)
-#undef GRAINFLOW_DRAG_NAME
-  }
-  return "unknown";
+  return DragModels::name(m);
+}
+inline std::optional<DragModel> parse_drag_model(std::string_view name) {
+  return DragModels::parse(name);
 }
 
 // One line for result metadata, e.g. "Beetstra, van der Hoef & Kuipers (2007) drag".
 inline std::string_view drag_model_description(DragModel m) {
-  switch (m) {
-#define GRAINFLOW_DRAG_DESCRIPTION(e, law) \
-  case DragModel::e:                       \
-    return law::kDescription;
-    GRAINFLOW_FOR_EACH_DRAG_MODEL(GRAINFLOW_DRAG_DESCRIPTION)
-#undef GRAINFLOW_DRAG_DESCRIPTION
-  }
-  return "unknown";
-}
-
-inline std::optional<DragModel> parse_drag_model(std::string_view name) {
-#define GRAINFLOW_DRAG_PARSE(e, law) \
-  if (name == law::kName) return DragModel::e;
-  GRAINFLOW_FOR_EACH_DRAG_MODEL(GRAINFLOW_DRAG_PARSE)
-#undef GRAINFLOW_DRAG_PARSE
-  return std::nullopt;
+  return DragModels::visit(m, [](auto law) { return std::string_view(decltype(law)::kDescription); });
 }
 
 // parse_drag_model, throwing std::invalid_argument for an unknown name.
@@ -68,14 +54,7 @@ inline DragModel drag_model_from_name(std::string_view name) {
 // Calls f(Law{}) with the law of model m: the choice made once, outside the loop over the grains.
 template <class F>
 decltype(auto) with_drag_model(DragModel m, F&& f) {
-  switch (m) {
-#define GRAINFLOW_DRAG_CALL(e, law) \
-  case DragModel::e:                \
-    return std::forward<F>(f)(law{});
-    GRAINFLOW_FOR_EACH_DRAG_MODEL(GRAINFLOW_DRAG_CALL)
-#undef GRAINFLOW_DRAG_CALL
-  }
-  throw std::invalid_argument("unknown drag model " + std::to_string(static_cast<int>(m)));
+  return DragModels::visit(m, std::forward<F>(f));
 }
 
 // One coefficient with the law of model m (a switch per call: for references and reports, not per grain).

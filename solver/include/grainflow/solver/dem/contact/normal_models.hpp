@@ -5,13 +5,12 @@
 // here and its enumerator.
 #include <cstdint>
 #include <optional>
-#include <stdexcept>
-#include <string>
 #include <string_view>
 #include <utility>
 
 #include "grainflow/solver/dem/contact/hertz_normal.hpp"
 #include "grainflow/solver/dem/contact/hooke_normal.hpp"
+#include "grainflow/solver/model_registry.hpp"
 
 namespace grainflow::dem {
 
@@ -26,36 +25,21 @@ enum class NormalModel : std::uint8_t {
 #undef GRAINFLOW_NORMAL_ENUMERATOR
 };
 
-inline std::string_view normal_model_name(NormalModel m) {
-  switch (m) {
-#define GRAINFLOW_NORMAL_NAME(e, part) \
-  case NormalModel::e:                 \
-    return part::kName;
-    GRAINFLOW_FOR_EACH_NORMAL_MODEL(GRAINFLOW_NORMAL_NAME)
-#undef GRAINFLOW_NORMAL_NAME
-  }
-  return "unknown";
-}
+#define GRAINFLOW_NORMAL_PART(e, part) , part
+using NormalModels = ModelRegistry<NormalModel GRAINFLOW_FOR_EACH_NORMAL_MODEL(GRAINFLOW_NORMAL_PART)>;
+#undef GRAINFLOW_NORMAL_PART
 
+inline std::string_view normal_model_name(NormalModel m) {
+  return NormalModels::name(m);
+}
 inline std::optional<NormalModel> parse_normal_model(std::string_view name) {
-#define GRAINFLOW_NORMAL_PARSE(e, part) \
-  if (name == part::kName) return NormalModel::e;
-  GRAINFLOW_FOR_EACH_NORMAL_MODEL(GRAINFLOW_NORMAL_PARSE)
-#undef GRAINFLOW_NORMAL_PARSE
-  return std::nullopt;
+  return NormalModels::parse(name);
 }
 
 // Calls f(Part{}) with the part of model m.
 template <class F>
 decltype(auto) with_normal_model(NormalModel m, F&& f) {
-  switch (m) {
-#define GRAINFLOW_NORMAL_CALL(e, part) \
-  case NormalModel::e:                 \
-    return std::forward<F>(f)(part{});
-    GRAINFLOW_FOR_EACH_NORMAL_MODEL(GRAINFLOW_NORMAL_CALL)
-#undef GRAINFLOW_NORMAL_CALL
-  }
-  throw std::invalid_argument("unknown normal contact model " + std::to_string(static_cast<int>(m)));
+  return NormalModels::visit(m, std::forward<F>(f));
 }
 
 }  // namespace grainflow::dem
