@@ -266,7 +266,7 @@ TEST(FluidVerification, DamBreakMartinMoyce) {
   // experiment's own scatter and the early fall of an instantaneous release (the measured worst, about
   // −4.4 % at τ = 1.84, has the sign of the front lead); interFoam on the same grid misses 3 % one column
   // from the wall too, and at 420 × 210 (FluidSlow.DamBreakMartinMoyce420x210) the worst error falls to
-  // −3.6 %, so it shrinks with the grid. Below τ = 1.3 the column is within 3 %.
+  // −3.7 %, so it shrinks with the grid. Below τ = 1.3 the column is within 3 %.
   EXPECT_LT(worst_h, 0.05);      // wall column, τ <= 2
   EXPECT_LT(worst_h2, 0.05);     // second column, τ <= 2
   EXPECT_LT(worst_early, 0.03);  // wall column, τ <= 1.3: a regression guard at the measured accuracy
