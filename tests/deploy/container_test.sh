@@ -179,8 +179,26 @@ wait_healthy() {
   if [ "$runner" = podman ]; then podman logs "$name" >&2 || true; else cat "$work/daemon.log" >&2; fi
   fail "/healthz did not answer on $url"
 }
-start_container
-wait_healthy
+# The daemon's /var/lib/grainflow is the volume. (`buildah run --isolation chroot -v` here sometimes starts the
+# process without its bind mount: a daemon on the container's own empty directory. That is a fault of the
+# fallback runner, not of the daemon; it is detected by comparing the directory the daemon sees with the volume,
+# said, and the container started again.)
+volume_seen() {
+  [ "$runner" = podman ] && return 0
+  [ "$(stat -L -c '%d:%i' "/proc/$daemon_pid/root/var/lib/grainflow" 2>/dev/null)" = \
+    "$(stat -c '%d:%i' "$work/volume")" ]
+}
+start_daemon() {
+  for attempt in 1 2 3 4 5; do
+    start_container
+    wait_healthy
+    if volume_seen; then return 0; fi
+    echo "container_test: buildah run started the daemon without the volume mounted (try $attempt); again" >&2
+    stop_container
+  done
+  fail "buildah run never mounted the volume"
+}
+start_daemon
 stage "container started ($runner), /healthz ok"
 
 code=$(curl -s -o /dev/null -w '%{http_code}' "$url/api/v1/jobs")
@@ -223,8 +241,7 @@ check_result
 # 4. Stop (SIGTERM: exit 0), remove the container, start a new one on the same volume: the job is still there.
 stop_container
 [ "$exit_code" = 0 ] || fail "grainflowd exited $exit_code on SIGTERM"
-start_container
-wait_healthy
+start_daemon
 status=$(curl -fsS "${auth[@]}" "$url/api/v1/jobs/$id" | "$python3" -c 'import json, sys; print(json.load(sys.stdin)["status"])')
 [ "$status" = succeeded ] || fail "after the restart job $id is $status"
 check_result
