@@ -146,7 +146,7 @@ void Engine::mark_held_walls() {
 
 ContactHistory Engine::wall_history(std::uint32_t pid, std::size_t plane) const {
   const std::size_t k = p_.slot_of(pid) * wall_slots_ + plane;
-  return combine_history(wall_shear_[k], wall_roll_.empty() ? nullptr : &wall_roll_[k]);
+  return combine_history(wall_history_view(), k);
 }
 
 std::vector<std::string> Engine::warnings() const {

@@ -13,6 +13,25 @@ namespace {
 
 constexpr char kMagic[8] = {'G', 'F', 'D', 'E', 'M', 'S', 'T', '1'};
 
+// The contact history's layout as the law's parts declare it (contact_history.hpp): its values' names in
+// record order, separated by spaces. Written before the records and checked on reading, so that a state
+// saved by a build with other history parts is refused by name rather than misread.
+std::string history_layout() {
+  std::string out;
+  for (std::string_view n : contact_history_names()) {
+    if (!out.empty()) out += ' ';
+    out += n;
+  }
+  return out;
+}
+
+void check_history_layout(BinaryReader& r, const std::string& what) {
+  const std::string saved = r.get_string("contact history layout");
+  if (saved != history_layout())
+    throw StateFormatError(what + ": its contact history holds (" + saved + "), this build's law keeps (" +
+                           history_layout() + ")");
+}
+
 void put_particles(BinaryWriter& w, const ParticleStore& p) {
   for (const auto* v :
        {&p.x,  &p.y,  &p.z,  &p.vx, &p.vy, &p.vz, &p.wx, &p.wy,     &p.wz,   &p.fx,       &p.fy,
@@ -55,6 +74,7 @@ std::string encode_engine_state(const EngineState& s) {
   w.put_vector(s.nl_offsets);
   w.put_vector(s.nl_neighbors);
   w.put_vector(s.nl_row_ids);
+  w.put_string(history_layout());
   w.put_vector(s.nl_history);
   w.put_vector(s.nl_touching);
   w.put_vector(s.x0);
@@ -92,6 +112,7 @@ EngineState decode_engine_state(std::string_view bytes, const std::string& what)
                            " entries for " + std::to_string(n) + " particles (expected n + 1)");
   s.nl_neighbors = r.get_vector<std::uint32_t>("neighbour-list entries");
   s.nl_row_ids = r.get_vector<std::uint32_t>("neighbour-list row ids", n);
+  check_history_layout(r, what);
   s.nl_history = r.get_vector<ContactHistory>("neighbour-list contact history", s.nl_neighbors.size());
   s.nl_touching = r.get_vector<std::uint8_t>("neighbour-list touching flags", s.nl_neighbors.size());
   if (!s.nl_offsets.empty()) {
@@ -153,17 +174,17 @@ EngineState Engine::capture_state() const {
   s.nl_offsets = nl_.offsets_;
   s.nl_neighbors = nl_.j_;
   s.nl_row_ids = nl_.id_;
-  // The format keeps the combined 48-byte records: roll = 0 where no rolling history is kept.
+  // The format keeps the combined records: roll = 0 where no rolling history is kept.
   s.nl_history.resize(nl_.shear_.size());
   for (std::size_t k = 0; k < s.nl_history.size(); ++k)
-    s.nl_history[k] = combine_history(nl_.shear_[k], nl_.rolling_ ? &nl_.roll_[k] : nullptr);
+    s.nl_history[k] = combine_history(nl_.history_view(), k);
   s.nl_touching = nl_.touch_;
   s.x0 = x0_;
   s.y0 = y0_;
   s.z0 = z0_;
   s.wall_history.resize(wall_shear_.size());
   for (std::size_t k = 0; k < s.wall_history.size(); ++k)
-    s.wall_history[k] = combine_history(wall_shear_[k], wall_roll_.empty() ? nullptr : &wall_roll_[k]);
+    s.wall_history[k] = combine_history(wall_history_view(), k);
   s.wall_slots = wall_slots_;
   s.gate = cfg_.gate;
   s.time = time_;
@@ -211,14 +232,10 @@ void Engine::restore_state(const EngineState& s) {
   // them (rolling friction on) or the state holds a non-zero one (as the saved engine then kept them).
   nl_.touch_ = s.nl_touching;
   nl_.shear_.resize(s.nl_history.size());
-  for (std::size_t k = 0; k < s.nl_history.size(); ++k)
-    for (int c = 0; c < 3; ++c) nl_.shear_[k].shear[c] = s.nl_history[k].shear[c];
   wall_shear_.resize(s.wall_history.size());
-  for (std::size_t k = 0; k < s.wall_history.size(); ++k)
-    for (int c = 0; c < 3; ++c) wall_shear_[k].shear[c] = s.wall_history[k].shear[c];
   auto any_roll = [](const std::vector<ContactHistory>& v) {
     return std::any_of(v.begin(), v.end(), [](const ContactHistory& h) {
-      return h.roll[0] != 0.0 || h.roll[1] != 0.0 || h.roll[2] != 0.0;
+      return std::any_of(std::begin(h.roll), std::end(h.roll), [](double x) { return x != 0.0; });
     });
   };
   const bool keep_roll =
@@ -226,13 +243,11 @@ void Engine::restore_state(const EngineState& s) {
   nl_.rolling_ = false;
   std::vector<RollHistory>().swap(nl_.roll_);
   std::vector<RollHistory>().swap(wall_roll_);
-  if (keep_roll) {
-    enable_rolling_history();  // zero-filled, then the saved torques
-    for (std::size_t k = 0; k < s.nl_history.size(); ++k)
-      for (int c = 0; c < 3; ++c) nl_.roll_[k].roll[c] = s.nl_history[k].roll[c];
-    for (std::size_t k = 0; k < s.wall_history.size(); ++k)
-      for (int c = 0; c < 3; ++c) wall_roll_[k].roll[c] = s.wall_history[k].roll[c];
-  }
+  if (keep_roll) enable_rolling_history();  // zero-filled, then the saved torques
+  for (std::size_t k = 0; k < s.nl_history.size(); ++k)
+    split_history(s.nl_history[k], nl_.history_arrays(), k);
+  for (std::size_t k = 0; k < s.wall_history.size(); ++k)
+    split_history(s.wall_history[k], wall_history_arrays(), k);
   mark_held_walls();
   x0_ = s.x0;
   y0_ = s.y0;

@@ -82,84 +82,124 @@ void make_room(std::vector<T>& v, std::size_t n) {
 }
 }  // namespace
 
+// A rebuild in five phases (each below): carry the non-empty histories out, bin the grains into cells, find
+// each row's partners, lay the rows out as the new list, carry the histories back in.
 void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid, double skin,
                          int threads, const std::vector<std::uint32_t>& old_slot_of_new) {
   const std::size_t n = p.size();
+  const int nt = std::max(1, threads);
+  const bool have_old = !offsets_.empty() && rows() == n;
+  if (have_old) carry_out_histories(n, nt);
+  bin_into_cells(p, grid);
+  find_row_partners(p, tank, grid, skin, nt);
+  lay_out_rows(n, nt);
+  if (have_old) carry_in_histories(p, nt, old_slot_of_new);
+  id_ = p.id;
+  update_chunking();
+}
+
+// Carry-over, step 1: copy the non-empty histories of the old list (the touching pairs, about half of the
+// entries in a dense packing) with their partner's permanent id into compact arrays, row by old row; the
+// new list then overwrites the old one in place. A rebuild holds one full list plus the compact copy, not
+// two full lists. Old row oi owns carry entries [carry_offsets_[oi], carry_offsets_[oi + 1]).
+void NeighborList::carry_out_histories(std::size_t n, int nt) {
+  carry_offsets_.assign(n + 1, 0);
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (std::size_t oi = 0; oi < n; ++oi) {
+    std::uint32_t c = 0;
+    for (std::uint32_t ok = offsets_[oi]; ok < offsets_[oi + 1]; ++ok) c += history_empty(ok) ? 0 : 1;
+    carry_offsets_[oi + 1] = c;
+  }
+  for (std::size_t oi = 0; oi < n; ++oi) carry_offsets_[oi + 1] += carry_offsets_[oi];
+  carry_partner_.resize(carry_offsets_[n]);
+  carry_shear_.resize(carry_offsets_[n]);
+  if (rolling_) carry_roll_.resize(carry_offsets_[n]);
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (std::size_t oi = 0; oi < n; ++oi) {
+    std::uint32_t c = carry_offsets_[oi];
+    for (std::uint32_t ok = offsets_[oi]; ok < offsets_[oi + 1]; ++ok) {
+      if (history_empty(ok)) continue;
+      carry_partner_[c] = id_[j_[ok]];
+      carry_shear_[c] = shear_[ok];
+      if (rolling_) carry_roll_[c] = roll_[ok];
+      ++c;
+    }
+  }
+}
+
+// The grains binned into cells: cell_start_ / cell_items_ (counting sort, deterministic).
+void NeighborList::bin_into_cells(const ParticleStore& p, const CellGrid& grid) {
+  const std::size_t n = p.size();
+  cell_.resize(n);
+  cell_start_.assign(grid.cells() + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    cell_[i] = grid.cell_of(p.x[i], p.y[i], p.z[i]);
+    ++cell_start_[cell_[i] + 1];
+  }
+  for (std::size_t c = 0; c < grid.cells(); ++c) cell_start_[c + 1] += cell_start_[c];
+  cell_items_.resize(n);
+  fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) cell_items_[fill_[cell_[i]]++] = static_cast<std::uint32_t>(i);
+}
+
+// Row i's partners j > i within r_i + r_j + skin, from the 27 (or fewer) cells around i's, appended to `out`
+// in cell order.
+void NeighborList::append_row_partners(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid,
+                                       double skin, std::size_t i, std::vector<std::uint32_t>& out) const {
   const int nx = grid.nx_, ny = grid.ny_, nz = grid.nz_;
   const bool periodic = tank.periodic_y;
   const double period = tank.width;
-  const int nt = std::max(1, threads);
-
-  // Carry-over, step 1: copy the non-empty histories of the old list (the touching pairs, about half of the
-  // entries in a dense packing) with their partner's permanent id into compact arrays, row by old row; the
-  // new list then overwrites the old one in place. A rebuild holds one full list plus the compact copy,
-  // not two full lists.
-  const bool have_old = !offsets_.empty() && rows() == n;
-  auto& carry_offsets = carry_offsets_;  // old row oi owns carry entries [carry_offsets[oi], [oi + 1])
-  auto& carry_partner = carry_partner_;  // permanent id of the partner
-  auto& carry_shear = carry_shear_;
-  auto& carry_roll = carry_roll_;  // only with rolling_
-  if (have_old) {
-    carry_offsets.assign(n + 1, 0);
-#pragma omp parallel for schedule(static) num_threads(nt)
-    for (std::size_t oi = 0; oi < n; ++oi) {
-      std::uint32_t c = 0;
-      for (std::uint32_t ok = offsets_[oi]; ok < offsets_[oi + 1]; ++ok) c += history_empty(ok) ? 0 : 1;
-      carry_offsets[oi + 1] = c;
-    }
-    for (std::size_t oi = 0; oi < n; ++oi) carry_offsets[oi + 1] += carry_offsets[oi];
-    carry_partner.resize(carry_offsets[n]);
-    carry_shear.resize(carry_offsets[n]);
-    if (rolling_) carry_roll.resize(carry_offsets[n]);
-#pragma omp parallel for schedule(static) num_threads(nt)
-    for (std::size_t oi = 0; oi < n; ++oi) {
-      std::uint32_t c = carry_offsets[oi];
-      for (std::uint32_t ok = offsets_[oi]; ok < offsets_[oi + 1]; ++ok) {
-        if (history_empty(ok)) continue;
-        carry_partner[c] = id_[j_[ok]];
-        carry_shear[c] = shear_[ok];
-        if (rolling_) carry_roll[c] = roll_[ok];
-        ++c;
+  // Distinct y-neighbour offsets (fewer than 3 cells in a periodic y would visit a cell twice).
+  static constexpr int kAround[3] = {-1, 0, 1};
+  static constexpr int kAll[2] = {0, 1};
+  const int* dys = periodic && ny < 3 ? kAll : kAround;
+  const int ndy = periodic && ny < 3 ? ny : 3;
+  const std::uint32_t c = cell_[i];
+  const int iy = static_cast<int>(c % static_cast<std::uint32_t>(ny));
+  const int iz = static_cast<int>((c / static_cast<std::uint32_t>(ny)) % static_cast<std::uint32_t>(nz));
+  const int ix = static_cast<int>(c / static_cast<std::uint32_t>(ny * nz));
+  const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = p.radius[i];
+  for (int dz = -1; dz <= 1; ++dz) {
+    const int jz = iz + dz;
+    if (jz < 0 || jz >= nz) continue;
+    for (int d = 0; d < ndy; ++d) {
+      int jy = iy + dys[d];
+      if (periodic) {
+        jy = ((jy % ny) + ny) % ny;
+      } else if (jy < 0 || jy >= ny) {
+        continue;
+      }
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int jx = ix + dx;
+        if (jx < 0 || jx >= nx) continue;
+        const std::size_t cc = (static_cast<std::size_t>(jx) * nz + jz) * ny + jy;
+        for (std::uint32_t k = cell_start_[cc]; k < cell_start_[cc + 1]; ++k) {
+          const std::uint32_t j = cell_items_[k];
+          if (j <= i) continue;  // half list: the pair belongs to its lower slot's row
+          const double ddx = xi - p.x[j];
+          double ddy = yi - p.y[j];
+          if (periodic) ddy = minimum_image(ddy, period);
+          const double ddz = zi - p.z[j];
+          const double cut = ri + p.radius[j] + skin;
+          if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) out.push_back(j);
+        }
       }
     }
   }
+}
 
-  // Bin particles: cell_start / cell_items (counting sort, deterministic).
-  auto& cell = cell_;
-  auto& cell_start = cell_start_;
-  cell.resize(n);
-  cell_start.assign(grid.cells() + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    cell[i] = grid.cell_of(p.x[i], p.y[i], p.z[i]);
-    ++cell_start[cell[i] + 1];
-  }
-  for (std::size_t c = 0; c < grid.cells(); ++c) cell_start[c + 1] += cell_start[c];
-  auto& cell_items = cell_items_;
-  cell_items.resize(n);
-  {
-    auto& fill = fill_;
-    fill.assign(cell_start.begin(), cell_start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) cell_items[fill[cell[i]]++] = static_cast<std::uint32_t>(i);
-  }
-
-  // Distinct y-neighbour offsets (fewer than 3 cells in a periodic y would visit a cell twice).
-  std::vector<int> dys;
-  if (periodic && ny < 3) {
-    for (int d = 0; d < ny; ++d) dys.push_back(d);
-  } else {
-    dys = {-1, 0, 1};
-  }
-
-  auto& counts = counts_;
-  counts.assign(n, 0);
-  // Static contiguous ranges per thread: each thread's buffer holds its rows in order; thread 0 writes
-  // straight into j_ (its old entries are no longer needed: the carried histories are copied above).
+// Every row's partners: static contiguous ranges of rows per thread, each thread's buffer holding its rows
+// in order; thread 0 writes straight into j_ (its old entries are no longer needed: the carried histories
+// were copied out).
+void NeighborList::find_row_partners(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid,
+                                     double skin, int nt) {
+  const std::size_t n = p.size();
+  counts_.assign(n, 0);
   if (buf_.size() < static_cast<std::size_t>(nt)) buf_.resize(static_cast<std::size_t>(nt));
   const std::size_t old_entries = j_.size();
   j_.clear();
   make_room(j_, old_entries + old_entries / 16);  // thread 0's rows, pushed below
   for (auto& v : buf_) v.clear();                 // a team smaller than nt leaves some empty (never stale)
-
 #pragma omp parallel num_threads(nt)
   {
     const int t = omp_get_thread_num();
@@ -169,53 +209,24 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
     auto& out = t == 0 ? j_ : buf_[static_cast<std::size_t>(t)];
     out.clear();
     for (std::size_t i = b; i < e; ++i) {
-      const std::uint32_t c = cell[i];
-      const int iy = static_cast<int>(c % static_cast<std::uint32_t>(ny));
-      const int iz = static_cast<int>((c / static_cast<std::uint32_t>(ny)) % static_cast<std::uint32_t>(nz));
-      const int ix = static_cast<int>(c / static_cast<std::uint32_t>(ny * nz));
-      const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = p.radius[i];
       const std::size_t before = out.size();
-      for (int dz = -1; dz <= 1; ++dz) {
-        const int jz = iz + dz;
-        if (jz < 0 || jz >= nz) continue;
-        for (int dyo : dys) {
-          int jy = iy + dyo;
-          if (periodic) {
-            jy = ((jy % ny) + ny) % ny;
-          } else if (jy < 0 || jy >= ny) {
-            continue;
-          }
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int jx = ix + dx;
-            if (jx < 0 || jx >= nx) continue;
-            const std::size_t cc = (static_cast<std::size_t>(jx) * nz + jz) * ny + jy;
-            for (std::uint32_t k = cell_start[cc]; k < cell_start[cc + 1]; ++k) {
-              const std::uint32_t j = cell_items[k];
-              if (j <= i) continue;  // half list: the pair belongs to its lower slot's row
-              const double ddx = xi - p.x[j];
-              double ddy = yi - p.y[j];
-              if (periodic) ddy = minimum_image(ddy, period);
-              const double ddz = zi - p.z[j];
-              const double cut = ri + p.radius[j] + skin;
-              if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) out.push_back(j);
-            }
-          }
-        }
-      }
-      counts[i] = static_cast<std::uint32_t>(out.size() - before);
+      append_row_partners(p, tank, grid, skin, i, out);
+      counts_[i] = static_cast<std::uint32_t>(out.size() - before);
     }
   }
-  // thread 0's rows are already in place at the front of j_
+}
+
+// The rows as one list (thread 0's already in place at the front of j_), and empty histories and touching
+// flags for every entry.
+void NeighborList::lay_out_rows(std::size_t n, int nt) {
   offsets_.assign(n + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) offsets_[i + 1] = offsets_[i] + counts[i];
-  {
-    std::size_t pos = j_.size();
-    j_.resize(offsets_[n]);
-    for (std::size_t t = 1; t < static_cast<std::size_t>(nt); ++t) {
-      const auto& v = buf_[t];
-      std::copy(v.begin(), v.end(), j_.begin() + static_cast<std::ptrdiff_t>(pos));
-      pos += v.size();
-    }
+  for (std::size_t i = 0; i < n; ++i) offsets_[i + 1] = offsets_[i] + counts_[i];
+  std::size_t pos = j_.size();
+  j_.resize(offsets_[n]);
+  for (std::size_t t = 1; t < static_cast<std::size_t>(nt); ++t) {
+    const auto& v = buf_[t];
+    std::copy(v.begin(), v.end(), j_.begin() + static_cast<std::ptrdiff_t>(pos));
+    pos += v.size();
   }
   make_room(shear_, j_.size());
   shear_.assign(j_.size(), ShearHistory{});
@@ -225,43 +236,45 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
   }
   make_room(touch_, j_.size());
   touch_.assign(j_.size(), 0);
+}
 
-  // Carry-over, step 2: row of new slot i was row old_slot_of_new[i]; match partners by permanent id. The
-  // half list keeps a pair in its lower slot's row: after a reorder the pair may have been kept by the other
-  // grain's old row, from whose side the springs are the negatives (the law is antisymmetric: en, vr and the
-  // relative rotation all change sign; test PairChangingRowsKeepsItsHistoryNegated). A carried history is
-  // non-empty, so its entry starts as touching (as the flag of a non-empty history).
-  if (have_old) {
-    const std::uint32_t* ids = p.id.data();
-    auto old_row = [&](std::size_t slot) { return old_slot_of_new.empty() ? slot : old_slot_of_new[slot]; };
-    // The carried entry of old row `row` whose partner is `partner`, or -1.
-    auto carried = [&](std::size_t row, std::uint32_t partner) -> std::int64_t {
-      for (std::uint32_t c = carry_offsets[row]; c < carry_offsets[row + 1]; ++c)
-        if (carry_partner[c] == partner) return c;
-      return -1;
-    };
+// Carry-over, step 2: row of new slot i was row old_slot_of_new[i]; match partners by permanent id. The
+// half list keeps a pair in its lower slot's row: after a reorder the pair may have been kept by the other
+// grain's old row, from whose side the springs are the negatives (the law is antisymmetric: en, vr and the
+// relative rotation all change sign; test PairChangingRowsKeepsItsHistoryNegated). A carried history is
+// non-empty, so its entry starts as touching (as the flag of a non-empty history).
+void NeighborList::carry_in_histories(const ParticleStore& p, int nt,
+                                      const std::vector<std::uint32_t>& old_slot_of_new) {
+  const std::size_t n = p.size();
+  const std::uint32_t* ids = p.id.data();
+  auto old_row = [&](std::size_t slot) { return old_slot_of_new.empty() ? slot : old_slot_of_new[slot]; };
+  // The carried entry of old row `row` whose partner is `partner`, or -1.
+  auto carried = [&](std::size_t row, std::uint32_t partner) -> std::int64_t {
+    for (std::uint32_t c = carry_offsets_[row]; c < carry_offsets_[row + 1]; ++c)
+      if (carry_partner_[c] == partner) return c;
+    return -1;
+  };
 #pragma omp parallel for schedule(static) num_threads(nt)
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
-        const std::uint32_t j = j_[k];
-        double sign = 1.0;
-        std::int64_t c = carried(old_row(i), ids[j]);
-        if (c < 0) {
-          c = carried(old_row(j), ids[i]);
-          sign = -1.0;
-        }
-        // Not carried: a pair not in the old list was at least skin apart minus motion, not touching.
-        if (c < 0) continue;
-        const auto cu = static_cast<std::size_t>(c);
-        for (int d = 0; d < 3; ++d) shear_[k].shear[d] = sign * carry_shear[cu].shear[d];
-        if (rolling_)
-          for (int d = 0; d < 3; ++d) roll_[k].roll[d] = sign * carry_roll[cu].roll[d];
-        touch_[k] = 1;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
+      const std::uint32_t j = j_[k];
+      double sign = 1.0;
+      std::int64_t c = carried(old_row(i), ids[j]);
+      if (c < 0) {
+        c = carried(old_row(j), ids[i]);
+        sign = -1.0;
       }
+      // Not carried: a pair not in the old list was at least skin apart minus motion, not touching.
+      if (c < 0) continue;
+      const auto cu = static_cast<std::size_t>(c);
+      for (std::size_t d = 0; d < ShearHistory::kSize; ++d)
+        shear_[k].shear[d] = sign * carry_shear_[cu].shear[d];
+      if (rolling_)
+        for (std::size_t d = 0; d < RollHistory::kSize; ++d)
+          roll_[k].roll[d] = sign * carry_roll_[cu].roll[d];
+      touch_[k] = 1;
     }
   }
-  id_ = p.id;
-  update_chunking();
 }
 
 void NeighborList::update_chunking() {

@@ -1,6 +1,7 @@
 #include "grainflow/solver/dem/pair_batch.hpp"
 
 #include <cmath>
+#include <utility>
 
 #include "grainflow/solver/dem/contact/contact_law.hpp"
 #include "grainflow/solver/dem/contact/normal_models.hpp"
@@ -10,100 +11,109 @@
 namespace grainflow::dem {
 namespace {
 
+// The batch fields the law reads per pair (the geometry's inputs) and writes (its outputs).
+struct LawInputs {
+  const double *dx, *dy, *dz, *rsq, *ri, *rj, *mi, *mj, *vrx, *vry, *vrz, *wix, *wiy, *wiz, *wjx, *wjy, *wjz;
+  const double* law[kMaxLawConstants];
+};
+struct LawOutputs {
+  double *fx, *fy, *fz, *tx, *ty, *tz, *ex, *ey, *ez, *crj, *ratio;
+};
+
+LawInputs law_inputs(const PairBatch& b) {
+  using F = PairBatch;
+  LawInputs in{b.field(F::kDx),  b.field(F::kDy),  b.field(F::kDz),
+               b.field(F::kRsq), b.field(F::kRi),  b.field(F::kRj),
+               b.field(F::kMi),  b.field(F::kMj),  b.field(F::kVrx),
+               b.field(F::kVry), b.field(F::kVrz), b.field(F::kWix),
+               b.field(F::kWiy), b.field(F::kWiz), b.field(F::kWjx),
+               b.field(F::kWjy), b.field(F::kWjz), {}};
+  for (std::size_t f = 0; f < kMaxLawConstants; ++f) in.law[f] = b.field(static_cast<F::Field>(F::kLaw0 + f));
+  return in;
+}
+
+LawOutputs law_outputs(PairBatch& b) {
+  using F = PairBatch;
+  return {b.field(F::kFx), b.field(F::kFy),  b.field(F::kFz),   b.field(F::kTx),
+          b.field(F::kTy), b.field(F::kTz),  b.field(F::kEx),   b.field(F::kEy),
+          b.field(F::kEz), b.field(F::kCrj), b.field(F::kRatio)};
+}
+
+// Pair m's geometry as the one-pass loop built it (pair_batch.hpp, pass 2); crj: the partner's lever arm.
+[[gnu::always_inline]] inline ContactGeometry pair_geometry(const LawInputs& in, std::size_t m, double& crj) {
+  const double r = std::sqrt(in.rsq[m]);
+  const double rinv = 1.0 / r;
+  const double radsum = in.ri[m] + in.rj[m];
+  ContactGeometry geo;
+  geo.en = {in.dx[m] * rinv, in.dy[m] * rinv, in.dz[m] * rinv};
+  geo.deltan = radsum - r;
+  geo.reff = in.ri[m] * in.rj[m] / radsum;
+  geo.meff = in.mi[m] * in.mj[m] / (in.mi[m] + in.mj[m]);
+  geo.cri = in.ri[m] - 0.5 * geo.deltan;
+  crj = in.rj[m] - 0.5 * geo.deltan;
+  const Vec3 wi{in.wix[m], in.wiy[m], in.wiz[m]};
+  const Vec3 wj{in.wjx[m], in.wjy[m], in.wjz[m]};
+  geo.vr = {in.vrx[m], in.vry[m], in.vrz[m]};
+  geo.w_lever = geo.cri * wi + crj * wj;
+  geo.w_roll = wi - wj;
+  return geo;
+}
+
+// A part's history of pair m from its batch fields, and back (the part's kSize values, contact_history.hpp).
+template <class History, std::size_t N>
+[[gnu::always_inline]] inline History load_history(const std::array<double*, N>& f, std::size_t m) {
+  History h;
+  for (std::size_t c = 0; c < N; ++c) h.values()[c] = f[c][m];
+  return h;
+}
+template <class History, std::size_t N>
+[[gnu::always_inline]] inline void store_history(const std::array<double*, N>& f, std::size_t m,
+                                                 const History& h) {
+  for (std::size_t c = 0; c < N; ++c) f[c][m] = h.values()[c];
+}
+
+[[gnu::always_inline]] inline void store_law_outputs(const LawOutputs& out, std::size_t m,
+                                                     const ContactForce& cf, double crj, double ratio) {
+  out.fx[m] = cf.force.x;
+  out.fy[m] = cf.force.y;
+  out.fz[m] = cf.force.z;
+  out.tx[m] = cf.torque.x;
+  out.ty[m] = cf.torque.y;
+  out.tz[m] = cf.torque.z;
+  out.ex[m] = cf.en_x_ft.x;
+  out.ey[m] = cf.en_x_ft.y;
+  out.ez[m] = cf.en_x_ft.z;
+  out.crj[m] = crj;
+  out.ratio[m] = ratio;
+}
+
 // The switches are template arguments so that the loop body has no branch left (a SIMD loop needs none; the
 // law itself selects between finished values, contact/contact_law.hpp).
 template <class Normal, bool kRolling, bool kShearUpdate, bool kLimitForce>
 void evaluate_pair_lanes(PairBatch& b, double dt) {
-  const std::size_t n = b.size();
-  const double* dx = b.field(PairBatch::kDx);
-  const double* dy = b.field(PairBatch::kDy);
-  const double* dz = b.field(PairBatch::kDz);
-  const double* rsq = b.field(PairBatch::kRsq);
-  const double* ri = b.field(PairBatch::kRi);
-  const double* rj = b.field(PairBatch::kRj);
-  const double* mi = b.field(PairBatch::kMi);
-  const double* mj = b.field(PairBatch::kMj);
-  const double* vrx = b.field(PairBatch::kVrx);
-  const double* vry = b.field(PairBatch::kVry);
-  const double* vrz = b.field(PairBatch::kVrz);
-  const double* wix = b.field(PairBatch::kWix);
-  const double* wiy = b.field(PairBatch::kWiy);
-  const double* wiz = b.field(PairBatch::kWiz);
-  const double* wjx = b.field(PairBatch::kWjx);
-  const double* wjy = b.field(PairBatch::kWjy);
-  const double* wjz = b.field(PairBatch::kWjz);
   using Law = ContactLaw<Normal>;
-  const double* law_field[kMaxLawConstants];
-  for (std::size_t f = 0; f < kMaxLawConstants; ++f)
-    law_field[f] = b.field(static_cast<PairBatch::Field>(PairBatch::kLaw0 + f));
-  double* s0 = b.field(PairBatch::kS0);
-  double* s1 = b.field(PairBatch::kS1);
-  double* s2 = b.field(PairBatch::kS2);
-  double* m0 = b.field(PairBatch::kM0);
-  double* m1 = b.field(PairBatch::kM1);
-  double* m2 = b.field(PairBatch::kM2);
-  double* fx = b.field(PairBatch::kFx);
-  double* fy = b.field(PairBatch::kFy);
-  double* fz = b.field(PairBatch::kFz);
-  double* tx = b.field(PairBatch::kTx);
-  double* ty = b.field(PairBatch::kTy);
-  double* tz = b.field(PairBatch::kTz);
-  double* ex = b.field(PairBatch::kEx);
-  double* ey = b.field(PairBatch::kEy);
-  double* ez = b.field(PairBatch::kEz);
-  double* crj_out = b.field(PairBatch::kCrj);
-  double* ratio = b.field(PairBatch::kRatio);
+  using Shear = typename Law::Tangential::History;
+  using Roll = typename Law::Rolling::History;
+  const std::size_t n = b.size();
+  const LawInputs in = law_inputs(b);
+  const LawOutputs out = law_outputs(b);
+  const auto shear = b.history_fields<typename Law::Tangential>();
+  const auto roll = b.history_fields<typename Law::Rolling>();
   // The fields never overlap (disjoint ranges of one allocation): ivdep tells GCC so, and -O3 vectorizes the
   // loop. (Not "omp simd": it turns the law's struct temporaries into per-lane arrays and gives up.)
   GRAINFLOW_IVDEP
   for (std::size_t m = 0; m < n; ++m) {
-    const double r = std::sqrt(rsq[m]);
-    const double rinv = 1.0 / r;
-    const double radsum = ri[m] + rj[m];
-    ContactGeometry geo;
-    geo.en = {dx[m] * rinv, dy[m] * rinv, dz[m] * rinv};
-    geo.deltan = radsum - r;
-    geo.reff = ri[m] * rj[m] / radsum;
-    geo.meff = mi[m] * mj[m] / (mi[m] + mj[m]);
-    geo.cri = ri[m] - 0.5 * geo.deltan;
-    const double crj = rj[m] - 0.5 * geo.deltan;
-    const Vec3 wi{wix[m], wiy[m], wiz[m]};
-    const Vec3 wj{wjx[m], wjy[m], wjz[m]};
-    geo.vr = {vrx[m], vry[m], vrz[m]};
-    geo.w_lever = geo.cri * wi + crj * wj;
-    geo.w_roll = wi - wj;
+    double crj;
+    const ContactGeometry geo = pair_geometry(in, m, crj);
     double law[Law::kConstantCount];
-    for (std::size_t f = 0; f < Law::kConstantCount; ++f) law[f] = law_field[f][m];
-    ShearHistory h;
-    h.shear[0] = s0[m];
-    h.shear[1] = s1[m];
-    h.shear[2] = s2[m];
-    RollHistory hr;
-    if constexpr (kRolling) {
-      hr.roll[0] = m0[m];
-      hr.roll[1] = m1[m];
-      hr.roll[2] = m2[m];
-    }
+    for (std::size_t f = 0; f < Law::kConstantCount; ++f) law[f] = in.law[f][m];
+    Shear h = load_history<Shear>(shear, m);
+    Roll hr;
+    if constexpr (kRolling) hr = load_history<Roll>(roll, m);
     const ContactForce cf = Law::template evaluate<kRolling>(law, geo, dt, kLimitForce, kShearUpdate, h, &hr);
-    s0[m] = h.shear[0];
-    s1[m] = h.shear[1];
-    s2[m] = h.shear[2];
-    if constexpr (kRolling) {
-      m0[m] = hr.roll[0];
-      m1[m] = hr.roll[1];
-      m2[m] = hr.roll[2];
-    }
-    fx[m] = cf.force.x;
-    fy[m] = cf.force.y;
-    fz[m] = cf.force.z;
-    tx[m] = cf.torque.x;
-    ty[m] = cf.torque.y;
-    tz[m] = cf.torque.z;
-    ex[m] = cf.en_x_ft.x;
-    ey[m] = cf.en_x_ft.y;
-    ez[m] = cf.en_x_ft.z;
-    crj_out[m] = crj;
-    ratio[m] = geo.deltan / radsum;
+    store_history(shear, m, h);
+    if constexpr (kRolling) store_history(roll, m, hr);
+    store_law_outputs(out, m, cf, crj, geo.deltan / (in.ri[m] + in.rj[m]));
   }
 }
 
@@ -220,35 +230,28 @@ void gather_spins(PairBatch& b, const GrainArrays& g) {
   }
 }
 
-void gather_histories(PairBatch& b, const ShearHistory* shear, const RollHistory* roll) {
+// One part's history of each pair from the part's array (entry() indexes it), in one loop of SIMD gathers
+// (the values C a pack of constants, read by value<C>(): with a run-time inner loop, or through values(),
+// GCC does not vectorize it).
+template <class Part, std::size_t... C>
+void gather_part_history(PairBatch& b, const typename Part::History* __restrict const h,
+                         std::index_sequence<C...>) {
   const std::size_t np = b.size();
   const std::uint32_t* __restrict const bk = b.entry();
-  {
-    const ShearHistory* __restrict const h = shear;
-    double* __restrict const s0 = b.field(PairBatch::kS0);
-    double* __restrict const s1 = b.field(PairBatch::kS1);
-    double* __restrict const s2 = b.field(PairBatch::kS2);
-    GRAINFLOW_IVDEP
-    for (std::size_t m = 0; m < np; ++m) {
-      const ShearHistory& e = h[bk[m]];
-      s0[m] = e.shear[0];
-      s1[m] = e.shear[1];
-      s2[m] = e.shear[2];
-    }
+  const auto dst = b.history_fields<Part>();
+  GRAINFLOW_IVDEP
+  for (std::size_t m = 0; m < np; ++m) {
+    const typename Part::History& e = h[bk[m]];
+    ((dst[C][m] = e.template value<C>()), ...);
   }
-  if (roll != nullptr) {
-    const RollHistory* __restrict const h = roll;
-    double* __restrict const m0 = b.field(PairBatch::kM0);
-    double* __restrict const m1 = b.field(PairBatch::kM1);
-    double* __restrict const m2 = b.field(PairBatch::kM2);
-    GRAINFLOW_IVDEP
-    for (std::size_t m = 0; m < np; ++m) {
-      const RollHistory& e = h[bk[m]];
-      m0[m] = e.roll[0];
-      m1[m] = e.roll[1];
-      m2[m] = e.roll[2];
-    }
-  }
+}
+
+void gather_histories(PairBatch& b, HistoryView histories) {
+#define GRAINFLOW_GATHER_PART_HISTORY(Part, member) \
+  if (histories.member != nullptr)                  \
+    gather_part_history<Part>(b, histories.member, std::make_index_sequence<Part::History::kSize>{});
+  GRAINFLOW_FOR_EACH_HISTORY_PART(GRAINFLOW_GATHER_PART_HISTORY)
+#undef GRAINFLOW_GATHER_PART_HISTORY
 }
 
 }  // namespace
@@ -260,7 +263,7 @@ void gather_pair_fields(PairBatch& b, const GrainArrays& g, double period, const
   gather_sizes(b, g);
   gather_relative_velocities(b, g);
   gather_spins(b, g);
-  gather_histories(b, shear, roll);
+  gather_histories(b, HistoryView{shear, roll});
 }
 
 template void gather_pair_fields<true>(PairBatch&, const GrainArrays&, double, const ShearHistory*,

@@ -1,40 +1,37 @@
 #include "pair_scatter.hpp"
 
 #include <algorithm>
+#include <array>
 
 namespace grainflow::dem::force_loop {
 
 namespace {
 
-// The histories back (each entry once: any order) and the largest overlap (max: exact in any order).
-template <bool kRolling>
-void write_back_histories(PairBatch& b, ShearHistory* shear, RollHistory* roll, double& max_ratio) {
+// One part's updated history back into its array (each entry once: any order).
+template <class Part>
+void write_back_part_history(PairBatch& b, typename Part::History* const h) {
+  constexpr std::size_t kSize = Part::History::kSize;
   const std::uint32_t* const bk = b.entry();
+  const std::array<double*, kSize> src = b.history_fields<Part>();
+  for (std::size_t m = 0, np = b.size(); m < np; ++m) {
+    double* e = h[bk[m]].values();
+    for (std::size_t c = 0; c < kSize; ++c) e[c] = src[c][m];
+  }
+}
+
+// The histories back (a part without an array is skipped: the rolling one without kRolling) and the largest
+// overlap (max: exact in any order).
+template <bool kRolling>
+void write_back_histories(PairBatch& b, HistoryArrays histories, double& max_ratio) {
+  if constexpr (!kRolling) histories.roll = nullptr;
+#define GRAINFLOW_WRITE_BACK_PART_HISTORY(Part, member) \
+  if (histories.member != nullptr) write_back_part_history<Part>(b, histories.member);
+  GRAINFLOW_FOR_EACH_HISTORY_PART(GRAINFLOW_WRITE_BACK_PART_HISTORY)
+#undef GRAINFLOW_WRITE_BACK_PART_HISTORY
   const double* const bratio = b.field(PairBatch::kRatio);
-  const double* const bs0 = b.field(PairBatch::kS0);
-  const double* const bs1 = b.field(PairBatch::kS1);
-  const double* const bs2 = b.field(PairBatch::kS2);
-  const std::size_t np = b.size();
   double ratio = max_ratio;
-  for (std::size_t m = 0; m < np; ++m) {
-    ShearHistory& h = shear[bk[m]];
-    h.shear[0] = bs0[m];
-    h.shear[1] = bs1[m];
-    h.shear[2] = bs2[m];
-    ratio = std::max(ratio, bratio[m]);
-  }
+  for (std::size_t m = 0, np = b.size(); m < np; ++m) ratio = std::max(ratio, bratio[m]);
   max_ratio = ratio;
-  if constexpr (kRolling) {
-    const double* const bm0 = b.field(PairBatch::kM0);
-    const double* const bm1 = b.field(PairBatch::kM1);
-    const double* const bm2 = b.field(PairBatch::kM2);
-    for (std::size_t m = 0; m < np; ++m) {
-      RollHistory& hr = roll[bk[m]];
-      hr.roll[0] = bm0[m];
-      hr.roll[1] = bm1[m];
-      hr.roll[2] = bm2[m];
-    }
-  }
 }
 
 // The partners, flat over the block's pairs in list order: -F, and the torque -crj (en x Ft) + M_r (seen
@@ -50,9 +47,10 @@ void add_partner_reactions(PairBatch& b, const GrainSums& sums) {
   const double* const bey = b.field(PairBatch::kEy);
   const double* const bez = b.field(PairBatch::kEz);
   const double* const bcrj = b.field(PairBatch::kCrj);
-  const double* const bm0 = b.field(PairBatch::kM0);
-  const double* const bm1 = b.field(PairBatch::kM1);
-  const double* const bm2 = b.field(PairBatch::kM2);
+  const std::array<double*, RollHistory::kSize> bm = b.history_fields<Epsd2Rolling>();
+  const double* const bm0 = bm[0];
+  const double* const bm1 = bm[1];
+  const double* const bm2 = bm[2];
   double* const ffx = sums.fx;
   double* const ffy = sums.fy;
   double* const ffz = sums.fz;
@@ -122,7 +120,7 @@ void add_row_sums(PairBatch& b, const GrainSums& sums, std::size_t i0, std::size
 template <bool kRolling>
 void scatter_pair_forces(PairBatch& b, ShearHistory* shear, RollHistory* roll, const GrainSums& sums,
                          std::size_t i0, std::size_t i1, double& max_ratio) {
-  write_back_histories<kRolling>(b, shear, roll, max_ratio);
+  write_back_histories<kRolling>(b, HistoryArrays{shear, roll}, max_ratio);
   add_partner_reactions<kRolling>(b, sums);
   add_row_sums(b, sums, i0, i1);
 }

@@ -145,6 +145,28 @@ TEST(DemState, TruncatedCorruptForeignAndOtherVersionFilesAreRefused) {
   EXPECT_THROW(read_engine_state(empty), StateFormatError);
 }
 
+// The records' layout comes from the law's parts (contact_history.hpp) and is written before them: a state
+// whose history holds other values (another build's parts) is refused, naming both layouts.
+TEST(DemState, AStateWithAnotherContactHistoryLayoutIsRefusedByName) {
+  static_assert(kContactHistoryValues == ShearHistory::kSize + RollHistory::kSize);
+  static_assert(history_offset<MindlinTangential>() == 0);
+  static_assert(history_offset<Epsd2Rolling>() == ShearHistory::kSize);
+  EXPECT_EQ(contact_history_names()[0], "shear_x");
+  EXPECT_EQ(contact_history_names()[kContactHistoryValues - 1], "roll_z");
+
+  const std::string bytes = encode_engine_state(column(1, 50).capture_state());
+  const std::string_view magic("GFDEMST1", 8);
+  std::string payload(unseal_state(bytes, magic, kEngineStateVersion, "s", "DEM engine state"));
+  const std::string layout = "shear_x shear_y shear_z roll_x roll_y roll_z";
+  const std::size_t at = payload.find(layout);
+  ASSERT_NE(at, std::string::npos) << "the layout is written in the payload";
+  payload.replace(at, 6, "plast_");  // same length: only the names differ
+  const std::string other = seal_state(magic, kEngineStateVersion, payload);
+  const std::string msg = error_of([&] { decode_engine_state(other, "s"); });
+  EXPECT_NE(msg.find("plast_x"), std::string::npos) << msg;
+  EXPECT_NE(msg.find(layout), std::string::npos) << msg;
+}
+
 // The rolling torques are stored only once some mu_r > 0 (the kernel without rolling friction never touches
 // them); switched on mid-run they start from zero, switched off again they are kept, and the restart format
 // (combined 48-byte records) carries them through a save and restore bitwise.

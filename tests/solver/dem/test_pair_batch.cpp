@@ -86,12 +86,10 @@ void expect_batch_matches_scalar(bool rolling, bool limit_force, bool shear_upda
     b.field(PairBatch::kWjx)[m] = p.wj.x;
     b.field(PairBatch::kWjy)[m] = p.wj.y;
     b.field(PairBatch::kWjz)[m] = p.wj.z;
-    b.field(PairBatch::kS0)[m] = p.shear.shear[0];
-    b.field(PairBatch::kS1)[m] = p.shear.shear[1];
-    b.field(PairBatch::kS2)[m] = p.shear.shear[2];
-    b.field(PairBatch::kM0)[m] = p.roll.roll[0];
-    b.field(PairBatch::kM1)[m] = p.roll.roll[1];
-    b.field(PairBatch::kM2)[m] = p.roll.roll[2];
+    for (std::size_t c = 0; c < ShearHistory::kSize; ++c)
+      b.field(PairBatch::history_field<MindlinTangential>(c))[m] = p.shear.shear[c];
+    for (std::size_t c = 0; c < RollHistory::kSize; ++c)
+      b.field(PairBatch::history_field<Epsd2Rolling>(c))[m] = p.roll.roll[c];
   }
   b.set_size(pairs.size());
   evaluate_pair_batch<Normal>(b, dt, rolling, limit_force, shear_update);
@@ -133,16 +131,25 @@ void expect_batch_matches_scalar(bool rolling, bool limit_force, bool shear_upda
     const double expected[] = {cf.force.x,          cf.force.y,   cf.force.z,   cf.torque.x,  cf.torque.y,
                                cf.torque.z,         cf.en_x_ft.x, cf.en_x_ft.y, cf.en_x_ft.z, crj,
                                geo.deltan / radsum, sh.shear[0],  sh.shear[1],  sh.shear[2]};
-    const PairBatch::Field fields[] = {PairBatch::kFx, PairBatch::kFy,  PairBatch::kFz,    PairBatch::kTx,
-                                       PairBatch::kTy, PairBatch::kTz,  PairBatch::kEx,    PairBatch::kEy,
-                                       PairBatch::kEz, PairBatch::kCrj, PairBatch::kRatio, PairBatch::kS0,
-                                       PairBatch::kS1, PairBatch::kS2};
+    const PairBatch::Field fields[] = {PairBatch::kFx,
+                                       PairBatch::kFy,
+                                       PairBatch::kFz,
+                                       PairBatch::kTx,
+                                       PairBatch::kTy,
+                                       PairBatch::kTz,
+                                       PairBatch::kEx,
+                                       PairBatch::kEy,
+                                       PairBatch::kEz,
+                                       PairBatch::kCrj,
+                                       PairBatch::kRatio,
+                                       PairBatch::history_field<MindlinTangential>(0),
+                                       PairBatch::history_field<MindlinTangential>(1),
+                                       PairBatch::history_field<MindlinTangential>(2)};
     for (std::size_t f = 0; f < std::size(fields); ++f)
       if (!same_bits(b.field(fields[f])[m], expected[f])) ++mismatches;
     if (rolling) {
       for (std::size_t c = 0; c < 3; ++c)
-        if (!same_bits(b.field(static_cast<PairBatch::Field>(PairBatch::kM0 + c))[m], rh.roll[c]))
-          ++mismatches;
+        if (!same_bits(b.field(PairBatch::history_field<Epsd2Rolling>(c))[m], rh.roll[c])) ++mismatches;
     }
   }
   EXPECT_EQ(mismatches, 0U);

@@ -152,6 +152,12 @@ class Engine {
   std::vector<double> x0_, y0_, z0_;      // positions at the last build
   std::vector<ShearHistory> wall_shear_;  // wall_slots_ per particle: planes..., gate
   std::vector<RollHistory> wall_roll_;    // the same layout; empty until enable_rolling_history()
+  HistoryView wall_history_view() const {
+    return {wall_shear_.data(), wall_roll_.empty() ? nullptr : wall_roll_.data()};
+  }
+  HistoryArrays wall_history_arrays() {
+    return {wall_shear_.data(), wall_roll_.empty() ? nullptr : wall_roll_.data()};
+  }
   std::size_t wall_slots_ = 0;
   // One byte per grain: bit s set where wall slot s may hold a non-zero history (clear: it holds zero). The
   // force loop reads a slot's history only where its bit is set, not the 4-6 slots of 24-48 B of every

@@ -6,15 +6,16 @@
 // gate histories, the gate, time, dt, the statistics and the reorder counter. The collapse engine has no
 // random number generator (the packing's RNG is spent before the collapse starts), so there is none to save.
 //
-// Binary format (version kEngineStateVersion = 2), the envelope of binary_io.hpp: magic "GFDEMST1" (8 bytes),
+// Binary format (version kEngineStateVersion = 3), the envelope of binary_io.hpp: magic "GFDEMST1" (8 bytes),
 // u32 version, u32 byte-order mark 0x01020304, u64 payload size, payload, u64 FNV-1a-64 of the payload. The
 // payload (engine_state.cpp): the particle count and arrays (x, v, w, F, T, external force, r, m, 1/m, 1/I,
 // id, type, colour; a flag and, when set, the held force arrays), the half neighbour list (row offsets,
-// partner slots, row ids, one 48-byte ContactHistory and one touching byte per entry; each entry in the row
-// of its pair's lower slot, partner > row), the positions of the last build, the wall slot count and wall
-// histories, the gate, time, dt, the pending forced rebuild, the statistics and the rebuilds-since-reorder
-// counter. Version 2: the half list (each pair once) and slots in x-major cell order; a truncated, corrupt,
-// foreign or other-version file is rejected with a StateFormatError naming what is wrong.
+// partner slots, row ids, the contact history layout (the names of a record's values, from the law's parts:
+// contact_history.hpp), one ContactHistory record (48 B: shear_x..z, roll_x..z) and one touching byte per
+// entry; each entry in the row of its pair's lower slot, partner > row), the positions of the last build, the
+// wall slot count and wall histories, the gate, time, dt, the pending forced rebuild, the statistics and the
+// rebuilds-since-reorder counter. A truncated, corrupt, foreign or other-version file, or one whose history
+// layout differs from this build's, is rejected with a StateFormatError naming what is wrong.
 #include <cstdint>
 #include <iosfwd>
 #include <string>
@@ -28,7 +29,8 @@
 namespace grainflow::dem {
 
 // 2: half neighbour list (each pair once, in its lower slot's row), x-major cell order.
-inline constexpr std::uint32_t kEngineStateVersion = 2;
+// 3: the contact history layout written before the records.
+inline constexpr std::uint32_t kEngineStateVersion = 3;
 
 struct EngineState {
   ParticleStore particles;

@@ -59,9 +59,10 @@ class NeighborList {
   // Only with has_rolling_history().
   RollHistory& roll(std::uint32_t k) { return roll_[k]; }
   // The entry's combined history (roll = 0 without a rolling history).
-  ContactHistory history(std::uint32_t k) const {
-    return combine_history(shear_[k], rolling_ ? &roll_[k] : nullptr);
-  }
+  ContactHistory history(std::uint32_t k) const { return combine_history(history_view(), k); }
+  // The per-part history arrays, one entry per list entry (rolling: null without a rolling history).
+  HistoryView history_view() const { return {shear_.data(), rolling_ ? roll_.data() : nullptr}; }
+  HistoryArrays history_arrays() { return {shear_.data(), rolling_ ? roll_.data() : nullptr}; }
   // The history of entry k is empty (no contact): the test ContactHistory::empty() makes on the combined
   // record.
   bool history_empty(std::uint32_t k) const { return shear_[k].empty() && (!rolling_ || roll_[k].empty()); }
@@ -96,6 +97,16 @@ class NeighborList {
   std::vector<RollHistory> roll_;  // empty unless rolling_
   std::vector<std::uint8_t> touch_;
   std::vector<std::uint32_t> id_;  // permanent id of each row's particle (for the history carry-over)
+
+  // The phases of build() (neighbor_list.cpp).
+  void carry_out_histories(std::size_t n, int nt);
+  void bin_into_cells(const ParticleStore& p, const CellGrid& grid);
+  void append_row_partners(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid, double skin,
+                           std::size_t i, std::vector<std::uint32_t>& out) const;
+  void find_row_partners(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid, double skin,
+                         int nt);
+  void lay_out_rows(std::size_t n, int nt);
+  void carry_in_histories(const ParticleStore& p, int nt, const std::vector<std::uint32_t>& old_slot_of_new);
   bool rolling_ = false;
   std::uint32_t chunk_ = 256;
   // Rebuild scratch, kept between builds: reusing the same buffers (and the list's own arrays) instead of

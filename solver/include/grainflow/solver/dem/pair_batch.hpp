@@ -56,13 +56,8 @@ class PairBatch {
     kLaw3,
     kLaw4,
     kLaw5,
-    kS0,
-    kS1,
-    kS2,
-    kM0,
-    kM1,
-    kM2,  // history in, updated in place
-    kFx,
+    kHistory0,  // kContactHistoryValues fields: the contact history in record order, updated in place
+    kFx = kHistory0 + kContactHistoryValues,
     kFy,
     kFz,
     kTx,
@@ -76,7 +71,13 @@ class PairBatch {
     kFieldCount
   };
 
-  static_assert(kS0 - kLaw0 == kMaxLawConstants, "one batch field per law constant");
+  static_assert(kHistory0 - kLaw0 == kMaxLawConstants, "one batch field per law constant");
+
+  // The batch field of value c of `Part`'s history (contact_history.hpp: the parts' record order).
+  template <class Part>
+  static constexpr Field history_field(std::size_t c) {
+    return static_cast<Field>(kHistory0 + history_offset<Part>() + c);
+  }
 
   explicit PairBatch(std::size_t capacity = 128) { reserve(capacity); }
 
@@ -108,6 +109,13 @@ class PairBatch {
   }
 
   double* field(Field f) { return data_.data() + static_cast<std::size_t>(f) * capacity_; }
+  // The fields of `Part`'s history values, in order.
+  template <class Part>
+  std::array<double*, Part::History::kSize> history_fields() {
+    std::array<double*, Part::History::kSize> out{};
+    for (std::size_t c = 0; c < out.size(); ++c) out[c] = field(history_field<Part>(c));
+    return out;
+  }
   const double* field(Field f) const { return data_.data() + static_cast<std::size_t>(f) * capacity_; }
   std::uint32_t* entry() { return entry_.data(); }      // neighbour-list entry k of each pair
   std::uint32_t* partner() { return partner_.data(); }  // slot j of each pair's partner

@@ -5,20 +5,38 @@
 //   M_r = M_r,old + kr dt wr_t, capped at |M_r| <= mu_r R* |Fn|;  torque_i -= M_r.
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <string_view>
 
 #include "grainflow/solver/dem/contact/contact_geometry.hpp"
 #include "grainflow/solver/dem/contact/pair_materials.hpp"
-#include "grainflow/solver/dem/contact_history.hpp"
 
 namespace grainflow::dem {
+
+// The rolling spring torque of one contact (LIGGGHTS epsd2 history r_torque_old x/y/z), seen from the
+// contact's first grain; zero means "no contact". 24 B, kept only once some pair has rolling friction.
+struct RollHistory {
+  static constexpr std::size_t kSize = 3;
+  double roll[kSize] = {0.0, 0.0, 0.0};  // rolling spring torque (N m)
+
+  bool empty() const { return roll[0] == 0.0 && roll[1] == 0.0 && roll[2] == 0.0; }
+  void clear() { *this = RollHistory{}; }
+  double* values() { return roll; }
+  const double* values() const { return roll; }
+  // Value C by a constant index: the form the pair batch's SIMD gathers need (an access through values()
+  // does not vectorize).
+  template <std::size_t C>
+  double value() const {
+    return roll[C];
+  }
+};
 
 struct Epsd2Rolling {
   enum Constant : unsigned { kRollingFriction };
   static constexpr std::array<std::string_view, 1> kConstants = {"rolling_friction"};
   // The per-contact history: the rolling spring torque (RollHistory), kept only once some pair has mu_r > 0.
   using History = RollHistory;
-  static constexpr std::array<std::string_view, 3> kHistory = {"roll_x", "roll_y", "roll_z"};
+  static constexpr std::array<std::string_view, History::kSize> kHistory = {"roll_x", "roll_y", "roll_z"};
 
   static void make_constants(const PairMaterials& m, double* c) { c[kRollingFriction] = m.rolling_friction; }
 

@@ -7,20 +7,38 @@
 //   Ft = -mu |Fn| shear / |shear|, shear rescaled to kt |shear| = mu |Fn|   while sliding (no dashpot)
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <string_view>
 
 #include "grainflow/solver/dem/contact/contact_geometry.hpp"
 #include "grainflow/solver/dem/contact/pair_materials.hpp"
-#include "grainflow/solver/dem/contact_history.hpp"
 
 namespace grainflow::dem {
+
+// The tangential spring of one contact (LIGGGHTS history values shearx/y/z), seen from the contact's first
+// grain; zero means "no contact". 24 B, stored per neighbour-list entry and per wall slot.
+struct ShearHistory {
+  static constexpr std::size_t kSize = 3;
+  double shear[kSize] = {0.0, 0.0, 0.0};  // accumulated tangential displacement (m)
+
+  bool empty() const { return shear[0] == 0.0 && shear[1] == 0.0 && shear[2] == 0.0; }
+  void clear() { *this = ShearHistory{}; }
+  double* values() { return shear; }
+  const double* values() const { return shear; }
+  // Value C by a constant index: the form the pair batch's SIMD gathers need (an access through values()
+  // does not vectorize).
+  template <std::size_t C>
+  double value() const {
+    return shear[C];
+  }
+};
 
 struct MindlinTangential {
   enum Constant : unsigned { kFriction };
   static constexpr std::array<std::string_view, 1> kConstants = {"friction"};
   // The per-contact history: the tangential spring (ShearHistory, in the neighbour list and the wall slots).
   using History = ShearHistory;
-  static constexpr std::array<std::string_view, 3> kHistory = {"shear_x", "shear_y", "shear_z"};
+  static constexpr std::array<std::string_view, History::kSize> kHistory = {"shear_x", "shear_y", "shear_z"};
 
   static void make_constants(const PairMaterials& m, double* c) { c[kFriction] = m.friction; }
 
