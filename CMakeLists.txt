@@ -3,7 +3,9 @@ project(grainflow VERSION 0.1.0 LANGUAGES C CXX)
 
 # grainflow: CFD-DEM simulation service for dense granular column collapses.
 # Targets: grainflow_api (api/), grainflow_solver (solver/), grainflowd (server/), grainflow (client/),
-# grainflow-bench (bench/), tests (tests/, mirroring the source tree).
+# grainflow-bench (bench/), tests (tests/, mirroring the source tree); with GRAINFLOW_MPI also
+# grainflow_parallel (solver/parallel/: the fluid grid's MPI decomposition and the hypre pressure solve) and
+# grainflow-bench-parallel.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -43,6 +45,22 @@ find_package(SQLite3 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
+
+# MPI (Open MPI) and hypre: only grainflow_parallel, its tests and its bench link them, so the core library,
+# the daemon and the CLI build without them. ON by default where both are found; the release and debug-asan
+# presets set it ON, so a CI machine without them fails at configure time instead of skipping the MPI tests.
+find_package(MPI QUIET COMPONENTS C CXX)
+find_package(HYPRE QUIET)
+set(_gf_mpi_default OFF)
+if(MPI_FOUND AND HYPRE_FOUND)
+  set(_gf_mpi_default ON)
+endif()
+option(GRAINFLOW_MPI "Build grainflow_parallel (MPI decomposition of the fluid grid, hypre pressure solve)"
+       ${_gf_mpi_default})
+if(GRAINFLOW_MPI)
+  find_package(MPI REQUIRED COMPONENTS C CXX)
+  find_package(HYPRE REQUIRED)
+endif()
 
 add_subdirectory(api)
 add_subdirectory(solver)

@@ -17,6 +17,9 @@ packages=(
   libeigen3-dev
   libcli11-dev
   libgomp1
+  # MPI between ranks and hypre's distributed pressure solve (grainflow_parallel, its tests and bench):
+  # Open MPI's mpirun and headers, hypre 2.26 (built against Open MPI)
+  openmpi-bin libopenmpi-dev libhypre-dev
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   # scripts (result inspection, validation plots) and the Python package client/python (grainflow) with its

@@ -20,3 +20,8 @@ add_subdirectory(run)
 # -fno-trapping-math (no floating-point traps are enabled, so both outcomes of the Coulomb and rolling caps
 # may be computed and one selected). Neither allows reassociation or contraction; the rounding stays IEEE's.
 target_compile_options(grainflow_solver PRIVATE -fno-math-errno -fno-trapping-math)
+# grainflow_parallel: the MPI side of the fluid (decomposition, halo exchange, hypre pressure solve), a
+# library of its own so that grainflow_solver and its users do not depend on MPI.
+if(GRAINFLOW_MPI)
+  add_subdirectory(parallel)
+endif()

@@ -28,8 +28,10 @@ RUN apt-get update -q \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
+# GRAINFLOW_MPI=OFF: grainflowd and grainflow do not link MPI or hypre (only grainflow_parallel, its tests
+# and its bench do), so the image needs neither.
 RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O3 -DNDEBUG" \
-      -DBUILD_TESTING=OFF \
+      -DBUILD_TESTING=OFF -DGRAINFLOW_MPI=OFF \
  && cmake --build /build --target grainflowd grainflow dashboard \
  && mkdir -p /build/dashboard
 

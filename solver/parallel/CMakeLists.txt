@@ -1,0 +1,9 @@
+# grainflow_parallel: the fluid grid's Cartesian decomposition over MPI ranks, the halo exchange of its fields
+# and the distributed pressure solve (hypre Struct PCG + PFMG). Only targets that run on several ranks link it.
+add_library(grainflow_parallel STATIC
+  cartesian_decomposition.cpp
+  distributed_pressure_solver.cpp
+  rank_grid.cpp
+  rank_ordered_sum.cpp)
+target_include_directories(grainflow_parallel PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)
+target_link_libraries(grainflow_parallel PUBLIC grainflow_solver MPI::MPI_CXX HYPRE::HYPRE PRIVATE grainflow_options)

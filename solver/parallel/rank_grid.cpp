@@ -1,0 +1,56 @@
+// Rank grid choice and the even split of cells; see rank_grid.hpp.
+#include "grainflow/solver/parallel/rank_grid.hpp"
+
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace grainflow::parallel {
+
+namespace {
+
+bool fits(RankGrid g, std::array<int, 3> n) {
+  return g.px <= n[0] && g.py <= n[1];
+}
+
+}  // namespace
+
+RankGrid choose_rank_grid(int ranks, std::array<int, 3> n) {
+  if (ranks < 1) throw std::invalid_argument("choose_rank_grid: ranks must be >= 1");
+  RankGrid best{0, 0};
+  long best_cut = std::numeric_limits<long>::max();
+  for (int px = ranks; px >= 1; --px) {  // descending px: on equal cut area the first (more x cuts) stays
+    if (ranks % px != 0) continue;
+    const RankGrid g{px, ranks / px};
+    if (!fits(g, n)) continue;
+    const long cut = static_cast<long>(g.px - 1) * n[1] * n[2] + static_cast<long>(g.py - 1) * n[0] * n[2];
+    if (cut < best_cut) {
+      best_cut = cut;
+      best = g;
+    }
+  }
+  if (best.px == 0)
+    throw std::invalid_argument("choose_rank_grid: " + std::to_string(ranks) + " ranks do not fit a " +
+                                std::to_string(n[0]) + " x " + std::to_string(n[1]) +
+                                " cell grid (each rank needs at least one cell along x and y)");
+  return best;
+}
+
+RankGrid checked_rank_grid(RankGrid g, int ranks, std::array<int, 3> n) {
+  if (g.px < 1 || g.py < 1) throw std::invalid_argument("rank grid: px and py must be >= 1");
+  if (g.ranks() != ranks)
+    throw std::invalid_argument("rank grid: " + std::to_string(g.px) + " x " + std::to_string(g.py) +
+                                " is not the " + std::to_string(ranks) + " ranks of the run");
+  if (!fits(g, n))
+    throw std::invalid_argument("rank grid: " + std::to_string(g.px) + " x " + std::to_string(g.py) +
+                                " leaves a rank without cells on a " + std::to_string(n[0]) + " x " +
+                                std::to_string(n[1]) + " cell grid");
+  return g;
+}
+
+CellRange owned_range(int n, int p, int r) {
+  const auto lo = static_cast<long>(r) * n / p, hi = static_cast<long>(r + 1) * n / p;
+  return {static_cast<int>(lo), static_cast<int>(hi)};
+}
+
+}  // namespace grainflow::parallel

@@ -1,0 +1,18 @@
+# MPI tests of grainflow_parallel (label mpi), each executable run by mpirun on 1, 2, 3 and 4 ranks
+# (--oversubscribe: CI has 2 cores). They run in the release stage of deploy/test.sh only: the debug-asan
+# test preset selects the `unit` label, and Open MPI's own allocations would fail its leak check.
+add_executable(test_parallel_mpi
+  mpi_gtest_main.cpp
+  test_distributed_pressure_solver.cpp
+  test_rank_grid.cpp)
+target_link_libraries(test_parallel_mpi PRIVATE grainflow_parallel grainflow_options GTest::gtest)
+
+# Open MPI refuses to start as root without these (CI runs as root); they change nothing for other users.
+set(_gf_mpi_env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1)
+foreach(np 1 2 3 4)
+  add_test(NAME ParallelMpi.np${np}
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} --oversubscribe ${MPIEXEC_PREFLAGS}
+                   $<TARGET_FILE:test_parallel_mpi> ${MPIEXEC_POSTFLAGS})
+  set_tests_properties(ParallelMpi.np${np} PROPERTIES LABELS mpi TIMEOUT 120 PROCESSORS 2
+                       ENVIRONMENT "${_gf_mpi_env}")
+endforeach()

@@ -1,0 +1,65 @@
+#pragma once
+// Helpers of the MPI tests: the global field gathered from every rank's box.
+#include <mpi.h>
+
+#include <array>
+#include <vector>
+
+#include "grainflow/solver/parallel/cartesian_decomposition.hpp"
+
+namespace grainflow::parallel::testing {
+
+// The box [lo, hi) of rank r of the decomposition.
+inline void box_of_rank(const CartesianDecomposition& dec, int r, std::array<int, 3>& lo,
+                        std::array<int, 3>& hi) {
+  int c[2] = {0, 0};
+  MPI_Cart_coords(dec.comm(), r, 2, c);
+  const std::array<int, 3> N = dec.global_cells();
+  const RankGrid g = dec.rank_grid();
+  const CellRange rx = owned_range(N[0], g.px, c[0]), ry = owned_range(N[1], g.py, c[1]);
+  lo = {rx.lo, ry.lo, 0};
+  hi = {rx.hi, ry.hi, N[2]};
+}
+
+// Local box values (x-fastest) of every rank assembled into the global x-fastest array, on every rank.
+inline std::vector<double> gather_global(const CartesianDecomposition& dec,
+                                         const std::vector<double>& local) {
+  const int R = dec.ranks();
+  std::vector<int> counts(static_cast<std::size_t>(R)), displs(static_cast<std::size_t>(R));
+  int total = 0;
+  for (int r = 0; r < R; ++r) {
+    std::array<int, 3> lo{}, hi{};
+    box_of_rank(dec, r, lo, hi);
+    counts[static_cast<std::size_t>(r)] = (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]);
+    displs[static_cast<std::size_t>(r)] = total;
+    total += counts[static_cast<std::size_t>(r)];
+  }
+  std::vector<double> packed(static_cast<std::size_t>(total));
+  MPI_Allgatherv(local.data(), static_cast<int>(local.size()), MPI_DOUBLE, packed.data(), counts.data(),
+                 displs.data(), MPI_DOUBLE, dec.comm());
+  const std::array<int, 3> N = dec.global_cells();
+  std::vector<double> global(static_cast<std::size_t>(N[0]) * N[1] * N[2]);
+  for (int r = 0; r < R; ++r) {
+    std::array<int, 3> lo{}, hi{};
+    box_of_rank(dec, r, lo, hi);
+    std::size_t p = static_cast<std::size_t>(displs[static_cast<std::size_t>(r)]);
+    for (int k = lo[2]; k < hi[2]; ++k)
+      for (int j = lo[1]; j < hi[1]; ++j)
+        for (int i = lo[0]; i < hi[0]; ++i)
+          global[static_cast<std::size_t>(i + N[0] * (j + N[1] * k))] = packed[p++];
+  }
+  return global;
+}
+
+// The part of a global x-fastest array in this rank's box.
+inline std::vector<double> local_part(const CartesianDecomposition& dec, const std::vector<double>& global) {
+  const std::array<int, 3> N = dec.global_cells(), lo = dec.lo(), hi = dec.hi();
+  std::vector<double> local;
+  for (int k = lo[2]; k < hi[2]; ++k)
+    for (int j = lo[1]; j < hi[1]; ++j)
+      for (int i = lo[0]; i < hi[0]; ++i)
+        local.push_back(global[static_cast<std::size_t>(i + N[0] * (j + N[1] * k))]);
+  return local;
+}
+
+}  // namespace grainflow::parallel::testing
