@@ -1,0 +1,135 @@
+// Halo exchange on 1–4 ranks: after the exchange every ghost along x and y equals the owned value of the
+// cell or face it stands for (wrapped across a periodic direction), ghosts at a wall are untouched, and
+// owned values are unchanged. For cell fields and each face component, 1 and 2 layers.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <optional>
+
+#include "grainflow/solver/parallel/halo_exchange.hpp"
+
+using grainflow::fluid::Array3;
+using grainflow::parallel::CartesianDecomposition;
+using grainflow::parallel::HaloExchange;
+using grainflow::parallel::RankGrid;
+
+namespace {
+
+constexpr double kUntouched = -1.0;  // what a ghost holds before the exchange
+
+// extra[d] = 1 for the faces normal to d. The global index along d of a local index, wrapped across a
+// periodic direction (n_d cells there, the face n_d being face 0), or nothing outside a wall.
+std::optional<int> global_index(const CartesianDecomposition& dec, int d, int local, int extra) {
+  const auto du = static_cast<std::size_t>(d);
+  const int N = dec.global_cells()[du];
+  int g = dec.lo()[du] + local;
+  if (dec.periodic()[du]) return ((g % N) + N) % N;
+  if (g < 0 || g >= N + extra) return std::nullopt;
+  return g;
+}
+
+// A value unique to each global entry.
+double value_at(int gi, int gj, int k) {
+  return 1.0 + gi + 1000.0 * gj + 1.0e6 * (k + 3);
+}
+
+// Fills owned entries (global index) and ghosts (kUntouched), exchanges, and checks every entry.
+void check_field(const CartesianDecomposition& dec, int layers, std::array<int, 3> extra, const char* name) {
+  const std::array<int, 3> n = dec.local_cells();
+  const int ghost = 2;
+  Array3 a(n[0] + extra[0], n[1] + extra[1], n[2] + extra[2], ghost, kUntouched);
+  for (int k = 0; k < a.nz(); ++k)
+    for (int j = 0; j < a.ny(); ++j)
+      for (int i = 0; i < a.nx(); ++i) {
+        const auto gi = global_index(dec, 0, i, extra[0]), gj = global_index(dec, 1, j, extra[1]);
+        a(i, j, k) = value_at(*gi, *gj, k);
+      }
+  HaloExchange halo(dec, layers);
+  if (extra == std::array<int, 3>{0, 0, 0})
+    halo.exchange_cells(a);
+  else
+    halo.exchange_faces(a, extra[0] ? 0 : (extra[1] ? 1 : 2));
+  int bad = 0;
+  for (int k = -ghost; k < a.nz() + ghost; ++k)
+    for (int j = -ghost; j < a.ny() + ghost; ++j)
+      for (int i = -ghost; i < a.nx() + ghost; ++i) {
+        const bool in_k = k >= 0 && k < a.nz();
+        const bool in_x = i >= -layers && i < a.nx() + layers, in_y = j >= -layers && j < a.ny() + layers;
+        // What the exchange reaches: x and y within `layers` of the box, all owned z.
+        std::optional<double> expected = kUntouched;
+        if (in_k && in_x && in_y) {
+          const auto gi = global_index(dec, 0, i, extra[0]), gj = global_index(dec, 1, j, extra[1]);
+          if (gi && gj) expected = value_at(*gi, *gj, k);
+          // Outside a wall the ghost is the boundary condition's to fill.
+        }
+        const bool owned = in_k && i >= 0 && i < a.nx() && j >= 0 && j < a.ny();
+        if (owned)
+          expected = value_at(*global_index(dec, 0, i, extra[0]), *global_index(dec, 1, j, extra[1]), k);
+        if (a(i, j, k) != *expected) {
+          if (++bad <= 5)
+            ADD_FAILURE() << name << " layers " << layers << " rank " << dec.rank() << " local (" << i << ", "
+                          << j << ", " << k << "): " << a(i, j, k) << ", expected " << *expected;
+        }
+      }
+  EXPECT_EQ(bad, 0) << name << " layers " << layers << " rank " << dec.rank();
+}
+
+void check_all_fields(const CartesianDecomposition& dec) {
+  for (int layers : {1, 2}) {
+    check_field(dec, layers, {0, 0, 0}, "cells");
+    check_field(dec, layers, {1, 0, 0}, "u faces");
+    check_field(dec, layers, {0, 1, 0}, "v faces");
+    check_field(dec, layers, {0, 0, 1}, "w faces");
+  }
+}
+
+int world_size() {
+  int s = 0;
+  MPI_Comm_size(MPI_COMM_WORLD, &s);
+  return s;
+}
+
+}  // namespace
+
+TEST(HaloExchange, WallsEverywhereAutomaticGrid) {
+  CartesianDecomposition dec(MPI_COMM_WORLD, {13, 7, 3}, {false, false, false});
+  check_all_fields(dec);
+}
+
+TEST(HaloExchange, PeriodicXAndYAutomaticGrid) {
+  CartesianDecomposition dec(MPI_COMM_WORLD, {13, 7, 3}, {true, true, false});
+  check_all_fields(dec);
+}
+
+TEST(HaloExchange, CutsAlongYPeriodicYWallsX) {
+  const int R = world_size();
+  CartesianDecomposition dec(MPI_COMM_WORLD, {9, 12, 2}, {false, true, false},
+                             R == 4 ? RankGrid{2, 2} : RankGrid{1, R});
+  check_all_fields(dec);
+}
+
+TEST(HaloExchange, SlabStoredOnceAcrossY) {
+  // The quasi-2-D slab: y is one periodic cell stored once (stride 0); only x is exchanged.
+  CartesianDecomposition dec(MPI_COMM_WORLD, {16, 1, 4}, {false, true, false});
+  const std::array<int, 3> n = dec.local_cells();
+  Array3 a(n[0], 1, n[2], 2, kUntouched, {false, true, false});
+  for (int k = 0; k < n[2]; ++k)
+    for (int i = 0; i < n[0]; ++i) a(i, 0, k) = value_at(dec.lo()[0] + i, 0, k);
+  HaloExchange(dec, 2).exchange_cells(a);
+  for (int k = 0; k < n[2]; ++k)
+    for (int i = -2; i < n[0] + 2; ++i) {
+      const int g = dec.lo()[0] + i;
+      const double expected = (g < 0 || g >= 16) ? kUntouched : value_at(g, 0, k);
+      EXPECT_EQ(a(i, 5, k), expected)
+          << "rank " << dec.rank() << " i " << i << " k " << k;  // any j: stride 0
+    }
+}
+
+TEST(HaloExchange, RejectsAFieldOfAnotherBox) {
+  CartesianDecomposition dec(MPI_COMM_WORLD, {13, 7, 3}, {false, false, false});
+  const std::array<int, 3> n = dec.local_cells();
+  Array3 wrong(n[0] + 1, n[1], n[2], 2);
+  EXPECT_THROW(HaloExchange(dec, 1).exchange_cells(wrong), std::invalid_argument);
+  Array3 thin(n[0], n[1], n[2], 1);
+  EXPECT_THROW(HaloExchange(dec, 2).exchange_cells(thin), std::invalid_argument);
+}
