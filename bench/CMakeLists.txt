@@ -6,3 +6,6 @@ target_link_libraries(grainflow-bench PRIVATE grainflow_solver grainflow_options
 add_subdirectory(dem)
 add_subdirectory(fluid)
 add_subdirectory(http)
+if(GRAINFLOW_MPI)
+  add_subdirectory(parallel)
+endif()

@@ -22,8 +22,9 @@ constexpr int kOffsets[kStencilSize][3] = {{0, 0, 0}, {-1, 0, 0}, {1, 0, 0}, {0,
 
 // PFMG as a preconditioner: one V-cycle from a zero guess, symmetric red/black Gauss-Seidel (red-black
 // before, black-red after the coarse correction, so the preconditioner is symmetric as CG needs), one sweep
-// each side, Galerkin coarse operators (hypre's defaults for RAP). Chosen against weighted Jacobi on the 120
-// x 40 x 60 bench grid: fewer iterations and less time (docs/fluid.md, "Distributed pressure solve").
+// each side, Galerkin coarse operators (hypre's default RAP). Against PFMG's default weighted Jacobi on the
+// 120 x 40 x 60 bench problem (tol 1e-8, one rank): 18 iterations instead of 14 and a slower solve (0.127 s
+// against 0.111 s), but a faster setup (0.07 s against 0.18 s), which a run pays every time step.
 constexpr int kPfmgRelaxSymmetricRedBlack = 2;
 constexpr int kPfmgSweeps = 1;
 

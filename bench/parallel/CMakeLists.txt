@@ -1,0 +1,4 @@
+# grainflow-bench-parallel: the pressure solve, fluid::PressureSolver against hypre PFMG-PCG on MPI ranks.
+# A binary of its own so that grainflow-bench does not link MPI.
+add_executable(grainflow-bench-parallel pressure_bench.cpp)
+target_link_libraries(grainflow-bench-parallel PRIVATE grainflow_parallel grainflow_options)
