@@ -208,3 +208,29 @@ TEST(DistributedPressureSolver, RepeatedSolveIsBitwiseIdentical) {
   a.solve(bl, x2, kTol, kMaxIter);
   EXPECT_EQ(x1, x2);
 }
+
+TEST(DistributedPressureSolver, ReportsAnUnconvergedSolveAndRestartsFromItsGuess) {
+  const Problem p{{24, 12, 16}, {false, true, false}, true};
+  CartesianDecomposition dec(MPI_COMM_WORLD, p.n, p.periodic);
+  const auto coeff = global_coeffs(p);
+  std::array<std::vector<double>, 6> lc;
+  for (int f = 0; f < 6; ++f)
+    lc[static_cast<std::size_t>(f)] = pt::local_part(dec, coeff[static_cast<std::size_t>(f)]);
+  std::vector<double> b(coeff[0].size());
+  for (std::size_t m = 0; m < b.size(); ++m) b[m] = std::cos(0.03 * static_cast<double>(m));
+  const auto bl = pt::local_part(dec, b);
+  DistributedPressureSolver s(dec);
+  s.build(lc);
+  std::vector<double> x;
+  const auto cut_short = s.solve(bl, x, kTol, 2);  // 13–16 iterations are needed here (see above)
+  EXPECT_FALSE(cut_short.converged);
+  EXPECT_EQ(cut_short.iterations, 2);
+  EXPECT_GT(cut_short.relative_residual, kTol);
+  // Continuing from that x (a run's previous pressure) converges, in fewer iterations than from zero.
+  const auto rest = s.solve(bl, x, kTol, kMaxIter);
+  std::vector<double> x0;
+  const auto from_zero = s.solve(bl, x0, kTol, kMaxIter);
+  EXPECT_TRUE(rest.converged);
+  EXPECT_LE(rest.relative_residual, kTol * 2);  // true residual; PCG stops on its recursive one
+  EXPECT_LT(rest.iterations, from_zero.iterations);
+}

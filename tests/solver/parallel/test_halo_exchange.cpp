@@ -1,6 +1,7 @@
-// Halo exchange on 1–4 ranks: after the exchange every ghost along x and y equals the owned value of the
-// cell or face it stands for (wrapped across a periodic direction), ghosts at a wall are untouched, and
-// owned values are unchanged. For cell fields and each face component, 1 and 2 layers.
+// Halo exchange on 1–4 ranks: after the exchange every entry within the exchanged layers along x and y holds
+// the value of the rank that owns it (the face on a cut: the box above it; across a periodic direction the
+// wrapped entry's owner), ghosts at a wall and beyond the layers are untouched. For cell fields and each face
+// component, 1 and 2 layers.
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -28,12 +29,29 @@ std::optional<int> global_index(const CartesianDecomposition& dec, int d, int lo
   return g;
 }
 
-// A value unique to each global entry.
-double value_at(int gi, int gj, int k) {
-  return 1.0 + gi + 1000.0 * gj + 1.0e6 * (k + 3);
+// A value unique to each global entry, plus a fraction naming the rank that owns it (exact in binary), so
+// that a ghost must come from the owner: for a face on a cut, the box above it.
+double value_at(int gi, int gj, int k, int owner) {
+  return 1.0 + gi + 1000.0 * gj + 1.0e6 * (k + 3) + 0.125 * (owner + 1);
 }
 
-// Fills owned entries (global index) and ghosts (kUntouched), exchanges, and checks every entry.
+// The rank coordinate along d owning global index g (wrapped): the box with lo <= g < hi; the face on the
+// high wall (g = N) is the last box's.
+int owner_coord(const CartesianDecomposition& dec, int d, int g) {
+  const auto du = static_cast<std::size_t>(d);
+  const int N = dec.global_cells()[du], p = d == 0 ? dec.rank_grid().px : dec.rank_grid().py;
+  for (int c = 0; c < p; ++c)
+    if (g < grainflow::parallel::owned_range(N, p, c).hi) return c;
+  return p - 1;
+}
+
+int owner_rank(const CartesianDecomposition& dec, int gi, int gj) {
+  int coords[2] = {owner_coord(dec, 0, gi), owner_coord(dec, 1, gj)}, r = 0;
+  MPI_Cart_rank(dec.comm(), coords, &r);
+  return r;
+}
+
+// Fills the box's entries (its rank in the value) and ghosts (kUntouched), exchanges, and checks every entry.
 void check_field(const CartesianDecomposition& dec, int layers, std::array<int, 3> extra, const char* name) {
   const std::array<int, 3> n = dec.local_cells();
   const int ghost = 2;
@@ -42,7 +60,7 @@ void check_field(const CartesianDecomposition& dec, int layers, std::array<int, 
     for (int j = 0; j < a.ny(); ++j)
       for (int i = 0; i < a.nx(); ++i) {
         const auto gi = global_index(dec, 0, i, extra[0]), gj = global_index(dec, 1, j, extra[1]);
-        a(i, j, k) = value_at(*gi, *gj, k);
+        a(i, j, k) = value_at(*gi, *gj, k, dec.rank());
       }
   HaloExchange halo(dec, layers);
   if (extra == std::array<int, 3>{0, 0, 0})
@@ -53,22 +71,19 @@ void check_field(const CartesianDecomposition& dec, int layers, std::array<int, 
   for (int k = -ghost; k < a.nz() + ghost; ++k)
     for (int j = -ghost; j < a.ny() + ghost; ++j)
       for (int i = -ghost; i < a.nx() + ghost; ++i) {
+        // What the exchange reaches: x and y within `layers` of the box, all stored z; there every entry
+        // holds its owner's value, except outside a wall (the boundary condition's to fill).
         const bool in_k = k >= 0 && k < a.nz();
         const bool in_x = i >= -layers && i < a.nx() + layers, in_y = j >= -layers && j < a.ny() + layers;
-        // What the exchange reaches: x and y within `layers` of the box, all owned z.
-        std::optional<double> expected = kUntouched;
+        double expected = kUntouched;
         if (in_k && in_x && in_y) {
           const auto gi = global_index(dec, 0, i, extra[0]), gj = global_index(dec, 1, j, extra[1]);
-          if (gi && gj) expected = value_at(*gi, *gj, k);
-          // Outside a wall the ghost is the boundary condition's to fill.
+          if (gi && gj) expected = value_at(*gi, *gj, k, owner_rank(dec, *gi, *gj));
         }
-        const bool owned = in_k && i >= 0 && i < a.nx() && j >= 0 && j < a.ny();
-        if (owned)
-          expected = value_at(*global_index(dec, 0, i, extra[0]), *global_index(dec, 1, j, extra[1]), k);
-        if (a(i, j, k) != *expected) {
+        if (a(i, j, k) != expected) {
           if (++bad <= 5)
             ADD_FAILURE() << name << " layers " << layers << " rank " << dec.rank() << " local (" << i << ", "
-                          << j << ", " << k << "): " << a(i, j, k) << ", expected " << *expected;
+                          << j << ", " << k << "): " << a(i, j, k) << ", expected " << expected;
         }
       }
   EXPECT_EQ(bad, 0) << name << " layers " << layers << " rank " << dec.rank();
@@ -114,12 +129,12 @@ TEST(HaloExchange, SlabStoredOnceAcrossY) {
   const std::array<int, 3> n = dec.local_cells();
   Array3 a(n[0], 1, n[2], 2, kUntouched, {false, true, false});
   for (int k = 0; k < n[2]; ++k)
-    for (int i = 0; i < n[0]; ++i) a(i, 0, k) = value_at(dec.lo()[0] + i, 0, k);
+    for (int i = 0; i < n[0]; ++i) a(i, 0, k) = value_at(dec.lo()[0] + i, 0, k, dec.rank());
   HaloExchange(dec, 2).exchange_cells(a);
   for (int k = 0; k < n[2]; ++k)
     for (int i = -2; i < n[0] + 2; ++i) {
       const int g = dec.lo()[0] + i;
-      const double expected = (g < 0 || g >= 16) ? kUntouched : value_at(g, 0, k);
+      const double expected = (g < 0 || g >= 16) ? kUntouched : value_at(g, 0, k, owner_rank(dec, g, 0));
       EXPECT_EQ(a(i, 5, k), expected)
           << "rank " << dec.rank() << " i " << i << " k " << k;  // any j: stride 0
     }
