@@ -1,6 +1,8 @@
 # MPI tests of grainflow_parallel (label mpi), each executable run by mpirun on 1, 2, 3 and 4 ranks
 # (--oversubscribe: CI has 2 cores). They run in the release stage of deploy/test.sh only: the debug-asan
-# test preset selects the `unit` label, and Open MPI's own allocations would fail its leak check.
+# test preset selects the `unit` label, and LeakSanitizer reports Open MPI's own allocations (MPI_Init's, e.g.
+# ompi_op_base_op_select, never freed by MPI_Finalize) in any MPI program. Built with debug-asan they pass with
+# ASAN_OPTIONS=detect_leaks=0 on 1–4 ranks (no address or undefined-behaviour error).
 add_executable(test_parallel_mpi
   mpi_gtest_main.cpp
   test_distributed_pressure_solver.cpp
