@@ -17,12 +17,12 @@
 // PCG runs on that consistent system, and the solution is projected to zero mean: the same answer as
 // PressureSolver's. CG on a consistent positive semi-definite system converges in the range of A
 // (Kaasschieter 1988, "Preconditioned conjugate gradients for solving singular systems", J. Comput. Appl.
-// Math. 24); PFMG's coarsest level is relaxed, not factorised, so the singular coarse operator is no
-// obstacle.
+// Math. 24). PFMG's coarsest level is relaxed, not factorised; for a singular operator its hierarchy stops
+// at two cells, above the one-cell level whose diagonal is zero (distributed_pressure_solver.cpp).
 //
 // Sums over ranks (means, norms) are the per-rank partial sums gathered and added in rank order, so results
-// are deterministic for a fixed decomposition. hypre's own reductions (inside PCG) are MPI_Allreduce, which
-// Open MPI computes in a fixed order for a fixed communicator size.
+// are deterministic for a fixed decomposition. hypre's own reductions (inside PCG) are MPI_Allreduce, whose
+// order Open MPI fixes for a given communicator size; a repeated solve is bitwise identical (tested).
 #include <HYPRE_struct_ls.h>
 
 #include <array>
