@@ -13,4 +13,5 @@ target_sources(grainflow_solver PRIVATE
   force_loop/pair_scatter.cpp
   force_loop/wall_contacts.cpp
   engine_state.cpp
-  packing.cpp)
+  packing.cpp
+  domain_cuts.cpp)

@@ -23,3 +23,8 @@ grainflow_add_gtest(NAME test_dem_golden LABEL unit SOURCES test_dem_golden.cpp 
                     ENVIRONMENT OMP_WAIT_POLICY=passive)
 # The linear spring-dashpot normal part against the damped harmonic oscillator.
 grainflow_add_gtest(NAME test_dem_hooke LABEL verification SOURCES test_dem_hooke.cpp LIBS grainflow_solver)
+# Balanced DEM sub-domains: the cut placement in CI; the imbalance through a column collapse in `slow`.
+grainflow_add_gtest(NAME test_domain_cuts LABEL unit SOURCES test_domain_cuts.cpp LIBS grainflow_solver)
+grainflow_add_gtest(NAME test_domain_cuts_slow LABEL slow TIMEOUT 1800 SOURCES test_domain_cuts.cpp
+                    LIBS grainflow_solver)
+target_compile_definitions(test_domain_cuts_slow PRIVATE GRAINFLOW_DEM_SLOW=1)

@@ -1,0 +1,122 @@
+#include "grainflow/solver/dem/domain_cuts.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+namespace grainflow::dem {
+namespace {
+
+void check_options(const TankConfig& tank, const DomainCutOptions& opt) {
+  auto fits = [&](int boxes, double extent, const char* axis) {
+    if (boxes < 1) throw std::invalid_argument(std::string("domain cuts: ") + axis + " boxes must be >= 1");
+    if (boxes * opt.min_width > extent)
+      throw std::invalid_argument(std::string("domain cuts: ") + std::to_string(boxes) + " boxes along " +
+                                  axis + " of at least " + std::to_string(opt.min_width) +
+                                  " m do not fit in " + std::to_string(extent) + " m");
+  };
+  fits(opt.px, tank.length, "x");
+  fits(opt.py, tank.width, "y");
+  if (opt.min_width < 0.0 || opt.snap < 0.0)
+    throw std::invalid_argument("domain cuts: min_width and snap must be >= 0");
+}
+
+// The interior planes moved to multiples of snap (nearest) and then apart by at least min_width, within
+// [0, extent]: a forward sweep pushes each plane up from its lower neighbour, a backward sweep down from its
+// upper one (the backward sweep wins where both bind: the boxes then all have min_width at the top end).
+void constrain(std::vector<double>& planes, double extent, double min_width, double snap) {
+  const std::size_t n = planes.size() - 1;
+  planes.front() = 0.0;
+  planes.back() = extent;
+  double step = min_width;
+  if (snap > 0.0) {
+    for (std::size_t k = 1; k < n; ++k) planes[k] = std::round(planes[k] / snap) * snap;
+    step = std::ceil(min_width / snap - 1e-9) * snap;  // a whole number of snaps
+  }
+  for (std::size_t k = 1; k < n; ++k) planes[k] = std::max(planes[k], planes[k - 1] + step);
+  for (std::size_t k = n - 1; k >= 1; --k) planes[k] = std::min(planes[k], planes[k + 1] - step);
+  for (std::size_t k = 1; k < n; ++k) planes[k] = std::max(planes[k], planes[k - 1]);  // extent < n step
+}
+
+// Planes at the weighted quantiles k W / boxes of coordinate c (k = 1 .. boxes - 1): midway between the
+// grain where the running sum reaches the quantile and the next one.
+std::vector<double> quantile_planes(const ParticleStore& p, const std::vector<double>& c,
+                                    const std::vector<double>& work, int boxes, double extent) {
+  std::vector<std::size_t> order(p.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return c[a] != c[b] ? c[a] < c[b] : p.id[a] < p.id[b]; });
+  const double total = std::accumulate(work.begin(), work.end(), 0.0);
+  std::vector<double> planes(static_cast<std::size_t>(boxes) + 1, 0.0);
+  planes.back() = extent;
+  double sum = 0.0;
+  std::size_t next = 0;
+  for (int k = 1; k < boxes; ++k) {
+    const double target = total * k / boxes;
+    while (next < order.size() && sum + work[order[next]] <= target) sum += work[order[next++]];
+    // Grains [0, next) sum to at most the target: the plane goes between grain next - 1 and grain next.
+    const double lo = next == 0 ? 0.0 : c[order[next - 1]];
+    const double hi = next < order.size() ? c[order[next]] : extent;
+    planes[static_cast<std::size_t>(k)] = 0.5 * (lo + hi);
+  }
+  return planes;
+}
+
+int slab_of(const std::vector<double>& planes, double v) {
+  const auto it = std::upper_bound(planes.begin() + 1, planes.end() - 1, v);
+  return static_cast<int>(it - (planes.begin() + 1));
+}
+
+}  // namespace
+
+int DomainCuts::box_of(double xp, double yp) const {
+  return slab_of(x, xp) + px() * slab_of(y, yp);
+}
+
+DomainCuts equal_cuts(const TankConfig& tank, const DomainCutOptions& opt) {
+  check_options(tank, opt);
+  DomainCuts cuts;
+  for (int k = 0; k <= opt.px; ++k) cuts.x.push_back(tank.length * k / opt.px);
+  for (int k = 0; k <= opt.py; ++k) cuts.y.push_back(tank.width * k / opt.py);
+  constrain(cuts.x, tank.length, opt.min_width, opt.snap);
+  constrain(cuts.y, tank.width, opt.min_width, opt.snap);
+  return cuts;
+}
+
+std::vector<double> grain_work(const NeighborList& nl, std::size_t grains) {
+  std::vector<double> w(grains, 1.0);
+  if (nl.rows() == grains)
+    for (std::size_t i = 0; i < grains; ++i) w[i] += nl.end(i) - nl.begin(i);
+  return w;
+}
+
+DomainCuts balanced_cuts(const ParticleStore& p, const std::vector<double>& work, const TankConfig& tank,
+                         const DomainCutOptions& opt) {
+  check_options(tank, opt);
+  if (work.size() != p.size()) throw std::invalid_argument("domain cuts: one work value per grain expected");
+  DomainCuts cuts;
+  cuts.x = quantile_planes(p, p.x, work, opt.px, tank.length);
+  cuts.y = quantile_planes(p, p.y, work, opt.py, tank.width);
+  constrain(cuts.x, tank.length, opt.min_width, opt.snap);
+  constrain(cuts.y, tank.width, opt.min_width, opt.snap);
+  return cuts;
+}
+
+std::vector<double> box_work(const DomainCuts& cuts, const ParticleStore& p,
+                             const std::vector<double>& work) {
+  std::vector<double> out(static_cast<std::size_t>(cuts.px() * cuts.py()), 0.0);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    out[static_cast<std::size_t>(cuts.box_of(p.x[i], p.y[i]))] += work[i];
+  return out;
+}
+
+double imbalance(const std::vector<double>& box_work) {
+  if (box_work.empty()) return 1.0;
+  const double total = std::accumulate(box_work.begin(), box_work.end(), 0.0);
+  if (total <= 0.0) return 1.0;
+  return *std::max_element(box_work.begin(), box_work.end()) * static_cast<double>(box_work.size()) / total;
+}
+
+}  // namespace grainflow::dem

@@ -1,0 +1,55 @@
+#pragma once
+// The DEM's sub-domains for a run on px x py ranks, and the cuts that keep their work equal as the column
+// spreads: a brick of boxes (px slabs along x, the flow; py along y, across the tank; z is never cut), its
+// cut planes placed at the weighted quantiles of the grains' positions (the "shift" balance of LAMMPS,
+// src/balance.cpp, on the work of each grain rather than its count). A distributed run re-places them at its
+// list rebuilds, where grains migrate anyway; between two re-cuts the boxes keep their planes.
+//
+// Work model: a grain costs one unit plus one per entry of its neighbour-list row (pass 1a's distance test
+// runs per entry, the law per touching entry, the integration per grain; grain_work()). Imbalance = max over
+// the boxes of their work / the mean work (1 = perfect; a run goes at the pace of its slowest box).
+//
+// Constraints: every box is at least `min_width` wide (a ghost layer of one neighbour only: the cut-off
+// 2 r_max + skin); with `snap` > 0 every cut lies on a multiple of snap from the tank's origin (the fluid
+// grid's cell faces, so that the fluid and the grains share the cuts).
+#include <cstddef>
+#include <vector>
+
+#include "grainflow/solver/dem/neighbor_list.hpp"
+#include "grainflow/solver/dem/particles.hpp"
+#include "grainflow/solver/dem/walls.hpp"
+
+namespace grainflow::dem {
+
+struct DomainCutOptions {
+  int px = 1, py = 1;      // boxes along x and y, >= 1
+  double min_width = 0.0;  // the narrowest box [m]
+  double snap = 0.0;       // cuts on multiples of this [m]; 0: anywhere
+};
+
+// The brick: x planes 0 = x[0] < x[1] < ... < x[px] = length, y planes likewise over the width.
+struct DomainCuts {
+  std::vector<double> x, y;
+  int px() const { return static_cast<int>(x.size()) - 1; }
+  int py() const { return static_cast<int>(y.size()) - 1; }
+  // Box (ix, iy) of a position, as index ix + px iy; a position outside the tank goes to the nearest box.
+  int box_of(double px_pos, double py_pos) const;
+};
+
+// Equal cuts (the decomposition before any work is known).
+DomainCuts equal_cuts(const TankConfig& tank, const DomainCutOptions& opt);
+
+// Per grain (slot order): 1 + the entries of its row in the half neighbour list.
+std::vector<double> grain_work(const NeighborList& nl, std::size_t grains);
+
+// Cuts whose boxes hold equal shares of `work` (slot order, one value per grain of p), within the
+// constraints. Deterministic: grains are ordered by position, then by permanent id.
+// Throws std::invalid_argument when the tank cannot hold px (py) boxes of min_width.
+DomainCuts balanced_cuts(const ParticleStore& p, const std::vector<double>& work, const TankConfig& tank,
+                         const DomainCutOptions& opt);
+
+// Work per box under `cuts` (index ix + px iy), and its max / mean.
+std::vector<double> box_work(const DomainCuts& cuts, const ParticleStore& p, const std::vector<double>& work);
+double imbalance(const std::vector<double>& box_work);
+
+}  // namespace grainflow::dem

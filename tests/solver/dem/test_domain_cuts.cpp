@@ -1,0 +1,164 @@
+// The DEM's balanced sub-domains (domain_cuts.hpp): cuts at the weighted quantiles within the width and snap
+// constraints, the granularity bound of the balance, and (slow label) the imbalance through a whole column
+// collapse on 4 boxes with the cuts re-placed at intervals, against the goal of max/mean <= 1.15.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "dem_test_util.hpp"
+#include "grainflow/solver/dem/domain_cuts.hpp"
+#include "grainflow/solver/dem/packing.hpp"
+
+using namespace grainflow::dem;
+
+namespace {
+
+[[maybe_unused]] std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// n grains with x from `xdist` over [0, 0.1] (y uniform over [0, 0.02]), ids in slot order.
+template <class Dist>
+[[maybe_unused]] ParticleStore grains(std::size_t n, Dist xdist, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> y(0.0, 0.02);
+  ParticleStore p;
+  for (std::size_t i = 0; i < n; ++i)
+    p.add(static_cast<std::uint32_t>(i), {std::clamp(xdist(rng), 0.0, 0.1), y(rng), 0.001}, 4e-4, 2500.0);
+  return p;
+}
+
+[[maybe_unused]] TankConfig tank() {
+  TankConfig t;
+  t.length = 0.1;
+  t.width = 0.02;
+  return t;
+}
+
+}  // namespace
+
+#ifndef GRAINFLOW_DEM_SLOW
+TEST(DomainCuts, EqualCutsSplitTheTankEvenly) {
+  const DomainCuts c = equal_cuts(tank(), DomainCutOptions{4, 2, 0.0, 0.0});
+  ASSERT_EQ(c.px(), 4);
+  ASSERT_EQ(c.py(), 2);
+  EXPECT_DOUBLE_EQ(c.x[1], 0.025);
+  EXPECT_DOUBLE_EQ(c.x[4], 0.1);
+  EXPECT_DOUBLE_EQ(c.y[1], 0.01);
+  EXPECT_EQ(c.box_of(0.03, 0.015), 1 + 4 * 1);
+  EXPECT_EQ(c.box_of(-1.0, 5.0), 0 + 4 * 1);  // outside: the nearest box
+}
+
+// Along one direction the balance is exact up to one grain: a box holds at most W / p + w_max (the quantile
+// plane lies between two grains), so max/mean <= 1 + p w_max / W.
+TEST(DomainCuts, SlabsAlongXBalanceToWithinOneGrainsWork) {
+  std::exponential_distribution<double> front(60.0);  // a heap at x = 0 thinning out along x, as a deposit
+  const ParticleStore p = grains(5000, front, 7);
+  std::mt19937_64 rng(3);
+  std::uniform_int_distribution<int> entries(0, 12);
+  std::vector<double> work(p.size());
+  for (double& w : work) w = 1.0 + entries(rng);
+  double total = 0.0, wmax = 0.0;
+  for (double w : work) total += w, wmax = std::max(wmax, w);
+  for (int px : {2, 3, 4, 8}) {
+    const DomainCuts c = balanced_cuts(p, work, tank(), DomainCutOptions{px, 1, 0.0, 0.0});
+    const double imb = imbalance(box_work(c, p, work));
+    EXPECT_LE(imb, 1.0 + px * wmax / total) << px;
+    // Equal cuts of this heap leave the first box with most of the work.
+    const double equal = imbalance(box_work(equal_cuts(tank(), DomainCutOptions{px, 1, 0.0, 0.0}), p, work));
+    EXPECT_GT(equal, 1.5) << px;
+  }
+}
+
+TEST(DomainCuts, WidthAndSnapConstraintsHold) {
+  std::exponential_distribution<double> front(200.0);  // nearly all within 10 mm of x = 0
+  const ParticleStore p = grains(4000, front, 11);
+  const std::vector<double> work(p.size(), 1.0);
+  const DomainCutOptions opt{4, 2, 0.004, 0.0025};  // boxes >= 4 mm, cuts on the 2.5 mm fluid cells
+  const DomainCuts c = balanced_cuts(p, work, tank(), opt);
+  for (const auto* planes : {&c.x, &c.y})
+    for (std::size_t k = 1; k < planes->size(); ++k) {
+      EXPECT_GE((*planes)[k] - (*planes)[k - 1], 0.005 - 1e-12) << k;  // 4 mm rounded up to 2 cells
+      const double cells = (*planes)[k] / 0.0025;
+      EXPECT_NEAR(cells, std::round(cells), 1e-9) << k;
+    }
+  EXPECT_NE(error_of([&] {
+              balanced_cuts(p, work, tank(), DomainCutOptions{30, 1, 0.004, 0.0});
+            }).find("30 boxes along x"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] {
+              balanced_cuts(p, {1.0}, tank(), DomainCutOptions{2, 1, 0.0, 0.0});
+            }).find("work"),
+            std::string::npos);
+}
+
+TEST(DomainCuts, DeterministicAndIndependentOfSlotOrder) {
+  std::normal_distribution<double> mid(0.05, 0.01);
+  ParticleStore p = grains(3000, mid, 5);
+  const std::vector<double> work(p.size(), 1.0);
+  const DomainCuts a = balanced_cuts(p, work, tank(), DomainCutOptions{3, 2, 0.0, 0.0});
+  std::vector<std::uint32_t> reversed(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) reversed[i] = static_cast<std::uint32_t>(p.size() - 1 - i);
+  p.permute(reversed);
+  const DomainCuts b = balanced_cuts(p, work, tank(), DomainCutOptions{3, 2, 0.0, 0.0});
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.y, b.y);
+}
+
+#else
+// A D1-like collapse (a = h0/l0 = 0.5, ~1800 grains of 0.8 mm, periodic slab) to T = t/sqrt(h0/g) = 8 on
+// 4 x 1 and 2 x 2 boxes: the cuts are re-placed every `recut` steps from the grains' work then, and the
+// imbalance is measured just before each re-cut (the worst moment: the boxes have kept their planes while
+// the grains moved). Goal from the distributed-run design: max/mean <= 1.15 throughout.
+TEST(DomainCutsSlow, ImbalanceThroughAColumnCollapseOnFourBoxes) {
+  PackingConfig pc;
+  pc.column_length = 0.02;
+  pc.column_height = 0.01;
+  pc.width = 0.004;
+  pc.diameter = 8e-4;
+  pc.size_spread = 0.1;
+  pc.grain = grainflow::dem::test::glass();
+  pc.wall = grainflow::dem::test::glass();
+  pc.grain_grain = Interaction{0.9, 0.4, 0.0};
+  pc.grain_wall = Interaction{0.9, 0.4, 0.0};
+  pc.threads = 2;
+  const PackingResult packed = pack_column(pc);
+  ASSERT_TRUE(packed.settled);
+  EngineConfig e = packing_engine_config(pc);
+  e.tank.length = 0.08;
+  e.gate = GateConfig{GateMode::lifting, pc.column_length, pc.gate_thickness, 1.0, 0.0};
+  const MaterialSet mats = packing_materials(pc, false);
+  const double t_end = 8.0 * std::sqrt(pc.column_height / 9.81);
+  const auto steps = static_cast<std::uint64_t>(t_end / e.dt);
+  const std::uint64_t recut = 2000;  // about 4 list rebuilds of the spreading front
+  const double min_width = 2 * 0.5 * 1.1 * pc.diameter + e.skin;
+  std::printf("%zu grains, %llu steps\n", packed.particles.size(), static_cast<unsigned long long>(steps));
+  for (const DomainCutOptions opt :
+       {DomainCutOptions{4, 1, min_width, 0.0}, DomainCutOptions{2, 2, min_width, 0.0}}) {
+    Engine run(e, mats, packed.particles);
+    double worst = 1.0, worst_t = 0.0, equal_worst = 1.0;
+    DomainCuts cuts =
+        balanced_cuts(run.particles(), grain_work(run.neighbors(), run.particles().size()), e.tank, opt);
+    for (std::uint64_t done = 0; done < steps; done += recut) {
+      run.run(recut);
+      const std::vector<double> work = grain_work(run.neighbors(), run.particles().size());
+      const double imb = imbalance(box_work(cuts, run.particles(), work));
+      if (imb > worst) worst = imb, worst_t = run.time();
+      equal_worst =
+          std::max(equal_worst, imbalance(box_work(equal_cuts(e.tank, opt), run.particles(), work)));
+      cuts = balanced_cuts(run.particles(), work, e.tank, opt);
+    }
+    std::printf("%d x %d boxes: worst imbalance %.3f at T = %.2f (equal cuts: %.2f)\n", opt.px, opt.py, worst,
+                worst_t / std::sqrt(pc.column_height / 9.81), equal_worst);
+    EXPECT_LE(worst, 1.15) << opt.px << " x " << opt.py;
+  }
+}
+#endif
