@@ -688,12 +688,22 @@ components:
       type: [object, "null"]
       properties:
         phase: {type: string, description: 'packing, collapse, writing'}
-        fraction: {type: number, minimum: 0, maximum: 1}
+        fraction: {type: number, minimum: 0, maximum: 1, description: 'of the phase (packing: of its estimated steps)'}
         t: {type: number, description: s}
         T: {type: number}
         wall_s: {type: number}
-        eta_s: {type: number, description: 's; 0 when unknown'}
+        eta_s: {type: number, description: 's left in the phase; 0 when unknown'}
         particle_steps_per_s: {type: number}
+        packing:
+          type: [object, "null"]
+          description: the packing phase only
+          properties:
+            stage: {type: string, enum: [fill, restore]}
+            grains: {type: integer, description: grains placed}
+            steps: {type: integer}
+            kinetic_ratio: {type: number, description: 'settling kinetic energy KE / (N m g d)'}
+            kinetic_tolerance: {type: number, description: 'the stage ends below this'}
+            steps_left: {type: [integer, "null"], description: 'extrapolated from the decay of ln KE; null when unknown'}
     JobFields:
       description: The fields of a job in every form
       type: object

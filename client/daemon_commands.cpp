@@ -855,7 +855,8 @@ void add_daemon_commands(CLI::App& app) {
     auto o = std::make_shared<ConnectionOptions>();
     auto a = std::make_shared<SweepArgs>();
     auto* c = command("sweep", "Submit an aspect-ratio sweep of a preset; prints the sweep id");
-    c->add_option("--preset", a->preset, "Base preset: D1, D2, S1 or S2")->required();
+    c->add_option("--preset", a->preset, "Base preset: D1, D2, S1 or S2")
+        ->required();
     c->add_option("--resolution", a->resolution, "paper, coarse or tiny")->capture_default_str();
     c->add_option("--aspect-ratios", a->ratios, "Aspect ratios h0/l0, e.g. 0.5,1,1.46,2,3")
         ->delimiter(',')
@@ -929,7 +930,14 @@ std::string progress_text(const json& job) {
   if (!p.is_object()) return str(job, "status") == "queued" ? "waiting for a worker" : "";
   std::ostringstream os;
   os << std::fixed << std::setprecision(1) << str(p, "phase") << " " << std::setw(5)
-     << 100.0 * p.value("fraction", 0.0) << "%  T " << std::setprecision(2) << p.value("T", 0.0) << "  ETA ";
+     << 100.0 * p.value("fraction", 0.0) << "%";
+  const json k = p.contains("packing") ? p["packing"] : json();
+  if (k.is_object())  // the packing phase: its settling energy against the threshold that ends it
+    os << "  " << str(k, "stage") << ", " << k.value("grains", 0) << " grains, KE " << std::scientific
+       << std::setprecision(1) << k.value("kinetic_ratio", 0.0) << " / " << k.value("kinetic_tolerance", 0.0)
+       << std::fixed << "  ETA ";
+  else
+    os << "  T " << std::setprecision(2) << p.value("T", 0.0) << "  ETA ";
   const double eta = p.value("eta_s", 0.0);
   if (eta > 0.0)
     os << std::setprecision(0) << eta << " s";

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <fstream>
@@ -48,9 +49,17 @@ void print_progress(const run::Progress& p, bool json, bool tty) {
     return;
   }
   std::ostringstream line;
-  line << std::fixed << std::setprecision(1) << p.phase << " " << std::setw(5) << 100.0 * p.fraction
-       << "%  T " << std::setprecision(2) << p.T << "  wall " << std::setprecision(0) << p.wall_s
-       << " s  ETA " << p.eta_s << " s";
+  line << std::fixed << std::setprecision(1) << p.phase << " " << std::setw(5) << 100.0 * p.fraction << "%";
+  if (p.packing.is_object()) {  // the fill's settling energy against the threshold that ends it
+    line << "  " << p.packing.value("stage", "") << ", " << p.packing.value("grains", 0) << " grains, KE "
+         << std::setprecision(1) << std::scientific << p.packing.value("kinetic_ratio", 0.0) << " / "
+         << p.packing.value("kinetic_tolerance", 0.0) << std::fixed << "  wall " << std::setprecision(0)
+         << p.wall_s << " s  ETA "
+         << (p.eta_s > 0.0 ? std::to_string(std::lround(p.eta_s)) + " s" : "unknown");
+  } else {
+    line << "  T " << std::setprecision(2) << p.T << "  wall " << std::setprecision(0) << p.wall_s
+         << " s  ETA " << p.eta_s << " s";
+  }
   if (p.particle_steps_per_s > 0.0)
     line << "  " << std::setprecision(2) << std::scientific << p.particle_steps_per_s << " particle-steps/s";
   if (tty) {
@@ -141,7 +150,8 @@ int run_local(const RunOptionsCli& o) {
 void add_run_command(CLI::App& app) {
   auto o = std::make_shared<RunOptionsCli>();
   auto* run = app.add_subcommand("run", "Run one job locally (no daemon) and write its HDF5 result");
-  run->add_option("--preset", o->preset, "D1, D2, S1, S2, settling or dam_break");
+  run->add_option("--preset", o->preset,
+                  "D1, D2, S1, S2, settling or dam_break");
   run->add_option("--resolution", o->resolution, "paper, coarse or tiny")->capture_default_str();
   run->add_option("--set", o->sets,
                   "Override one parameter: path=value (repeatable; see `grainflow params`)");

@@ -18,8 +18,13 @@ function progressCell(job) {
   const p = job.progress || {};
   if (job.status === 'running') {
     const f = typeof p.fraction === 'number' ? p.fraction : 0;
+    const k = p.packing;  // the packing phase: its settling energy against the threshold that ends it
+    const detail = k && typeof k.kinetic_ratio === 'number'
+      ? ` ${esc(k.stage || '')}, ${esc(k.grains)} grains, KE ${k.kinetic_ratio.toExponential(1)} / ${Number(k.kinetic_tolerance).toExponential(0)}` +
+        (p.eta_s > 0 ? `, ETA ${Math.round(p.eta_s)} s` : '')
+      : (typeof p.T === 'number' ? ` T=${p.T.toFixed(2)}` : '');
     return `<progress max="1" value="${f}" aria-label="progress"></progress> ${Math.round(f * 100)}%` +
-      ` <span class="muted">${esc(p.phase || '')}${typeof p.T === 'number' ? ` T=${p.T.toFixed(2)}` : ''}</span>`;
+      ` <span class="muted">${esc(p.phase || '')}${detail}</span>`;
   }
   if (job.status === 'succeeded') return '<progress max="1" value="1" aria-label="progress"></progress> 100%';
   return '';
@@ -335,6 +340,8 @@ async function renderJob(id) {
       ${job.sweep_id ? `<dt>sweep</dt><dd><a href="#/sweep/${esc(job.sweep_id)}">${esc(job.sweep_id)}</a></dd>` : ''}
       <dt>created</dt><dd>${when(job.created_at)}</dd><dt>finished</dt><dd>${when(job.finished_at)}</dd>
       ${s.grains ? `<dt>grains</dt><dd>${esc(s.grains)}</dd>` : ''}
+      ${typeof s.phi0_achieved === 'number' && s.phi0_achieved > 0 ? `<dt>packing φ0</dt><dd id="job-phi0">${fmt(s.phi0_achieved, 4)}
+        <span class="muted">(target ${fmt(sc ? sc.phi0 : NaN, 3)}; spread ${fmt(s.phi0_spread, 4)} over 4 d boxes)</span></dd>` : ''}
       ${typeof s.final_runout_over_l0 === 'number' ? `<dt>final runout</dt><dd>(x_f−l0)/l0 = ${fmt(s.final_runout_deposit_over_l0)}
         (connected deposit; threshold front ${fmt(s.final_runout_over_l0)}, 99 % of the volume ${fmt(s.final_runout_x99_over_l0)}),
         (x_f−l0)/h0 = ${fmt(s.final_runout_deposit_over_h0)}</dd>` : ''}

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -31,8 +32,8 @@ EngineConfig packing_engine_config(const PackingConfig& cfg) {
 MaterialSet packing_materials(const PackingConfig& cfg, bool filling) {
   Interaction gg = cfg.grain_grain, gw = cfg.grain_wall;
   if (filling) {
-    gg = Interaction{cfg.fill_restitution, cfg.fill_friction, 0.0};
-    gw = Interaction{cfg.fill_restitution, cfg.fill_friction, 0.0};
+    gg = Interaction{cfg.fill_restitution, cfg.fill_friction, cfg.fill_rolling_friction};
+    gw = Interaction{cfg.fill_restitution, cfg.fill_friction, cfg.fill_rolling_friction};
   }
   MaterialSet m = MaterialSet::single(cfg.grain, gg, cfg.wall, gw);
   m.normal_model = cfg.normal_model;
@@ -148,17 +149,30 @@ PackingResult pack_column(const PackingConfig& cfg) {
   const double ke_scale = total_mass * g * d;  // N m g d with m the mean grain mass
   PackingResult res;
   std::uint64_t total_steps = 0;
+  const std::size_t placed = eng.particles().size();
   auto settle = [&](std::uint64_t max_steps, std::uint64_t min_steps, bool check_speed) {
     std::uint64_t done = 0;
     while (done < max_steps && !res.cancelled) {
       eng.run(cfg.check_every);
       done += cfg.check_every;
       total_steps += cfg.check_every;
-      if (cfg.should_stop && cfg.should_stop(total_steps)) {
-        res.cancelled = true;
-        break;
-      }
       const double ke = eng.kinetic_energy() / ke_scale;
+      if (cfg.should_stop) {
+        PackingProgress progress;
+        progress.stage = check_speed ? PackingProgress::Stage::restore : PackingProgress::Stage::fill;
+        progress.grains = placed;
+        progress.steps = total_steps;
+        progress.stage_steps = done;
+        progress.stage_min_steps = min_steps;
+        progress.stage_max_steps = max_steps;
+        progress.kinetic_ratio = ke;
+        progress.kinetic_tolerance = cfg.ke_tolerance;
+        progress.sim_time = eng.time();
+        if (cfg.should_stop(progress)) {
+          res.cancelled = true;
+          break;
+        }
+      }
       if (cfg.verbose)
         std::fprintf(stderr, "  packing: t = %.4f s, step %llu, KE/(N m g d) = %.3e\n", eng.time(),
                      static_cast<unsigned long long>(done), ke);
@@ -215,7 +229,72 @@ PackingResult pack_column(const PackingConfig& cfg) {
   res.phi = z1 > z0 && x1 > x0 ? phi_of(z0, z1) : 0.0;
   for (double z = 0.0; z + d <= res.surface_height; z += d)
     res.profile.push_back({z + 0.5 * d, phi_of(z, z + d)});
+  // Spread: the interior cut into nbx x nbz boxes of about 4 d by 4 d (at least two each way).
+  if (z1 > z0 && x1 > x0) {
+    const int nbx = std::max(2, static_cast<int>(std::floor((x1 - x0) / (4.0 * d))));
+    const int nbz = std::max(2, static_cast<int>(std::floor((z1 - z0) / (4.0 * d))));
+    const double bx = (x1 - x0) / nbx, bz = (z1 - z0) / nbz;
+    double sum = 0.0, sum2 = 0.0;
+    res.phi_min = 1.0;
+    res.phi_max = 0.0;
+    for (int i = 0; i < nbx; ++i)
+      for (int k = 0; k < nbz; ++k) {
+        const double xa = x0 + bx * i, za = z0 + bz * k;
+        const double f = cut_y ? solid_fraction(q, xa, xa + bx, y0, y1, za, za + bz)
+                               : solid_fraction(q, xa, xa + bx, za, za + bz, cfg.width);
+        sum += f;
+        sum2 += f * f;
+        res.phi_min = std::min(res.phi_min, f);
+        res.phi_max = std::max(res.phi_max, f);
+      }
+    const double nb = static_cast<double>(nbx) * nbz, mean = sum / nb;
+    res.phi_spread = std::sqrt(std::max(0.0, sum2 / nb - mean * mean));
+  }
   return res;
+}
+
+namespace {
+
+// Fill frictions against the interior solid fraction they pack equal grains to: lattice insertion, e = 0.3
+// while filling, true frictions restored before the rest check (pack_column). Measured on the tiny D1 column
+// (periodic 5 d slab of d = 4 mm, 1654 grains, seed 1, every fill settled) with throwaway runs of
+// pack_column() at these frictions (docs/dem.md "Packing"); 0.1 -> 0.61 is the default fill of every preset
+// (0.6105 on this column, 0.610-0.613 on test_dem_packing's) and 0.02 -> 0.63 is test_dem_packing's column.
+// Sliding friction alone saturates near 0.567 (mu = 1, 2, 5, 10: 0.5694, 0.5643, 0.5700, 0.5672, so +-0.003
+// is the seed-to-seed scale); a little rolling resistance packs looser (mu_r = 0.02: 0.5612); mu_r >= 0.06
+// packs looser still (0.548) but the fill no longer settles within max_fill_steps, so it is not used.
+// Friction during the fill is the protocol of Silbert (2010, Soft Matter 6, 2918) and Farrell, Martini &
+// Menon (2010, Soft Matter 6, 2925): frictional grains jam looser, towards random loose packing (~0.55).
+struct FillPoint {
+  double phi, mu, mu_r;
+};
+constexpr FillPoint fill_table[] = {
+    {0.5612, 1.0, 0.02}, {0.5694, 1.0, 0.0}, {0.5718, 0.7, 0.0}, {0.5764, 0.5, 0.0},
+    {0.5831, 0.35, 0.0}, {0.5975, 0.2, 0.0}, {0.610, 0.1, 0.0},  {0.630, 0.02, 0.0},
+};
+
+}  // namespace
+
+FillFriction fill_friction_for(double phi_target, double size_spread) {
+  // A size spread packs denser: + 0.25 s on mu keeps 0.61 at s = 0.2 (0.15 gives 0.6179 where 0.1 gives
+  // 0.6227, test_dem_packing); the shift is calibrated at 0.61 only and applied at every target.
+  const double spread_term = 0.25 * size_spread;
+  constexpr auto n = std::size(fill_table);
+  auto at = [&](const FillPoint& p) { return FillFriction{p.mu + spread_term, p.mu_r}; };
+  if (phi_target <= fill_table[0].phi) return at(fill_table[0]);
+  for (std::size_t i = 1; i < n; ++i) {
+    const FillPoint a = fill_table[i - 1], b = fill_table[i];
+    if (phi_target == b.phi) return at(b);  // the table's own points exactly (0.61 -> 0.1)
+    if (phi_target < b.phi) {
+      const double f = (phi_target - a.phi) / (b.phi - a.phi);
+      return {a.mu + f * (b.mu - a.mu) + spread_term, a.mu_r + f * (b.mu_r - a.mu_r)};
+    }
+  }
+  return at(fill_table[n - 1]);
+}
+
+PhiRange reachable_phi_range() {
+  return {fill_table[0].phi, fill_table[std::size(fill_table) - 1].phi};
 }
 
 void save_packing(const std::string& path, const ParticleStore& p, double density) {

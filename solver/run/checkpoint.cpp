@@ -174,6 +174,11 @@ std::string encode_run_state(const RunState& s) {
   w.put<std::uint8_t>(s.events_done);
   w.put(s.last);
   w.put(s.phi0_achieved);
+  w.put(s.phi0_spread);
+  w.put(s.phi0_min);
+  w.put(s.phi0_max);
+  w.put(s.fill_friction);
+  w.put(s.fill_rolling_friction);
   w.put<std::uint8_t>(s.packing_from_cache);
   w.put(s.packing_wall_s);
   w.put(s.wall_s);
@@ -203,6 +208,11 @@ RunState decode_run_state(std::string_view bytes, const std::string& what) {
   s.events_done = r.get<std::uint8_t>("events_done") != 0;
   s.last = r.get<collapse::CollapseMeasures>("last measures");
   s.phi0_achieved = r.get<double>("phi0_achieved");
+  s.phi0_spread = r.get<double>("phi0_spread");
+  s.phi0_min = r.get<double>("phi0_min");
+  s.phi0_max = r.get<double>("phi0_max");
+  s.fill_friction = r.get<double>("fill_friction");
+  s.fill_rolling_friction = r.get<double>("fill_rolling_friction");
   s.packing_from_cache = r.get<std::uint8_t>("packing_from_cache") != 0;
   s.packing_wall_s = r.get<double>("packing_wall_s");
   s.wall_s = r.get<double>("wall_s");

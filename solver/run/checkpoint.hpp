@@ -33,7 +33,7 @@
 
 namespace grainflow::run {
 
-inline constexpr std::uint32_t kCheckpointVersion = 1;
+inline constexpr std::uint32_t kCheckpointVersion = 2;  // 2: the packing's phi spread and fill friction
 
 // A checkpoint that belongs to another run (spec, build or thread count): resuming from it could not
 // reproduce the uninterrupted run, so it is refused.
@@ -80,6 +80,7 @@ struct RunState {
   collapse::CollapseMeasures last;  // a collapse's newest measures
   // Summary parts decided before the loop.
   double phi0_achieved = 0.0;
+  double phi0_spread = 0.0, phi0_min = 0.0, phi0_max = 0.0, fill_friction = 0.0, fill_rolling_friction = 0.0;
   bool packing_from_cache = false;
   double packing_wall_s = 0.0;
   double wall_s = 0.0;  // wall time spent on the run up to this checkpoint (all earlier segments)

@@ -16,6 +16,7 @@
 #include "grainflow/solver/dem/engine_state.hpp"
 #include "grainflow/solver/mapping/solid_fraction_field.hpp"
 #include "packing_cache.hpp"
+#include "packing_progress.hpp"
 #include "run_loop.hpp"
 
 namespace grainflow::run {
@@ -67,12 +68,18 @@ std::optional<dem::ParticleStore> pack_fresh(const ScenarioSetup& setup, const d
                                              RunSummary& summary) {
   const RunOptions& options = setup.options;
   dem::PackingConfig watched = packing;
-  auto last_report = std::chrono::steady_clock::now();
-  watched.should_stop = [&](std::uint64_t) {
+  const auto start = std::chrono::steady_clock::now();
+  auto last_report = start;
+  PackingProgressEstimate estimate;
+  watched.should_stop = [&](const dem::PackingProgress& p) {
     const auto now = std::chrono::steady_clock::now();
+    estimate.update(p, std::chrono::duration<double>(now - start).count());
     if (std::chrono::duration<double>(now - last_report).count() >= options.progress_interval_s) {
       last_report = now;
-      setup.report(Progress{"packing", 0.0, 0.0, 0.0, setup.wall_s(), 0.0, 0.0});
+      Progress report{"packing",      estimate.fraction(), 0.0, 0.0,
+                      setup.wall_s(), estimate.eta_s(),    0.0, nullptr};
+      report.packing = estimate.to_json();
+      setup.report(report);
     }
     return setup.cancelled();
   };
@@ -91,6 +98,9 @@ std::optional<dem::ParticleStore> pack_fresh(const ScenarioSetup& setup, const d
   if (!reloaded) throw std::runtime_error("cannot read back the packing written to " + cache_dir.string());
   if (options.packing_cache_dir.empty()) std::filesystem::remove_all(cache_dir);
   summary.phi0_achieved = packed.phi;
+  summary.phi0_spread = packed.phi_spread;
+  summary.phi0_min = packed.phi_min;
+  summary.phi0_max = packed.phi_max;
   return std::move(reloaded->particles);
 }
 
@@ -104,16 +114,26 @@ std::optional<dem::ParticleStore> packed_grains(const ScenarioSetup& setup, cons
   if (cached) {
     grains = std::move(cached->particles);
     summary.phi0_achieved = cached->phi;
+    summary.phi0_spread = cached->phi_spread;
+    summary.phi0_min = cached->phi_min;
+    summary.phi0_max = cached->phi_max;
     summary.packing_from_cache = true;
   } else {
     grains = pack_fresh(setup, packing, summary);
     if (!grains) return std::nullopt;
   }
   summary.packing_wall_s = setup.wall_s();
-  if (std::abs(summary.phi0_achieved - setup.spec.column.phi0) > 0.01)
+  summary.fill_friction = packing.fill_friction;
+  summary.fill_rolling_friction = packing.fill_rolling_friction;
+  if (std::abs(summary.phi0_achieved - setup.spec.column.phi0) > 0.01) {
+    const dem::PhiRange reach = dem::reachable_phi_range();
     summary.warnings.push_back(
         "the packing reached phi0 = " + std::to_string(summary.phi0_achieved) +
-        ", more than 0.01 from column.phi0 = " + std::to_string(setup.spec.column.phi0));
+        ", more than 0.01 from column.phi0 = " + std::to_string(setup.spec.column.phi0) + " (fill friction " +
+        std::to_string(packing.fill_friction) + ", rolling " + std::to_string(packing.fill_rolling_friction) +
+        "; the calibrated fill reaches " + std::to_string(reach.min) + " to " + std::to_string(reach.max) +
+        " with equal grains in a periodic slab, docs/dem.md \"Packing\")");
+  }
   return grains;
 }
 
@@ -369,7 +389,7 @@ void CollapseScenario::write_attributes(io::ResultWriter& writer, const RunState
 }  // namespace
 
 std::unique_ptr<Scenario> make_collapse(const ScenarioSetup& setup, RunState&, RunSummary& summary) {
-  setup.report(Progress{"packing", 0.0, 0.0, 0.0, setup.wall_s(), 0.0, 0.0});
+  setup.report(Progress{"packing", 0.0, 0.0, 0.0, setup.wall_s(), 0.0, 0.0, nullptr});
   const dem::PackingConfig packing = packing_config(setup.spec, setup.threads);
   const bool coupled = setup.spec.fluid.depth > 0.0 || setup.spec.fluid.air_in_dry_runs;
   std::optional<dem::EngineState> resumed;

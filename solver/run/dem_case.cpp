@@ -58,10 +58,14 @@ dem::PackingConfig packing_config(const api::JobSpec& s, int threads) {
   p.grain_wall = grain_wall_interaction(s);
   p.normal_model = normal_model(s);
   p.characteristic_velocity = s.grains.characteristic_velocity;
-  // Fill friction: the explicit value, else the one calibrated to reach phi0 = 0.61 (docs/dem.md "Packing"):
-  // 0.1 for equal grains (phi0 0.610-0.613) and 0.15 for a spread of 0.2 (0.6179; 0.1 gives 0.6227), linear
-  // in between and beyond. Other phi0 targets need an explicit value (the run warns when phi0 is missed).
-  p.fill_friction = s.column.fill_friction ? *s.column.fill_friction : 0.1 + 0.25 * s.grains.size_spread;
+  // Fill friction: the explicit value, else the one calibrated to reach the target column.phi0
+  // (dem::fill_friction_for, docs/dem.md "Packing"): 0.1 + 0.25 s at phi0 = 0.61, as every preset packs;
+  // higher for looser targets. The run warns when phi0 is missed by more than 0.01.
+  // Rolling friction while filling: the calibrated one (0 down to phi0 ~ 0.567), none with an explicit
+  // column.fill_friction.
+  const dem::FillFriction calibrated = dem::fill_friction_for(s.column.phi0, s.grains.size_spread);
+  p.fill_friction = s.column.fill_friction ? *s.column.fill_friction : calibrated.sliding;
+  p.fill_rolling_friction = s.column.fill_friction ? 0.0 : calibrated.rolling;
   p.dt = dem_time_step(s);
   p.skin = s.numerics.neighbor_skin * s.grains.diameter;
   p.gate_thickness = s.gate.thickness;

@@ -17,13 +17,19 @@ nlohmann::json Progress::to_json() const {
           {"T", T},
           {"wall_s", wall_s},
           {"eta_s", eta_s},
-          {"particle_steps_per_s", particle_steps_per_s}};
+          {"particle_steps_per_s", particle_steps_per_s},
+          {"packing", packing}};
 }
 
 nlohmann::json RunSummary::to_json() const {
   return {{"status", status},
           {"grains", grains},
           {"phi0_achieved", phi0_achieved},
+          {"phi0_spread", phi0_spread},
+          {"phi0_min", phi0_min},
+          {"phi0_max", phi0_max},
+          {"fill_friction", fill_friction},
+          {"fill_rolling_friction", fill_rolling_friction},
           {"final_t", final_t},
           {"final_T", final_T},
           {"final_front_x", final_front_x},

@@ -15,7 +15,9 @@ namespace grainflow::run {
 std::string packing_key(const api::JobSpec& s) {
   const nlohmann::json full = api::to_json(s);
   nlohmann::json key;
-  key["format"] = 2;  // bump when the packer changes what it produces (2: fill friction by size spread)
+  // Bump when the packer changes what it produces (2: fill friction by size spread; 3: the fill friction
+  // calibrated against the target column.phi0, and phi's spread in the metadata).
+  key["format"] = 3;
   key["grains"] = full["grains"];
   key["column"] = full["column"];
   key["tank"] = {{"width", s.tank.width}, {"sides", s.tank.sides}};
@@ -36,6 +38,9 @@ std::optional<CachedPacking> load_cached_packing(const std::filesystem::path& di
     const auto m = nlohmann::json::parse(in);
     CachedPacking c;
     c.phi = m.at("phi").get<double>();
+    c.phi_spread = m.at("phi_spread").get<double>();
+    c.phi_min = m.at("phi_min").get<double>();
+    c.phi_max = m.at("phi_max").get<double>();
     c.particles = dem::load_packing(data.string());
     if (static_cast<std::int64_t>(c.particles.size()) != m.at("grains").get<std::int64_t>())
       return std::nullopt;
@@ -56,6 +61,9 @@ void store_cached_packing(const std::filesystem::path& dir, const std::string& k
   {
     std::ofstream out(meta_tmp);
     out << nlohmann::json{{"phi", result.phi},
+                          {"phi_spread", result.phi_spread},
+                          {"phi_min", result.phi_min},
+                          {"phi_max", result.phi_max},
                           {"grains", result.particles.size()},
                           {"surface_height", result.surface_height},
                           {"settled", result.settled}}

@@ -14,6 +14,7 @@ namespace grainflow::run {
 struct CachedPacking {
   dem::ParticleStore particles;
   double phi = 0.0;
+  double phi_spread = 0.0, phi_min = 0.0, phi_max = 0.0;  // dem::PackingResult's
 };
 
 // SHA-256 of the packing-determining part of the spec.

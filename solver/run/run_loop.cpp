@@ -79,6 +79,11 @@ RunSummary RunLoop::run(const MakeScenario& make) {
     state_ = std::move(resume_->state);
     prior_wall_s_ = state_.wall_s;
     summary_.phi0_achieved = state_.phi0_achieved;
+    summary_.phi0_spread = state_.phi0_spread;
+    summary_.phi0_min = state_.phi0_min;
+    summary_.phi0_max = state_.phi0_max;
+    summary_.fill_friction = state_.fill_friction;
+    summary_.fill_rolling_friction = state_.fill_rolling_friction;
     summary_.packing_from_cache = state_.packing_from_cache;
     summary_.packing_wall_s = state_.packing_wall_s;
     summary_.warnings = state_.warnings;
@@ -199,12 +204,17 @@ void RunLoop::report_progress() {
   const auto particle_steps = static_cast<double>(scenario_->particle_steps() - particle_steps0_);
   report(Progress{scenario_->phase(), fraction, t, t / scenario_->time_scale(), seconds_since(start_),
                   fraction > 0.0 ? wall * (1.0 - fraction) / fraction : 0.0,
-                  wall > 0.0 ? particle_steps / wall : 0.0});
+                  wall > 0.0 ? particle_steps / wall : 0.0, nullptr});
 }
 
 void RunLoop::checkpoint(bool events_done) {
   state_.events_done = events_done;
   state_.phi0_achieved = summary_.phi0_achieved;
+  state_.phi0_spread = summary_.phi0_spread;
+  state_.phi0_min = summary_.phi0_min;
+  state_.phi0_max = summary_.phi0_max;
+  state_.fill_friction = summary_.fill_friction;
+  state_.fill_rolling_friction = summary_.fill_rolling_friction;
   state_.packing_from_cache = summary_.packing_from_cache;
   state_.packing_wall_s = summary_.packing_wall_s;
   state_.wall_s = prior_wall_s_ + seconds_since(start_);
@@ -225,7 +235,8 @@ RunSummary RunLoop::finish() {
   summary_.final_t = scenario_->time();
   summary_.final_T = summary_.final_t / scenario_->time_scale();
   scenario_->finish(summary_, state_);
-  report(Progress{"writing", 1.0, summary_.final_t, summary_.final_T, seconds_since(start_), 0.0, 0.0});
+  report(
+      Progress{"writing", 1.0, summary_.final_t, summary_.final_T, seconds_since(start_), 0.0, 0.0, nullptr});
   summary_.wall_time_s = prior_wall_s_ + seconds_since(start_);
   if (store_) summary_.checkpoints_written = store_->written();
   write_provenance(*writer_, spec_, summary_, threads_, started_at_);

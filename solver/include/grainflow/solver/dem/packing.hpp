@@ -1,7 +1,8 @@
 #pragma once
 // Filling the column behind the closed gate: grains inserted without overlap on a jittered lattice,
-// settled under gravity with reduced friction (dense packing), then the true friction restored and the
-// column settled again. Coloured vertical strips from the initial x. Deterministic for a seed.
+// settled under gravity with a fill friction that sets the solid fraction (low: dense, high: loose), then the
+// true friction restored and the column settled again. Coloured vertical strips from the initial x.
+// Deterministic for a seed.
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -12,6 +13,20 @@
 #include "grainflow/solver/dem/particles.hpp"
 
 namespace grainflow::dem {
+
+// Where a packing is, for progress reports: the stage, the steps done, and the settling kinetic energy
+// against the threshold that ends the stage.
+struct PackingProgress {
+  enum class Stage { fill, restore } stage = Stage::fill;
+  std::size_t grains = 0;             // grains placed on the insertion lattice (all of them, at once)
+  std::uint64_t steps = 0;            // steps done in all stages so far
+  std::uint64_t stage_steps = 0;      // steps done in this stage
+  std::uint64_t stage_min_steps = 0;  // the stage does not end before (the fill: the free-fall time)
+  std::uint64_t stage_max_steps = 0;  // nor after
+  double kinetic_ratio = 0.0;         // KE / (N m g d) now
+  double kinetic_tolerance = 0.0;     // the stage ends once kinetic_ratio is below this (and min_steps done)
+  double sim_time = 0.0;              // simulated time of the packing (s)
+};
 
 struct PackingConfig {
   double column_length = 0.0975;  // l0 (m): from the end wall x = 0 to the gate face
@@ -28,7 +43,12 @@ struct PackingConfig {
   // The contact law's normal part while filling and settling too (MaterialSet::normal_model).
   NormalModel normal_model = NormalModel::hertz;
   double characteristic_velocity = 1.0;  // m/s, for the linear spring
-  double fill_friction = 0.1;     // mu (grain-grain and grain-wall) while filling: calibrated to phi ~ 0.61
+  // mu (grain-grain and grain-wall) while filling: 0.1 gives phi ~ 0.61 for equal grains; fill_friction_for()
+  // maps a target phi onto it.
+  double fill_friction = 0.1;
+  // mu_r (grain-grain and grain-wall) while filling: 0 for every target the sliding friction reaches; the
+  // loosest targets need rolling resistance too (fill_friction_for()).
+  double fill_rolling_friction = 0.0;
   double fill_restitution = 0.3;  // e while filling (faster settling)
   double dt = 3e-6;               // s (19% of the Rayleigh time of 0.8 mm glass, Y = 50 MPa)
   double skin = 2e-4;             // m
@@ -46,9 +66,9 @@ struct PackingConfig {
   std::uint64_t restore_steps = 20000;  // max steps with the true friction restored
   int threads = 0;
   bool verbose = false;  // progress lines (step, KE ratio) on stderr
-  // Called every check_every steps with the steps done so far; returning true stops the packing at once
+  // Called every check_every steps with where the packing is; returning true stops the packing at once
   // (PackingResult::cancelled). Lets a run report progress and honour cancellation while it packs.
-  std::function<bool(std::uint64_t steps)> should_stop;
+  std::function<bool(const PackingProgress& progress)> should_stop;
 };
 
 struct PhiSample {
@@ -61,6 +81,10 @@ struct PackingResult {
   // Solid fraction of the column interior: 3 d from the end wall, gate, floor and surface, and with side
   // walls 3 d from them too where the slab is at least 12 d wide (else over the whole width).
   double phi = 0.0;
+  // Spread of phi over the interior: the standard deviation, the lowest and the highest of the solid
+  // fractions of the interior cut into boxes about 4 d long (x) and 4 d high (z), at least two each way, over
+  // the interior's width.
+  double phi_spread = 0.0, phi_min = 0.0, phi_max = 0.0;
   double surface_height = 0.0;     // mean of the highest grain top per 2d-wide x bin (m)
   std::vector<PhiSample> profile;  // phi per slab of thickness d in the interior
   std::uint64_t fill_steps = 0, restore_steps = 0;
@@ -80,6 +104,21 @@ EngineConfig packing_engine_config(const PackingConfig& cfg);
 MaterialSet packing_materials(const PackingConfig& cfg, bool filling);
 
 PackingResult pack_column(const PackingConfig& cfg);
+
+// The fill frictions (sliding mu, rolling mu_r) that pack a column of equal grains (or of diameters
+// d (1 +- size_spread)) to the interior solid fraction phi_target, from the calibration table in packing.cpp
+// (docs/dem.md "Packing"): linear between its points, clamped to its ends. mu = 0.1 + 0.25 size_spread and
+// mu_r = 0 at phi_target = 0.61.
+struct FillFriction {
+  double sliding = 0.1, rolling = 0.0;
+};
+FillFriction fill_friction_for(double phi_target, double size_spread);
+// The interior solid fractions the fill reaches with the calibrated fill frictions (equal grains): a target
+// outside cannot be reached within 0.01.
+struct PhiRange {
+  double min = 0.0, max = 0.0;
+};
+PhiRange reachable_phi_range();
 
 // Solid fraction of [x0, x1] x [0, width] x [z0, z1] (exact slab fractions per axis; a sphere cut by both
 // an x and a z face is counted with the product of its two fractions).

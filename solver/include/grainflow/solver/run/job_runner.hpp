@@ -17,13 +17,17 @@
 namespace grainflow::run {
 
 struct Progress {
-  std::string phase;      // "packing", then "collapse", "settling" or "dam_break", then "writing"
-  double fraction = 0.0;  // of the whole job, 0..1
-  double t = 0.0;         // simulated time, s
-  double T = 0.0;         // t / sqrt(h0/g)
+  std::string phase;  // "packing", then "collapse", "settling" or "dam_break", then "writing"
+  // Of the phase, 0..1: the packing's estimated steps (solver/run/packing_progress.hpp), else t / end time.
+  double fraction = 0.0;
+  double t = 0.0;  // simulated time, s
+  double T = 0.0;  // t / sqrt(h0/g)
   double wall_s = 0.0;
-  double eta_s = 0.0;  // estimated wall time left (0 when unknown)
+  double eta_s = 0.0;  // estimated wall time left in the phase (0 when unknown)
   double particle_steps_per_s = 0.0;
+  // The packing phase only (else null): stage (fill, restore), grains placed, steps, settling kinetic energy
+  // KE / (N m g d) against the threshold that ends the stage, and the steps left (null when unknown).
+  nlohmann::json packing;
   nlohmann::json to_json() const;
 };
 
@@ -52,6 +56,11 @@ struct RunSummary {
   std::string status;  // succeeded, cancelled
   std::int64_t grains = 0;
   double phi0_achieved = 0.0;  // packing's interior solid fraction
+  // Its spread over the interior (dem::PackingResult::phi_spread, phi_min, phi_max: boxes of about 4 d x 4
+  // d).
+  double phi0_spread = 0.0, phi0_min = 0.0, phi0_max = 0.0;
+  // The frictions the column was filled with (column.fill_friction, fill_rolling_friction or calibrated).
+  double fill_friction = 0.0, fill_rolling_friction = 0.0;
   double final_t = 0.0, final_T = 0.0;
   double final_front_x = 0.0;
   double final_runout_over_l0 = 0.0, final_runout_over_h0 = 0.0;

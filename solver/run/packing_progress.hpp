@@ -1,0 +1,33 @@
+#pragma once
+// The packing's progress for the run's reports: the settling kinetic energy of the fill decays about
+// exponentially once the grains have landed, so the steps left to its stop threshold are extrapolated from
+// the decay rate of ln(KE) over the last checks, and the steps never fall short of the fill's free-fall time.
+#include <cstdint>
+#include <deque>
+
+#include <nlohmann/json.hpp>
+
+#include "grainflow/solver/dem/packing.hpp"
+
+namespace grainflow::run {
+
+class PackingProgressEstimate {
+ public:
+  void update(const dem::PackingProgress& p, double wall_s);
+  // Fraction of the packing's estimated steps done, 0..1 (0 while the decay rate is not known yet).
+  double fraction() const { return fraction_; }
+  // Wall time left (s): 0 when unknown (the kinetic energy not decaying yet).
+  double eta_s() const { return eta_s_; }
+  // {"stage", "grains", "steps", "kinetic_ratio", "kinetic_tolerance", "steps_left"} (steps_left null when
+  // unknown), the packing part of a progress report.
+  nlohmann::json to_json() const;
+
+ private:
+  dem::PackingProgress last_;
+  std::deque<std::pair<std::uint64_t, double>> history_;  // (stage steps, ln KE) of the last checks
+  double fraction_ = 0.0, eta_s_ = 0.0;
+  bool known_ = false;
+  std::uint64_t steps_left_ = 0;
+};
+
+}  // namespace grainflow::run
