@@ -470,7 +470,7 @@ paths:
               additionalProperties: false
               required: [preset, aspect_ratios]
               properties:
-                preset: {type: string, description: 'base collapse preset (D1, D2, S1, S2)'}
+                preset: {type: string, description: 'base collapse preset (D1, D2, S1, S2, S1-loose, S1-dense, D1-loose)'}
                 resolution: {type: string, enum: [paper, coarse, tiny]}
                 set: {type: object}
                 aspect_ratios:

@@ -719,7 +719,7 @@ int with_client(const ConnectionOptions& o, F&& body) {
 }
 
 void add_spec_args(CLI::App& c, SpecArgs& a) {
-  c.add_option("--preset", a.preset, "D1, D2, S1, S2, settling or dam_break");
+  c.add_option("--preset", a.preset, "D1, D2, S1, S2, S1-loose, S1-dense, D1-loose, settling or dam_break");
   c.add_option("--resolution", a.resolution, "paper, coarse or tiny")->capture_default_str();
   c.add_option("--set", a.sets, "Override one parameter: path=value (repeatable; see `grainflow params`)");
   c.add_option("--spec", a.spec_file, "JSON spec file overlaid on the preset")->check(CLI::ExistingFile);
@@ -855,7 +855,7 @@ void add_daemon_commands(CLI::App& app) {
     auto o = std::make_shared<ConnectionOptions>();
     auto a = std::make_shared<SweepArgs>();
     auto* c = command("sweep", "Submit an aspect-ratio sweep of a preset; prints the sweep id");
-    c->add_option("--preset", a->preset, "Base preset: D1, D2, S1 or S2")
+    c->add_option("--preset", a->preset, "Base preset: D1, D2, S1, S2, S1-loose, S1-dense or D1-loose")
         ->required();
     c->add_option("--resolution", a->resolution, "paper, coarse or tiny")->capture_default_str();
     c->add_option("--aspect-ratios", a->ratios, "Aspect ratios h0/l0, e.g. 0.5,1,1.46,2,3")

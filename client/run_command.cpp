@@ -151,7 +151,7 @@ void add_run_command(CLI::App& app) {
   auto o = std::make_shared<RunOptionsCli>();
   auto* run = app.add_subcommand("run", "Run one job locally (no daemon) and write its HDF5 result");
   run->add_option("--preset", o->preset,
-                  "D1, D2, S1, S2, settling or dam_break");
+                  "D1, D2, S1, S2, S1-loose, S1-dense, D1-loose, settling or dam_break");
   run->add_option("--resolution", o->resolution, "paper, coarse or tiny")->capture_default_str();
   run->add_option("--set", o->sets,
                   "Override one parameter: path=value (repeatable; see `grainflow params`)");

@@ -173,7 +173,8 @@ void add_spec_commands(CLI::App& app) {
   auto* spec = app.add_subcommand("spec",
                                   "Build a job spec from a preset, a resolution, a file and overrides; "
                                   "validate it and print its canonical form and hash");
-  spec->add_option("--preset", options->preset, "D1, D2, S1, S2, settling or dam_break");
+  spec->add_option("--preset", options->preset,
+                   "D1, D2, S1, S2, S1-loose, S1-dense, D1-loose, settling or dam_break");
   spec->add_option("--resolution", options->resolution, "paper, coarse or tiny")->capture_default_str();
   spec->add_option("--set", options->sets, "Override one parameter: path=value (repeatable)");
   spec->add_option("--spec", options->spec_file, "JSON spec file overlaid on the preset");

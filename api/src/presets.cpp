@@ -1,5 +1,6 @@
 #include "grainflow/api/presets.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -11,11 +12,15 @@
 namespace grainflow::api {
 namespace {
 
-constexpr std::array<PresetInfo, 6> presets_table = {{
+constexpr std::array<PresetInfo, 9> presets_table = {{
     {"D1", "Dry collapse, a = 0.50: l0 = 0.0975 m, h0 = 0.049 m (paper Table 1)"},
     {"D2", "Dry collapse, a = 1.46: l0 = 0.0575 m, h0 = 0.084 m (paper Table 1)"},
     {"S1", "Submerged collapse, a = 0.50, water depth 0.07 m (paper Table 1)"},
     {"S2", "Submerged collapse, a = 1.46, water depth 0.10 m (paper Table 1)"},
+    {"S1-loose",
+     "S1 packed loose, phi0 = 0.56 (Rondon et al. 2011: fast, far, positive basal pore pressure)"},
+    {"S1-dense", "S1 packed dense, phi0 = 0.60 (Rondon et al. 2011: dilates, creeps, about half the runout)"},
+    {"D1-loose", "D1 packed loose, phi0 = 0.56 (the dry reference for S1-loose)"},
     {"settling",
      "One grain (r = 0.1 mm) released 1 mm above 4 mm of still water in a 4x4x8 mm box (paper 4.2)"},
     {"dam_break", "Water column a = 0.05715 m, height 2a, no grains (Martin & Moyce 1952, n^2 = 2)"},
@@ -127,13 +132,21 @@ bool make_preset(std::string_view name, JobSpec& spec) {
     spec = paper_collapse(0.0975, 0.049, 0.07);
   else if (name == "S2")
     spec = paper_collapse(0.0575, 0.084, 0.10);
-  else if (name == "settling")
+  else if (name == "S1-loose" || name == "S1-dense" || name == "D1-loose") {
+    // Rondon, Pouliquen & Aussillous (2011, J. Fluid Mech. 682): loose columns phi0 ~ 0.55, dense ~ 0.60
+    // (their range 0.55-0.61). Loose is 0.56 here, the loosest the calibrated fill reaches at rest
+    // (dem::reachable_phi_range, docs/dem.md "Packing"); the fill friction comes from that calibration.
+    spec = paper_collapse(0.0975, 0.049, name[0] == 'S' ? 0.07 : 0.0);
+    spec.column.phi0 = name.ends_with("loose") ? 0.56 : 0.60;
+  } else if (name == "settling")
     spec = settling_case();
   else if (name == "dam_break")
     spec = dam_break_case();
   else
     return false;
-  spec.scenario.preset = enum_from_name<scenario_preset>(name);
+  std::string label(name);  // the enum's names are identifiers: S1-loose is labelled S1_loose
+  std::replace(label.begin(), label.end(), '-', '_');
+  spec.scenario.preset = enum_from_name<scenario_preset>(label);
   return true;
 }
 
@@ -165,7 +178,13 @@ SpecReport apply_resolution(std::string_view resolution, JobSpec& spec) {
   }
   scale_grains(spec, 5.0);
   constexpr std::int64_t tiny_max_grains = 2000;
-  while (estimate(spec).grains > tiny_max_grains) scale_grains(spec, 1.1);
+  // Counted at the paper's phi0 = 0.61, so that a loose or dense variant keeps the grain size of its base
+  // preset (S1-loose and S1-dense compare at one d).
+  auto grains_at_paper_phi0 = [](JobSpec s) {
+    s.column.phi0 = 0.61;
+    return estimate(s).grains;
+  };
+  while (grains_at_paper_phi0(spec) > tiny_max_grains) scale_grains(spec, 1.1);
   if (spec.numerics.end_T > 4.0) spec.numerics.end_T = 4.0;
   spec.output.series_interval_T = 0.1;
   spec.output.snapshot_interval_T = 1.0;

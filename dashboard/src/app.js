@@ -39,7 +39,9 @@ async function renderJobs(params) {
         <option value="">any</option><option>queued</option><option>running</option><option>succeeded</option>
         <option>failed</option><option>cancelled</option></select></div>
       <div><label for="flt-preset">preset</label><select id="flt-preset" name="preset"><option value="">any</option>
-        <option>D1</option><option>D2</option><option>S1</option><option>S2</option><option>settling</option>
+        <option>D1</option><option>D2</option><option>S1</option><option>S2</option>
+        <option value="S1_loose">S1-loose</option><option value="S1_dense">S1-dense</option>
+        <option value="D1_loose">D1-loose</option><option>settling</option>
         <option>dam_break</option></select></div>
       <div><label for="flt-submerged">submerged</label><select id="flt-submerged" name="submerged">
         <option value="">any</option><option value="true">yes</option><option value="false">no</option></select></div>

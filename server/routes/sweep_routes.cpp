@@ -57,7 +57,8 @@ api::SpecReport plan_sweep(const json& body, const api::ValidationLimits& limits
   const bool has_preset = body.contains("preset");
   base.preset = string_field("preset", "");
   if (base.preset.empty() && (!has_preset || body["preset"].is_string()))
-    report.error("preset", "preset: a sweep needs a base preset (D1, D2, S1 or S2)");
+    report.error("preset",
+                 "preset: a sweep needs a base preset (D1, D2, S1, S2, S1-loose, S1-dense or D1-loose)");
   base.resolution = string_field("resolution", "paper");
   base.set_values = json();
   if (const auto set = body.find("set"); set != body.end() && !set->is_null()) {

@@ -1,4 +1,5 @@
 // Presets: the paper's Table 1 values, round trip through JSON, and the resolution scaling.
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -31,6 +32,31 @@ TEST(Presets, TableOneGeometry) {
   }
   JobSpec unknown;
   EXPECT_FALSE(make_preset("D3", unknown));
+}
+
+TEST(Presets, LooseAndDenseVariantsDifferFromTheirBaseOnlyInPhi0) {
+  // Rondon et al. (2011): loose ~0.55 (0.56 here, the loosest the fill reaches at rest), dense ~0.60; every
+  // resolution keeps the base preset's grains.
+  struct Row {
+    const char *name, *base;
+    double phi0;
+  };
+  for (const Row& r :
+       {Row{"S1-loose", "S1", 0.56}, Row{"S1-dense", "S1", 0.60}, Row{"D1-loose", "D1", 0.56}}) {
+    for (const char* resolution : {"paper", "coarse", "tiny"}) {
+      JobSpec variant, base;
+      ASSERT_TRUE(build_spec({r.name, resolution, nullptr, {}, nullptr}, variant).ok()) << r.name;
+      ASSERT_TRUE(build_spec({r.base, resolution, nullptr, {}, nullptr}, base).ok()) << r.base;
+      EXPECT_DOUBLE_EQ(variant.column.phi0, r.phi0) << r.name << " " << resolution;
+      EXPECT_DOUBLE_EQ(variant.grains.diameter, base.grains.diameter) << r.name << " " << resolution;
+      std::string label(r.name);
+      std::replace(label.begin(), label.end(), '-', '_');
+      EXPECT_EQ(enum_name(variant.scenario.preset), label);
+      variant.column.phi0 = base.column.phi0;
+      variant.scenario.preset = base.scenario.preset;
+      EXPECT_EQ(variant, base) << r.name << " " << resolution;
+    }
+  }
 }
 
 TEST(Presets, PaperSlabHoldsAbout43kGrains) {

@@ -55,7 +55,8 @@ TEST(ServiceApi, HealthSchemaAndPresets) {
   EXPECT_EQ(json::parse(schema.body()), api::job_schema());
   EXPECT_EQ(schema[http::field::content_type], "application/json");
   const auto presets = json::parse(api.handle(Request{http::verb::get, "/api/v1/presets", 11}).body());
-  EXPECT_EQ(presets["presets"].size(), 6u);
+  // D1, D2, S1, S2, S1-loose, S1-dense, D1-loose, settling, dam_break
+  EXPECT_EQ(presets["presets"].size(), 9u);
 }
 
 TEST(ServiceApi, DryRunValidatesAndEstimates) {
