@@ -170,6 +170,13 @@ function drawRunPlots(p, runs, { profileTimes = false } = {}) {
   }
   if (p.runout_h0) drawLines(p.runout_h0, { xLabel: 'T = t/√(h0/g)', yLabel: '(x_f − l0)/h0', lines: line(keyH0 || 'runout_deposit_over_h0', 'runout_over_h0') });
   if (p.phi) drawLines(p.phi, { xLabel: 'T = t/√(h0/g)', yLabel: 'φ_mean/φ0', lines: line('phi_mean_over_phi0') });
+  if (p.mobilised) drawLines(p.mobilised, { xLabel: 'T = t/√(h0/g)', yLabel: 'moving fraction', lines: line('moving_fraction') });
+  if (p.pore) {
+    const lines = withSeries.flatMap((r) => [
+      { label: `${r.label}, under the column`, x: r.series.T, y: r.series.basal_excess_pore_pressure || [], color: r.color },
+      { label: `${r.label}, at the front`, x: r.series.T, y: r.series.basal_excess_pore_pressure_front || [], color: PALETTE[(PALETTE.indexOf(r.color) + 1) % PALETTE.length] }]);
+    drawLines(p.pore, { xLabel: 'T = t/√(h0/g)', yLabel: "basal excess pore pressure p' [Pa]", lines });
+  }
   if (p.profiles) {
     const withProfiles = runs.filter((r) => r.profiles && r.profiles.profiles && r.profiles.profiles.length);
     if (withProfiles.length === 0) {
@@ -370,7 +377,9 @@ async function renderJob(id) {
   renderInfo();
   frontSelect(main, () => drawAll().catch((e) => console.warn(e)));
   const p = makePlots(main, [['runout_l0', 'Runout (x_f − l0)/l0 against T'], ['runout_h0', 'Runout (x_f − l0)/h0 against T'],
-    ['profiles', 'Surface profiles'], ['phi', 'Mean volume fraction φ_mean/φ0 against T']]);
+    ['profiles', 'Surface profiles'], ['phi', 'Mean volume fraction φ_mean/φ0 against T'],
+    ['mobilised', 'Mobilised fraction (grains faster than 0.01 √(g d)) against T'],
+    ...(job.submerged ? [['pore', "Basal excess pore pressure p' against T"]] : [])]);
   const viewerBox = document.createElement('div');
   main.append(viewerBox);
   async function drawAll() {

@@ -38,11 +38,14 @@ const SeriesColumns collapse_series = {
     {"runout_over_h0", "1"},
     {"max_height", "m"},
     {"phi_mean_over_phi0", "1"},
+    {"phi_mean", "1"},
     {"kinetic_energy", "J"},
     {"max_speed", "m/s"},
     {"moving_fraction", "1"},
 };
-const SeriesColumns submerged_series = {{"water_surface_max", "m"}, {"basal_excess_pore_pressure", "Pa"}};
+const SeriesColumns submerged_series = {{"water_surface_max", "m"},
+                                        {"basal_excess_pore_pressure", "Pa"},
+                                        {"basal_excess_pore_pressure_front", "Pa"}};
 
 // The CFD grid of the tank for the dry runs' solid fraction, cell for cell the fluid grid of a submerged
 // run (tank_fluid_config): cells of about numerics.cell_size tiling each extent exactly, and a periodic
@@ -283,6 +286,7 @@ SeriesRow CollapseScenario::measure(io::ResultWriter& writer, RunState& state, b
                    {"runout_over_h0", (last.front_x - l0_) / h0_},
                    {"max_height", last.max_height},
                    {"phi_mean_over_phi0", last.phi_mean / phi0_},
+                   {"phi_mean", last.phi_mean},
                    {"kinetic_energy", last.kinetic_energy},
                    {"max_speed", last.max_speed},
                    {"moving_fraction", last.moving_fraction}};
@@ -290,6 +294,11 @@ SeriesRow CollapseScenario::measure(io::ResultWriter& writer, RunState& state, b
   if (submerged_) {
     row["water_surface_max"] = eta.empty() ? 0.0 : *std::max_element(eta.begin(), eta.end());
     row["basal_excess_pore_pressure"] = water_->basal_excess_pore_pressure();
+    // Under the front: the floor cells in the last quarter column length behind the threshold front (at
+    // least one cell), the flowing head where a loose column's pore pressure builds up (Rondon et al. 2011).
+    const double window = std::max(0.25 * l0_, spec_.numerics.cell_size);
+    const double front = std::max(last.front_x, l0_);
+    row["basal_excess_pore_pressure_front"] = water_->basal_excess_pore_pressure(front - window, front);
   }
   if (keep_rows) {
     state.profile_T.push_back(T);

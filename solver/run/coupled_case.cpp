@@ -75,7 +75,8 @@ SubmergedTank::SubmergedTank(const api::JobSpec& spec, dem::Engine& engine)
   set_still_water(*fluid_, spec.fluid.depth);
   coupling_ = std::make_unique<coupling::CfdDemCoupling>(engine, *fluid_, coupling_config(spec));
   const fluid::Grid& g = fluid_->grid();
-  for (int i = 0; i < g.n[0] && g.center(0, i) < spec_.column.l0; ++i)
+  // Every floor cell, column by column along x (those under the column, x < l0, first).
+  for (int i = 0; i < g.n[0]; ++i)
     for (int j = 0; j < g.n[1]; ++j) basal_still_.push_back(fluid_->cell_pressure(i, j, 0));
 }
 
@@ -113,6 +114,22 @@ double SubmergedTank::basal_excess_pore_pressure() const {
   for (int i = 0; i < g.n[0] && g.center(0, i) < spec_.column.l0; ++i)
     for (int j = 0; j < g.n[1]; ++j, ++n) sum += fluid_->cell_pressure(i, j, 0) - basal_still_[n];
   return n ? sum / static_cast<double>(n) : 0.0;
+}
+
+double SubmergedTank::basal_excess_pore_pressure(double x0, double x1) const {
+  const fluid::Grid& g = fluid_->grid();
+  double sum = 0.0;
+  std::size_t n = 0;
+  auto add_column = [&](int i) {
+    for (int j = 0; j < g.n[1]; ++j, ++n)
+      sum += fluid_->cell_pressure(i, j, 0) - basal_still_[static_cast<std::size_t>(i * g.n[1] + j)];
+  };
+  for (int i = 0; i < g.n[0]; ++i)
+    if (g.center(0, i) >= x0 && g.center(0, i) <= x1) add_column(i);
+  if (n == 0)
+    add_column(
+        std::clamp(static_cast<int>(std::floor((0.5 * (x0 + x1) - g.origin[0]) / g.h[0])), 0, g.n[0] - 1));
+  return sum / static_cast<double>(n);
 }
 
 std::string SubmergedTank::fluid_section() const {

@@ -53,6 +53,9 @@ class SubmergedTank {
   // Mean over the floor cells under the column (x < l0) of P minus its still-water value at t = 0: the excess
   // pore pressure a sensor in the tank floor would read (Rondon et al. 2011) [Pa].
   double basal_excess_pore_pressure() const;
+  // The same over the floor cells whose centres lie in [x0, x1] (the cell holding the midpoint when none
+  // does).
+  double basal_excess_pore_pressure(double x0, double x1) const;
 
   // The grid fields of a snapshot (solid_fraction, alpha_water, velocity, pressure_dynamic); the returned
   // fields view storage owned by this object until the next call.
@@ -74,7 +77,7 @@ class SubmergedTank {
   api::JobSpec spec_;
   std::unique_ptr<fluid::FluidSolver> fluid_;
   std::unique_ptr<coupling::CfdDemCoupling> coupling_;
-  std::vector<double> basal_still_;  // P of the floor cells under the column at t = 0
+  std::vector<double> basal_still_;  // P of every floor cell at t = 0 (x-major: index i n_y + j)
   FluidFieldBuffers fields_;
 };
 
