@@ -295,7 +295,7 @@ SeriesRow CollapseScenario::measure(io::ResultWriter& writer, RunState& state, b
     row["water_surface_max"] = eta.empty() ? 0.0 : *std::max_element(eta.begin(), eta.end());
     row["basal_excess_pore_pressure"] = water_->basal_excess_pore_pressure();
     // Under the front: the floor cells in the last quarter column length behind the threshold front (at
-    // least one cell), the flowing head where a loose column's pore pressure builds up (Rondon et al. 2011).
+    // least one cell), the flowing head (Rondon et al. 2011 measured under the column only).
     const double window = std::max(0.25 * l0_, spec_.numerics.cell_size);
     const double front = std::max(last.front_x, l0_);
     row["basal_excess_pore_pressure_front"] = water_->basal_excess_pore_pressure(front - window, front);
