@@ -18,8 +18,13 @@ function progressCell(job) {
   const p = job.progress || {};
   if (job.status === 'running') {
     const f = typeof p.fraction === 'number' ? p.fraction : 0;
+    const k = p.packing;  // the packing phase: its settling energy against the threshold that ends it
+    const detail = k && typeof k.kinetic_ratio === 'number'
+      ? ` ${esc(k.stage || '')}, ${esc(k.grains)} grains, KE ${k.kinetic_ratio.toExponential(1)} / ${Number(k.kinetic_tolerance).toExponential(0)}` +
+        (p.eta_s > 0 ? `, ETA ${Math.round(p.eta_s)} s` : '')
+      : (typeof p.T === 'number' ? ` T=${p.T.toFixed(2)}` : '');
     return `<progress max="1" value="${f}" aria-label="progress"></progress> ${Math.round(f * 100)}%` +
-      ` <span class="muted">${esc(p.phase || '')}${typeof p.T === 'number' ? ` T=${p.T.toFixed(2)}` : ''}</span>`;
+      ` <span class="muted">${esc(p.phase || '')}${detail}</span>`;
   }
   if (job.status === 'succeeded') return '<progress max="1" value="1" aria-label="progress"></progress> 100%';
   return '';
@@ -34,7 +39,9 @@ async function renderJobs(params) {
         <option value="">any</option><option>queued</option><option>running</option><option>succeeded</option>
         <option>failed</option><option>cancelled</option></select></div>
       <div><label for="flt-preset">preset</label><select id="flt-preset" name="preset"><option value="">any</option>
-        <option>D1</option><option>D2</option><option>S1</option><option>S2</option><option>settling</option>
+        <option>D1</option><option>D2</option><option>S1</option><option>S2</option>
+        <option value="S1_loose">S1-loose</option><option value="S1_dense">S1-dense</option>
+        <option value="D1_loose">D1-loose</option><option>settling</option>
         <option>dam_break</option></select></div>
       <div><label for="flt-submerged">submerged</label><select id="flt-submerged" name="submerged">
         <option value="">any</option><option value="true">yes</option><option value="false">no</option></select></div>
@@ -163,6 +170,13 @@ function drawRunPlots(p, runs, { profileTimes = false } = {}) {
   }
   if (p.runout_h0) drawLines(p.runout_h0, { xLabel: 'T = t/√(h0/g)', yLabel: '(x_f − l0)/h0', lines: line(keyH0 || 'runout_deposit_over_h0', 'runout_over_h0') });
   if (p.phi) drawLines(p.phi, { xLabel: 'T = t/√(h0/g)', yLabel: 'φ_mean/φ0', lines: line('phi_mean_over_phi0') });
+  if (p.mobilised) drawLines(p.mobilised, { xLabel: 'T = t/√(h0/g)', yLabel: 'moving fraction', lines: line('moving_fraction') });
+  if (p.pore) {
+    const lines = withSeries.flatMap((r) => [
+      { label: `${r.label}, under the column`, x: r.series.T, y: r.series.basal_excess_pore_pressure || [], color: r.color },
+      { label: `${r.label}, at the front`, x: r.series.T, y: r.series.basal_excess_pore_pressure_front || [], color: PALETTE[(PALETTE.indexOf(r.color) + 1) % PALETTE.length] }]);
+    drawLines(p.pore, { xLabel: 'T = t/√(h0/g)', yLabel: "basal excess pore pressure p' [Pa]", lines });
+  }
   if (p.profiles) {
     const withProfiles = runs.filter((r) => r.profiles && r.profiles.profiles && r.profiles.profiles.length);
     if (withProfiles.length === 0) {
@@ -335,6 +349,8 @@ async function renderJob(id) {
       ${job.sweep_id ? `<dt>sweep</dt><dd><a href="#/sweep/${esc(job.sweep_id)}">${esc(job.sweep_id)}</a></dd>` : ''}
       <dt>created</dt><dd>${when(job.created_at)}</dd><dt>finished</dt><dd>${when(job.finished_at)}</dd>
       ${s.grains ? `<dt>grains</dt><dd>${esc(s.grains)}</dd>` : ''}
+      ${typeof s.phi0_achieved === 'number' && s.phi0_achieved > 0 ? `<dt>packing φ0</dt><dd id="job-phi0">${fmt(s.phi0_achieved, 4)}
+        <span class="muted">(target ${fmt(sc ? sc.phi0 : NaN, 3)}; spread ${fmt(s.phi0_spread, 4)} over 4 d boxes)</span></dd>` : ''}
       ${typeof s.final_runout_over_l0 === 'number' ? `<dt>final runout</dt><dd>(x_f−l0)/l0 = ${fmt(s.final_runout_deposit_over_l0)}
         (connected deposit; threshold front ${fmt(s.final_runout_over_l0)}, 99 % of the volume ${fmt(s.final_runout_x99_over_l0)}),
         (x_f−l0)/h0 = ${fmt(s.final_runout_deposit_over_h0)}</dd>` : ''}
@@ -361,7 +377,9 @@ async function renderJob(id) {
   renderInfo();
   frontSelect(main, () => drawAll().catch((e) => console.warn(e)));
   const p = makePlots(main, [['runout_l0', 'Runout (x_f − l0)/l0 against T'], ['runout_h0', 'Runout (x_f − l0)/h0 against T'],
-    ['profiles', 'Surface profiles'], ['phi', 'Mean volume fraction φ_mean/φ0 against T']]);
+    ['profiles', 'Surface profiles'], ['phi', 'Mean volume fraction φ_mean/φ0 against T'],
+    ['mobilised', 'Mobilised fraction (grains faster than 0.01 √(g d)) against T'],
+    ...(job.submerged ? [['pore', "Basal excess pore pressure p' against T"]] : [])]);
   const viewerBox = document.createElement('div');
   main.append(viewerBox);
   async function drawAll() {
