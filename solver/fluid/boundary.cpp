@@ -73,8 +73,8 @@ void fill_cell_like(Array3& f, int d, const Boundaries& bc, bool velocity, int c
         vlo = (lo.kind == BcKind::kWall && velocity) ? 2.0 * ulo - get(src_lo) : get(0);
         vhi = (hi.kind == BcKind::kWall && velocity) ? 2.0 * uhi - get(src_hi) : get(n - 1);
       }
-      set(-m, vlo);
-      set(n - 1 + m, vhi);
+      if (lo.kind != BcKind::kNeighbour) set(-m, vlo);  // a neighbour's ghosts come from its halo
+      if (hi.kind != BcKind::kNeighbour) set(n - 1 + m, vhi);
     }
   });
 }
@@ -105,8 +105,9 @@ void fill_face_normal(Array3& f, int d, const Boundaries& bc) {
     if (lo.kind == BcKind::kWall) set(0, 0.0);
     if (hi.kind == BcKind::kWall) set(n, 0.0);
     for (int m = 1; m <= g; ++m) {
-      set(-m, lo.kind == BcKind::kWall ? -get(std::min(m, n)) : get(0));
-      set(n + m, hi.kind == BcKind::kWall ? -get(std::max(n - m, 0)) : get(n));
+      if (lo.kind != BcKind::kNeighbour) set(-m, lo.kind == BcKind::kWall ? -get(std::min(m, n)) : get(0));
+      if (hi.kind != BcKind::kNeighbour)
+        set(n + m, hi.kind == BcKind::kWall ? -get(std::max(n - m, 0)) : get(n));
     }
   });
 }
@@ -134,8 +135,8 @@ void fill_velocity_ghosts(FaceVector& u, const Boundaries& bc) {
 
 bool face_is_unknown(int d, int i, int n, const Boundaries& bc) {
   if (bc.periodic(d)) return i < n;
-  if (i == 0) return bc.at(d, 0).kind == BcKind::kOpen;
-  if (i == n) return bc.at(d, 1).kind == BcKind::kOpen;
+  if (i == 0) return bc.at(d, 0).kind == BcKind::kOpen || bc.at(d, 0).kind == BcKind::kNeighbour;
+  if (i == n) return bc.at(d, 1).kind == BcKind::kOpen || bc.at(d, 1).kind == BcKind::kNeighbour;
   return true;
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "grainflow/solver/fluid/boundary.hpp"
+#include "grainflow/solver/fluid/decomposition.hpp"
 #include "grainflow/solver/fluid/momentum.hpp"
 #include "grainflow/solver/fluid/parallel.hpp"
 
@@ -46,6 +47,15 @@ double face_normal(const Grid& g, const Array3& a, int d, I3 P) {
 VofStats advance_vof(const Grid& g, const Boundaries& bc, const FaceVector& phi, const Array3& af_old,
                      const Array3& af_new, double dt, double c_alpha, int max_subcycles, Array3& alpha1,
                      VofWorkspace& ws) {
+  SerialDecomposition dec(g, bc);
+  return advance_vof(dec, phi, af_old, af_new, dt, c_alpha, max_subcycles, alpha1, ws);
+}
+
+VofStats advance_vof(FluidDecomposition& dec, const FaceVector& phi, const Array3& af_old,
+                     const Array3& af_new, double dt, double c_alpha, int max_subcycles, Array3& alpha1,
+                     VofWorkspace& ws) {
+  const Grid& g = dec.grid();
+  const Boundaries& bc = dec.boundaries();
   VofStats st;
   if (ws.Q.empty()) {
     for (Array3* f :
@@ -69,7 +79,7 @@ VofStats advance_vof(const Grid& g, const Boundaries& bc, const FaceVector& phi,
         }
         outflow(i, j, k) = o;
       }
-  const double co = deterministic_max(
+  const double co = dec.max(deterministic_max(
       nz,
       [&](int k) {
         double m = 0.0;
@@ -78,7 +88,7 @@ VofStats advance_vof(const Grid& g, const Boundaries& bc, const FaceVector& phi,
             m = std::max(m, outflow(i, j, k) * dt / (V * std::min(af_old(i, j, k), af_new(i, j, k))));
         return m;
       },
-      0.0, g.cells());
+      0.0, g.cells()));
   st.outflow_courant = co;
   const int nsub = std::clamp(static_cast<int>(std::ceil(co / 0.95)), 1, max_subcycles);
   st.subcycles = nsub;
@@ -91,7 +101,7 @@ VofStats advance_vof(const Grid& g, const Boundaries& bc, const FaceVector& phi,
 
   for (int s = 0; s < nsub; ++s) {
     const double w0 = static_cast<double>(s) / nsub, w1 = static_cast<double>(s + 1) / nsub;
-    fill_cell_ghosts(alpha1, bc);
+    fill_cell_ghosts(alpha1, dec);
 #pragma omp parallel for schedule(static) if (nx * ny * nz >= kParallelMinCells)
     for (int k = 0; k < nz; ++k)
       for (int j = 0; j < ny; ++j)
@@ -110,7 +120,8 @@ VofStats advance_vof(const Grid& g, const Boundaries& bc, const FaceVector& phi,
         const I3 P{i, j, k};
         const int id = P[static_cast<std::size_t>(d)];
         const double F = f.at(P);
-        const bool open_lo = !bc.periodic(d) && id == 0, open_hi = !bc.periodic(d) && id == n;
+        const bool open_lo = id == 0 && bc.at(d, 0).kind == BcKind::kOpen,
+                   open_hi = id == n && bc.at(d, 1).kind == BcKind::kOpen;
         const I3 L = sh(P, d, -1);
         if (open_lo || open_hi) {
           const double a_in = 0.0;  // air enters through an open face
@@ -153,7 +164,7 @@ VofStats advance_vof(const Grid& g, const Boundaries& bc, const FaceVector& phi,
           const double af_star = af0.at(P) - ds / V * netphi;
           aL.at(P) = QL.at(P) / std::max(af_star, 1e-12);
         }
-    fill_cell_ghosts(aL, bc);
+    fill_cell_ghosts(aL, dec);
 #pragma omp parallel for schedule(static) if (nx * ny * nz >= kParallelMinCells)
     for (int k = 0; k < nz; ++k)
       for (int j = 0; j < ny; ++j)
@@ -165,7 +176,9 @@ VofStats advance_vof(const Grid& g, const Boundaries& bc, const FaceVector& phi,
             for (int sgn = -1; sgn <= 1; sgn += 2) {
               const I3 N = sh(P, d, sgn);
               const int id = N[static_cast<std::size_t>(d)];
-              if (!bc.periodic(d) && (id < 0 || id >= g.n[static_cast<std::size_t>(d)])) continue;
+              const bool outside = id < 0 || id >= g.n[static_cast<std::size_t>(d)];
+              const BcKind side = bc.at(d, id < 0 ? 0 : 1).kind;
+              if (outside && side != BcKind::kPeriodic && side != BcKind::kNeighbour) continue;
               lo = std::min({lo, alpha1.at(N), aL.at(N)});
               hi = std::max({hi, alpha1.at(N), aL.at(N)});
             }
@@ -198,8 +211,8 @@ VofStats advance_vof(const Grid& g, const Boundaries& bc, const FaceVector& phi,
             Rp.at(P) = pin > 0 ? std::min(1.0, qp / pin) : 0.0;
             Rm.at(P) = pout > 0 ? std::min(1.0, qm / pout) : 0.0;
           }
-      fill_cell_ghosts(Rp, bc);
-      fill_cell_ghosts(Rm, bc);
+      fill_cell_ghosts(Rp, dec);
+      fill_cell_ghosts(Rm, dec);
       // Limited fluxes applied to QL; the remainder stays in A for the next iteration.
       FaceVector& lim = ws.lim;
       for (auto& c : lim.comp) c.fill(0.0);
@@ -232,7 +245,7 @@ VofStats advance_vof(const Grid& g, const Boundaries& bc, const FaceVector& phi,
         if (bc.periodic(d)) fill_face_ghosts(A.comp[static_cast<std::size_t>(d)], d, bc);
     }
     // New α_1 = (α_f α_1) / α_f^{new}; record extrema before clipping.
-    const double smin = deterministic_max(
+    const double smin = dec.max(deterministic_max(
         nz,
         [&](int k) {
           double m = -1e300;
@@ -240,8 +253,8 @@ VofStats advance_vof(const Grid& g, const Boundaries& bc, const FaceVector& phi,
             for (int i = 0; i < nx; ++i) m = std::max(m, -QL(i, j, k) / af1(i, j, k));
           return m;
         },
-        -1e300, g.cells());
-    const double smax = deterministic_max(
+        -1e300, g.cells()));
+    const double smax = dec.max(deterministic_max(
         nz,
         [&](int k) {
           double m = -1e300;
@@ -249,7 +262,7 @@ VofStats advance_vof(const Grid& g, const Boundaries& bc, const FaceVector& phi,
             for (int i = 0; i < nx; ++i) m = std::max(m, QL(i, j, k) / af1(i, j, k));
           return m;
         },
-        -1e300, g.cells());
+        -1e300, g.cells()));
     gmin = std::min(gmin, -smin);
     gmax = std::max(gmax, smax);
 #pragma omp parallel for schedule(static) if (nx * ny * nz >= kParallelMinCells)
@@ -257,7 +270,7 @@ VofStats advance_vof(const Grid& g, const Boundaries& bc, const FaceVector& phi,
       for (int j = 0; j < ny; ++j)
         for (int i = 0; i < nx; ++i) alpha1(i, j, k) = std::clamp(QL(i, j, k) / af1(i, j, k), 0.0, 1.0);
   }
-  fill_cell_ghosts(alpha1, bc);
+  fill_cell_ghosts(alpha1, dec);
   st.alpha_min = gmin;
   st.alpha_max = gmax;
   return st;

@@ -4,6 +4,7 @@ add_library(grainflow_parallel STATIC
   cartesian_decomposition.cpp
   distributed_pressure_solver.cpp
   halo_exchange.cpp
+  mpi_fluid_decomposition.cpp
   rank_grid.cpp
   rank_ordered_sum.cpp)
 target_include_directories(grainflow_parallel PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)

@@ -5,7 +5,8 @@
 // that the no-slip condition holds on the wall plane. Open: zero-gradient ghosts (the normal boundary
 // velocity itself is an unknown set by the pressure equation). Periodic: wrap-around. Cell scalars get
 // zero-gradient ghosts at walls and open faces. Directions are filled in the order x, y, z over the full
-// padded extent of the other directions, so edges and corners are filled too.
+// padded extent of the other directions, so edges and corners are filled too. A kNeighbour side (one box of
+// a decomposition facing another, decomposition.hpp) is left alone: its ghosts come from the halo exchange.
 #include "grainflow/solver/fluid/field.hpp"
 #include "grainflow/solver/fluid/grid.hpp"
 
@@ -21,7 +22,7 @@ void fill_cell_ghosts(Array3& f, const Boundaries& bc);
 void fill_face_ghosts(Array3& f, int c, const Boundaries& bc);
 void fill_velocity_ghosts(FaceVector& u, const Boundaries& bc);
 // Is face i (0..n) of direction d an unknown of the momentum/pressure system? Walls are fixed; for periodic
-// directions face n duplicates face 0.
+// directions face n duplicates face 0; a face on a kNeighbour side is computed by both boxes.
 bool face_is_unknown(int d, int i, int n, const Boundaries& bc);
 
 }  // namespace grainflow::fluid

@@ -51,6 +51,10 @@ enum class BcKind {
   kWall,      // no-slip wall, zero normal velocity; tangential wall velocity allowed (lid)
   kOpen,      // open atmosphere: static pressure fixed (p = p_atm = 0), fluid may leave, air may enter
   kPeriodic,  // periodic with the opposite face (both faces must say so)
+  // The face of one process's box that another box adjoins (decomposition.hpp): its ghosts are the
+  // neighbour's cells, filled by the decomposition's halo exchange; the faces on it are computed by both
+  // boxes from the same values. Never a face of the global grid.
+  kNeighbour,
 };
 
 struct FaceBc {

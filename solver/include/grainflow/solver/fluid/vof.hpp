@@ -33,6 +33,16 @@ struct VofWorkspace {
 VofStats advance_vof(const Grid& g, const Boundaries& bc, const FaceVector& phi, const Array3& alpha_f_old,
                      const Array3& alpha_f_new, double dt, double c_alpha, int max_subcycles, Array3& alpha1,
                      VofWorkspace& work);
+// The same on one box of a decomposition (decomposition.hpp): phi, alpha_f and alpha1 are the box's fields
+// (phi on all its faces, both faces on a kNeighbour side included), the ghosts of alpha1 and of the
+// limiter's cell fields come from the halo exchange and the Courant number and the α_1 extrema are maxima
+// over all boxes. Every box then computes the values the undecomposed update computes on its cells, bitwise
+// (the same arithmetic on the same operands; a maximum does not depend on the order). The overload above is
+// this one with a SerialDecomposition.
+class FluidDecomposition;
+VofStats advance_vof(FluidDecomposition& dec, const FaceVector& phi, const Array3& alpha_f_old,
+                     const Array3& alpha_f_new, double dt, double c_alpha, int max_subcycles, Array3& alpha1,
+                     VofWorkspace& work);
 
 // Interface normal component n̂·e_d on face P of direction d from α_1 (ghosts filled): normal derivative by
 // the two-cell difference, tangential derivatives averaged from the cells on either side.

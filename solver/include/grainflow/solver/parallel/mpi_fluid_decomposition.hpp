@@ -1,0 +1,39 @@
+#pragma once
+// grainflow::parallel::MpiFluidDecomposition — fluid::FluidDecomposition (fluid/decomposition.hpp) on the
+// boxes of a CartesianDecomposition: the box's Grid and boundary conditions (kNeighbour on every side facing
+// another rank's box), kGhost layers of halo exchanged by HaloExchange, the maximum by MPI_Allreduce (exact
+// in any order) and the sum by rank_ordered_sum.
+//
+// The side of a box is kNeighbour where the decomposition cuts that direction (more than one rank along it)
+// and a neighbour exists: between two boxes, and on both sides of a cut periodic direction. A periodic
+// direction with one rank along it stays kPeriodic (the boundary fill wraps it, as on one process).
+#include "grainflow/solver/fluid/decomposition.hpp"
+#include "grainflow/solver/parallel/cartesian_decomposition.hpp"
+#include "grainflow/solver/parallel/halo_exchange.hpp"
+
+namespace grainflow::parallel {
+
+class MpiFluidDecomposition final : public fluid::FluidDecomposition {
+ public:
+  // `global`: the whole grid (FluidSolver's grid(), collapsed directions set); `bc`: its boundaries. `dec`
+  // must be of the same cells and periodicity and outlive this. Throws std::invalid_argument when a box is
+  // narrower than kGhost cells along a cut direction.
+  MpiFluidDecomposition(const CartesianDecomposition& dec, const fluid::Grid& global,
+                        const fluid::Boundaries& bc);
+
+  const fluid::Grid& grid() const override { return local_; }
+  const fluid::Boundaries& boundaries() const override { return bc_; }
+  void exchange_cells(fluid::Array3& f) override { halo_.exchange_cells(f); }
+  double max(double local) override;
+  double sum(double local) override;
+
+  const CartesianDecomposition& cartesian() const { return dec_; }
+
+ private:
+  const CartesianDecomposition& dec_;
+  fluid::Grid local_;
+  fluid::Boundaries bc_;
+  HaloExchange halo_;
+};
+
+}  // namespace grainflow::parallel

@@ -1,0 +1,44 @@
+// The fluid decomposition over MPI ranks; see mpi_fluid_decomposition.hpp.
+#include "grainflow/solver/parallel/mpi_fluid_decomposition.hpp"
+
+#include <stdexcept>
+#include <string>
+
+#include "grainflow/solver/fluid/boundary.hpp"
+#include "grainflow/solver/parallel/rank_ordered_sum.hpp"
+
+namespace grainflow::parallel {
+
+MpiFluidDecomposition::MpiFluidDecomposition(const CartesianDecomposition& dec, const fluid::Grid& global,
+                                             const fluid::Boundaries& bc)
+    : dec_(dec), local_(global), bc_(bc), halo_(dec, fluid::kGhost) {
+  for (int d = 0; d < 3; ++d) {
+    const auto du = static_cast<std::size_t>(d);
+    if (dec.global_cells()[du] != global.n[du] || dec.periodic()[du] != bc.periodic(d))
+      throw std::invalid_argument("MpiFluidDecomposition: the decomposition is of another grid");
+    local_.n[du] = dec.hi()[du] - dec.lo()[du];
+    local_.origin[du] = global.origin[du] + dec.lo()[du] * global.h[du];
+  }
+  const RankGrid rg = dec.rank_grid();
+  for (int d = 0; d < 2; ++d) {
+    if ((d == 0 ? rg.px : rg.py) == 1) continue;
+    if (local_.n[static_cast<std::size_t>(d)] < fluid::kGhost)
+      throw std::invalid_argument("MpiFluidDecomposition: a box is narrower than " +
+                                  std::to_string(fluid::kGhost) + " cells along cut direction " +
+                                  std::to_string(d));
+    for (int side = 0; side < 2; ++side)
+      if (dec.neighbour(d, side) != MPI_PROC_NULL) bc_.at(d, side).kind = fluid::BcKind::kNeighbour;
+  }
+}
+
+double MpiFluidDecomposition::max(double local) {
+  double m = local;
+  MPI_Allreduce(&local, &m, 1, MPI_DOUBLE, MPI_MAX, dec_.comm());
+  return m;
+}
+
+double MpiFluidDecomposition::sum(double local) {
+  return rank_ordered_sum(dec_.comm(), local);
+}
+
+}  // namespace grainflow::parallel

@@ -1,0 +1,172 @@
+// The VOF/MULES step (fluid::advance_vof) on the boxes of a decomposition reproduces, bitwise, the α_1
+// history of an undecomposed FluidSolver run of a 3-D dam break: every rank runs the whole-grid solver (the
+// reference) and, each step, advances its box's α_1 with the solver's own fluxes φ and Δt through
+// MpiFluidDecomposition. Cuts along x, along y and (on 4 ranks) 2 × 2; y walls and periodic y (a cut periodic
+// direction has kNeighbour sides at both ends).
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <cmath>
+#include <vector>
+
+#include "grainflow/solver/fluid/boundary.hpp"
+#include "grainflow/solver/fluid/cases.hpp"
+#include "grainflow/solver/fluid/fluid_solver.hpp"
+#include "grainflow/solver/fluid/vof.hpp"
+#include "grainflow/solver/parallel/mpi_fluid_decomposition.hpp"
+
+namespace fluid = grainflow::fluid;
+using grainflow::parallel::CartesianDecomposition;
+using grainflow::parallel::MpiFluidDecomposition;
+using grainflow::parallel::RankGrid;
+
+namespace {
+
+constexpr int kSteps = 120;  // to t ≈ 0.17 s: the surge has crossed a third of the tank (front ≈ 3 a)
+
+// The dam break's column (DamBreak: width a, height 2a at the left wall) over half the tank's width, in a
+// 0.6 × 0.15 × 0.3 m tank of 24 × 8 × 12 cells (walls at x and the floor, open top).
+fluid::FluidConfig box_case(bool periodic_y) {
+  fluid::FluidConfig c;
+  c.grid = fluid::Grid::box({24, 8, 12}, {0.6, 0.15, 0.3});
+  c.bc = fluid::Boundaries::open_tank();
+  if (!periodic_y) c.bc.at(1, 0).kind = c.bc.at(1, 1).kind = fluid::BcKind::kWall;
+  return c;
+}
+
+// The reference run: the fluxes and Δt each step used, and the α_1 it produced.
+struct History {
+  fluid::FluidConfig cfg;
+  fluid::Grid grid;  // the solver's (collapsed directions set)
+  fluid::Array3 alpha0;
+  std::vector<fluid::FaceVector> phi;
+  std::vector<double> dt;
+  std::vector<fluid::VofStats> vof;
+  std::vector<fluid::Array3> alpha;
+};
+
+void broadcast(fluid::Array3& a) {
+  MPI_Bcast(a.data(), static_cast<int>(a.raw().size()), MPI_DOUBLE, 0, MPI_COMM_WORLD);
+}
+
+// Rank 0 runs the solver and broadcasts the history (the other ranks would compute the same, bitwise).
+History run_reference(bool periodic_y) {
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  History h;
+  h.cfg = box_case(periodic_y);
+  fluid::FluidSolver s(h.cfg);
+  constexpr double a = fluid::cases::DamBreak::a;
+  s.set_alpha1_indicator([](double x, double y, double z) { return x < a && y < 0.075 && z < 2 * a; });
+  s.set_hydrostatic_pressure();
+  h.grid = s.grid();
+  h.alpha0 = s.alpha1();
+  for (int n = 0; n < kSteps; ++n) {
+    fluid::StepReport r;
+    if (rank == 0) r = s.advance();
+    h.phi.push_back(s.face_flux());
+    h.alpha.push_back(s.alpha1());
+    for (auto& c : h.phi.back().comp) broadcast(c);
+    broadcast(h.alpha.back());
+    double v[5] = {r.dt, static_cast<double>(r.vof.subcycles), r.vof.outflow_courant, r.vof.alpha_min,
+                   r.vof.alpha_max};
+    MPI_Bcast(v, 5, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    h.dt.push_back(v[0]);
+    h.vof.push_back({static_cast<int>(v[1]), v[2], v[3], v[4]});
+  }
+  return h;
+}
+
+const History& reference(bool periodic_y) {
+  static const History walls = run_reference(false);
+  static const History periodic = run_reference(true);
+  return periodic_y ? periodic : walls;
+}
+
+// The box's entries (i, j, k) = global (lo + i, lo + j, k) of a global field (a face field: its n + 1 faces
+// along the component's direction); ghosts left as they are.
+void copy_box(const fluid::Array3& global, const CartesianDecomposition& dec, fluid::Array3& local) {
+  std::array<int, 3> m{local.nx(), local.ny(), local.nz()};
+  for (int k = 0; k < m[2]; ++k)
+    for (int j = 0; j < m[1]; ++j)
+      for (int i = 0; i < m[0]; ++i) local(i, j, k) = global(dec.lo()[0] + i, dec.lo()[1] + j, k);
+}
+
+void check_cut(bool periodic_y, RankGrid rg) {
+  const History& h = reference(periodic_y);
+  const CartesianDecomposition dec(MPI_COMM_WORLD, h.grid.n,
+                                   {h.cfg.bc.periodic(0), h.cfg.bc.periodic(1), h.cfg.bc.periodic(2)}, rg);
+  MpiFluidDecomposition md(dec, h.grid, h.cfg.bc);
+  const fluid::Grid& g = md.grid();
+  fluid::Array3 alpha = fluid::make_cell_field(g);
+  copy_box(h.alpha0, dec, alpha);
+  const fluid::Array3 af = fluid::make_cell_field(g, 1.0);  // no particles: α_f = 1, as in the solver
+  fluid::FaceVector phi = fluid::make_face_vector(g);
+  fluid::VofWorkspace ws;
+  long mismatched = 0;
+  double max_diff = 0.0;
+  for (int n = 0; n < kSteps; ++n) {
+    const auto nu = static_cast<std::size_t>(n);
+    // Every face of the box, both faces on a cut included (face n_d of the last box along a periodic
+    // direction is the solver's face N = face 0, its wrap).
+    for (int c = 0; c < 3; ++c)
+      copy_box(h.phi[nu].comp[static_cast<std::size_t>(c)], dec, phi.comp[static_cast<std::size_t>(c)]);
+    const fluid::VofStats st =
+        fluid::advance_vof(md, phi, af, af, h.dt[nu], h.cfg.c_alpha, h.cfg.alpha_subcycles_max, alpha, ws);
+    ASSERT_EQ(st.subcycles, h.vof[nu].subcycles) << "step " << n;
+    EXPECT_EQ(st.outflow_courant, h.vof[nu].outflow_courant) << "step " << n;
+    EXPECT_EQ(st.alpha_min, h.vof[nu].alpha_min) << "step " << n;
+    EXPECT_EQ(st.alpha_max, h.vof[nu].alpha_max) << "step " << n;
+    for (int k = 0; k < g.n[2]; ++k)
+      for (int j = 0; j < g.n[1]; ++j)
+        for (int i = 0; i < g.n[0]; ++i) {
+          const double ref = h.alpha[nu](dec.lo()[0] + i, dec.lo()[1] + j, k);
+          if (alpha(i, j, k) != ref) ++mismatched;
+          max_diff = std::max(max_diff, std::abs(alpha(i, j, k) - ref));
+        }
+  }
+  EXPECT_EQ(mismatched, 0) << "max |Δα_1| = " << max_diff;
+  // The water volume Σ α_1 V over the boxes (rank-ordered sum) against the solver's: the same cells summed
+  // in another order, so equal to the rounding of ~N additions (N = 2304 cells: N ε ≈ 3e-13 relative).
+  double local = 0.0;
+  for (int k = 0; k < g.n[2]; ++k)
+    for (int j = 0; j < g.n[1]; ++j)
+      for (int i = 0; i < g.n[0]; ++i) local += alpha(i, j, k);
+  const double vol = md.sum(local) * g.cell_volume();
+  double ref_vol = 0.0;
+  const fluid::Array3& last = h.alpha.back();
+  for (int k = 0; k < h.grid.n[2]; ++k)
+    for (int j = 0; j < h.grid.n[1]; ++j)
+      for (int i = 0; i < h.grid.n[0]; ++i) ref_vol += last(i, j, k);
+  ref_vol *= h.grid.cell_volume();
+  EXPECT_NEAR(vol, ref_vol, 3e-13 * ref_vol);
+}
+
+int world_size() {
+  int r = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &r);
+  return r;
+}
+
+}  // namespace
+
+TEST(DistributedVof, CutAlongXReproducesTheSolverBitwise) {
+  check_cut(false, RankGrid{world_size(), 1});
+}
+
+TEST(DistributedVof, CutAlongYReproducesTheSolverBitwise) {
+  if (world_size() > 4) GTEST_SKIP() << "8 cells across: at most 4 boxes of 2";
+  check_cut(false, RankGrid{1, world_size()});
+}
+
+TEST(DistributedVof, CutPeriodicYReproducesTheSolverBitwise) {
+  if (world_size() > 4) GTEST_SKIP() << "8 cells across: at most 4 boxes of 2";
+  check_cut(true, RankGrid{1, world_size()});
+  check_cut(true, RankGrid{world_size(), 1});
+}
+
+TEST(DistributedVof, TwoByTwoReproducesTheSolverBitwise) {
+  if (world_size() != 4) GTEST_SKIP() << "2 x 2 needs 4 ranks";
+  check_cut(false, RankGrid{2, 2});
+  check_cut(true, RankGrid{2, 2});
+}
