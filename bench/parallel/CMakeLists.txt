@@ -2,3 +2,6 @@
 # A binary of its own so that grainflow-bench does not link MPI.
 add_executable(grainflow-bench-parallel pressure_bench.cpp)
 target_link_libraries(grainflow-bench-parallel PRIVATE grainflow_parallel grainflow_options)
+# grainflow-bench-parallel-vof: the VOF/MULES step on the boxes of an MPI decomposition.
+add_executable(grainflow-bench-parallel-vof vof_bench.cpp)
+target_link_libraries(grainflow-bench-parallel-vof PRIVATE grainflow_parallel grainflow_options)
