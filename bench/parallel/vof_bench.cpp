@@ -40,6 +40,11 @@ class TimedDecomposition final : public fluid::FluidDecomposition {
     inner_.exchange_cells(f);
     seconds += std::chrono::duration<double>(Clock::now() - t0).count();
   }
+  void exchange_faces(fluid::Array3& f, int c) override {
+    const auto t0 = Clock::now();
+    inner_.exchange_faces(f, c);
+    seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+  }
   double max(double v) override { return inner_.max(v); }
   double sum(double v) override { return inner_.sum(v); }
   double seconds = 0.0;

@@ -22,9 +22,12 @@ MpiFluidDecomposition::MpiFluidDecomposition(const CartesianDecomposition& dec, 
   const RankGrid rg = dec.rank_grid();
   for (int d = 0; d < 2; ++d) {
     if ((d == 0 ? rg.px : rg.py) == 1) continue;
-    if (local_.n[static_cast<std::size_t>(d)] < fluid::kGhost)
+    // kGhost + 1: a halo of kGhost layers then never reaches the neighbour's wall face or wall ghosts, the
+    // entries whose value on one process the boundary fill writes after the other directions' (a wall face
+    // in an x-ghost column is 0 there, not the x wall's mirror).
+    if (local_.n[static_cast<std::size_t>(d)] < kMinCutWidth)
       throw std::invalid_argument("MpiFluidDecomposition: a box is narrower than " +
-                                  std::to_string(fluid::kGhost) + " cells along cut direction " +
+                                  std::to_string(kMinCutWidth) + " cells along cut direction " +
                                   std::to_string(d));
     for (int side = 0; side < 2; ++side)
       if (dec.neighbour(d, side) != MPI_PROC_NULL) bc_.at(d, side).kind = fluid::BcKind::kNeighbour;

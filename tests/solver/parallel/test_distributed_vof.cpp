@@ -22,13 +22,15 @@ using grainflow::parallel::RankGrid;
 
 namespace {
 
-constexpr int kSteps = 120;  // to t ≈ 0.17 s: the surge has crossed a third of the tank (front ≈ 3 a)
+// To t = 0.75 s (y walls) and 0.82 s (periodic y): the column has collapsed into a layer thinner than half
+// a cell (no bottom cell with α_1 >= 0.5 left in the row j = 0).
+constexpr int kSteps = 120;
 
 // The dam break's column (DamBreak: width a, height 2a at the left wall) over half the tank's width, in a
-// 0.6 × 0.15 × 0.3 m tank of 24 × 8 × 12 cells (walls at x and the floor, open top).
+// 0.6 × 0.15 × 0.3 m tank of 24 × 12 × 12 cells (walls at x and the floor, open top).
 fluid::FluidConfig box_case(bool periodic_y) {
   fluid::FluidConfig c;
-  c.grid = fluid::Grid::box({24, 8, 12}, {0.6, 0.15, 0.3});
+  c.grid = fluid::Grid::box({24, 12, 12}, {0.6, 0.15, 0.3});
   c.bc = fluid::Boundaries::open_tank();
   if (!periodic_y) c.bc.at(1, 0).kind = c.bc.at(1, 1).kind = fluid::BcKind::kWall;
   return c;
@@ -127,7 +129,7 @@ void check_cut(bool periodic_y, RankGrid rg) {
   }
   EXPECT_EQ(mismatched, 0) << "max |Δα_1| = " << max_diff;
   // The water volume Σ α_1 V over the boxes (rank-ordered sum) against the solver's: the same cells summed
-  // in another order, so equal to the rounding of ~N additions (N = 2304 cells: N ε ≈ 3e-13 relative).
+  // in another order, so equal to the rounding of ~N additions (N = 3456 cells: N ε ≈ 4e-13 relative).
   double local = 0.0;
   for (int k = 0; k < g.n[2]; ++k)
     for (int j = 0; j < g.n[1]; ++j)
@@ -139,7 +141,7 @@ void check_cut(bool periodic_y, RankGrid rg) {
     for (int j = 0; j < h.grid.n[1]; ++j)
       for (int i = 0; i < h.grid.n[0]; ++i) ref_vol += last(i, j, k);
   ref_vol *= h.grid.cell_volume();
-  EXPECT_NEAR(vol, ref_vol, 3e-13 * ref_vol);
+  EXPECT_NEAR(vol, ref_vol, 4e-13 * ref_vol);
 }
 
 int world_size() {
@@ -155,12 +157,12 @@ TEST(DistributedVof, CutAlongXReproducesTheSolverBitwise) {
 }
 
 TEST(DistributedVof, CutAlongYReproducesTheSolverBitwise) {
-  if (world_size() > 4) GTEST_SKIP() << "8 cells across: at most 4 boxes of 2";
+  if (world_size() > 4) GTEST_SKIP() << "12 cells across: at most 4 boxes of 3";
   check_cut(false, RankGrid{1, world_size()});
 }
 
 TEST(DistributedVof, CutPeriodicYReproducesTheSolverBitwise) {
-  if (world_size() > 4) GTEST_SKIP() << "8 cells across: at most 4 boxes of 2";
+  if (world_size() > 4) GTEST_SKIP() << "12 cells across: at most 4 boxes of 3";
   check_cut(true, RankGrid{1, world_size()});
   check_cut(true, RankGrid{world_size(), 1});
 }

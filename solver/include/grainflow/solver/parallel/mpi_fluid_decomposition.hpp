@@ -7,6 +7,7 @@
 // The side of a box is kNeighbour where the decomposition cuts that direction (more than one rank along it)
 // and a neighbour exists: between two boxes, and on both sides of a cut periodic direction. A periodic
 // direction with one rank along it stays kPeriodic (the boundary fill wraps it, as on one process).
+#include "grainflow/solver/fluid/boundary.hpp"
 #include "grainflow/solver/fluid/decomposition.hpp"
 #include "grainflow/solver/parallel/cartesian_decomposition.hpp"
 #include "grainflow/solver/parallel/halo_exchange.hpp"
@@ -15,15 +16,18 @@ namespace grainflow::parallel {
 
 class MpiFluidDecomposition final : public fluid::FluidDecomposition {
  public:
+  static constexpr int kMinCutWidth = fluid::kGhost + 1;  // cells of a box along a cut direction, at least
+
   // `global`: the whole grid (FluidSolver's grid(), collapsed directions set); `bc`: its boundaries. `dec`
   // must be of the same cells and periodicity and outlive this. Throws std::invalid_argument when a box is
-  // narrower than kGhost cells along a cut direction.
+  // narrower than kMinCutWidth cells along a cut direction.
   MpiFluidDecomposition(const CartesianDecomposition& dec, const fluid::Grid& global,
                         const fluid::Boundaries& bc);
 
   const fluid::Grid& grid() const override { return local_; }
   const fluid::Boundaries& boundaries() const override { return bc_; }
   void exchange_cells(fluid::Array3& f) override { halo_.exchange_cells(f); }
+  void exchange_faces(fluid::Array3& f, int component) override { halo_.exchange_faces(f, component); }
   double max(double local) override;
   double sum(double local) override;
 

@@ -1,0 +1,109 @@
+// Ghost filling through MpiFluidDecomposition on 1–4 ranks: after fill_cell_ghosts(f, dec) and
+// fill_velocity_ghosts(u, dec) every entry of a box's padded field (ghosts, edges and corners included)
+// equals the undecomposed field's after fill_cell_ghosts(f, bc) / fill_velocity_ghosts(u, bc), bitwise. Walls
+// with a moving lid velocity, an open top, periodic or walled y; cuts along x, y and 2 × 2.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "grainflow/solver/fluid/boundary.hpp"
+#include "grainflow/solver/fluid/decomposition.hpp"
+#include "grainflow/solver/parallel/mpi_fluid_decomposition.hpp"
+
+namespace fluid = grainflow::fluid;
+using grainflow::parallel::CartesianDecomposition;
+using grainflow::parallel::MpiFluidDecomposition;
+using grainflow::parallel::RankGrid;
+
+namespace {
+
+// A value unique to each interior entry (ghosts are left at a sentinel for the fill to overwrite).
+void fill_pattern(fluid::Array3& a, double seed) {
+  a.fill(-7.0);
+  for (int k = 0; k < a.nz(); ++k)
+    for (int j = 0; j < a.ny(); ++j)
+      for (int i = 0; i < a.nx(); ++i)
+        a(i, j, k) = std::sin(seed + 0.37 * i + 1.13 * j + 2.71 * k) + 0.01 * i * j;
+}
+
+// Counts the entries of the box's padded range that differ from the global field at (lo + i, lo + j, k).
+long mismatches(const fluid::Array3& local, const fluid::Array3& global, const CartesianDecomposition& dec) {
+  long bad = 0;
+  const int g = local.ghost();
+  auto range = [&](int d) {
+    return local.stride(d) == 0 ? std::array<int, 2>{0, 1} : std::array<int, 2>{-g, local.n(d) + g};
+  };
+  const auto rx = range(0), ry = range(1), rz = range(2);
+  for (int k = rz[0]; k < rz[1]; ++k)
+    for (int j = ry[0]; j < ry[1]; ++j)
+      for (int i = rx[0]; i < rx[1]; ++i)
+        if (local(i, j, k) != global(dec.lo()[0] + i, dec.lo()[1] + j, k)) ++bad;
+  return bad;
+}
+
+void check(bool periodic_y, RankGrid rg) {
+  fluid::Grid grid = fluid::Grid::box({12, 12, 6}, {1.2, 0.8, 0.6});
+  fluid::Boundaries bc = fluid::Boundaries::closed_box();
+  bc.at(0, 1).wall_velocity = {0.0, 0.3, -0.2};
+  bc.at(2, 1).kind = fluid::BcKind::kOpen;
+  bc.at(2, 0).wall_velocity = {0.5, 0.25, 0.0};
+  if (periodic_y) bc.at(1, 0).kind = bc.at(1, 1).kind = fluid::BcKind::kPeriodic;
+  const CartesianDecomposition cart(MPI_COMM_WORLD, grid.n, {false, periodic_y, false}, rg);
+  MpiFluidDecomposition dec(cart, grid, bc);
+
+  fluid::Array3 cg = fluid::make_cell_field(grid);
+  fluid::FaceVector ug = fluid::make_face_vector(grid);
+  fill_pattern(cg, 0.1);
+  for (int c = 0; c < 3; ++c) fill_pattern(ug.comp[static_cast<std::size_t>(c)], 1.0 + c);
+  fluid::Array3 cl = fluid::make_cell_field(dec.grid());
+  fluid::FaceVector ul = fluid::make_face_vector(dec.grid());
+  auto copy_box = [&](const fluid::Array3& from, fluid::Array3& to) {
+    for (int k = 0; k < to.nz(); ++k)
+      for (int j = 0; j < to.ny(); ++j)
+        for (int i = 0; i < to.nx(); ++i) to(i, j, k) = from(cart.lo()[0] + i, cart.lo()[1] + j, k);
+  };
+  copy_box(cg, cl);
+  fluid::fill_cell_ghosts(cg, bc);
+  fluid::fill_velocity_ghosts(ug, bc);
+  // The box's faces 0..n after the undecomposed fill: there a periodic direction's face N is face 0 and a
+  // wall face is 0, as the box's last face must be.
+  for (std::size_t c = 0; c < 3; ++c) copy_box(ug.comp[c], ul.comp[c]);
+  fluid::fill_cell_ghosts(cl, dec);
+  fluid::fill_velocity_ghosts(ul, dec);
+  EXPECT_EQ(mismatches(cl, cg, cart), 0) << "cell field";
+  for (std::size_t c = 0; c < 3; ++c)
+    EXPECT_EQ(mismatches(ul.comp[c], ug.comp[c], cart), 0) << "component " << c;
+}
+
+int world_size() {
+  int r = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &r);
+  return r;
+}
+
+}  // namespace
+
+TEST(FluidDecompositionGhosts, CutAlongXMatchesTheUndecomposedFill) {
+  check(false, RankGrid{world_size(), 1});
+  check(true, RankGrid{world_size(), 1});
+}
+
+TEST(FluidDecompositionGhosts, BoxesNarrowerThanThreeCellsAreRefused) {
+  if (world_size() < 2) GTEST_SKIP() << "needs a cut";
+  const fluid::Grid grid = fluid::Grid::box({2 * world_size(), 4, 4}, {1, 1, 1});
+  const CartesianDecomposition cart(MPI_COMM_WORLD, grid.n, {false, false, false}, RankGrid{world_size(), 1});
+  EXPECT_THROW(MpiFluidDecomposition(cart, grid, fluid::Boundaries::closed_box()), std::invalid_argument);
+}
+
+TEST(FluidDecompositionGhosts, CutAlongYMatchesTheUndecomposedFill) {
+  check(false, RankGrid{1, world_size()});
+  check(true, RankGrid{1, world_size()});
+}
+
+TEST(FluidDecompositionGhosts, TwoByTwoMatchesTheUndecomposedFill) {
+  if (world_size() != 4) GTEST_SKIP() << "2 x 2 needs 4 ranks";
+  check(false, RankGrid{2, 2});
+  check(true, RankGrid{2, 2});
+}
