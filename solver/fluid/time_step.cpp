@@ -6,17 +6,25 @@
 #include <limits>
 #include <numbers>
 
+#include "grainflow/solver/fluid/decomposition.hpp"
 #include "grainflow/solver/fluid/parallel.hpp"
 
 namespace grainflow::fluid {
 
 TimeStepLimits stable_time_step(const FluidConfig& cfg, const FaceVector& u, const Array3& af,
                                 double dt_old) {
-  const Grid& g = cfg.grid;
-  const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
+  SerialDecomposition dec(cfg.grid, cfg.bc);
+  return stable_time_step(cfg, dec, u, af, dt_old);
+}
+
+TimeStepLimits stable_time_step(const FluidConfig& cfg, FluidDecomposition& dec, const FaceVector& u,
+                                const Array3& af, double dt_old) {
+  const Grid& g = cfg.grid;  // the whole grid: its cell sizes and which directions are one cell
+  const Grid& box = dec.grid();
+  const int nx = box.n[0], ny = box.n[1], nz = box.n[2];
   const double inf = std::numeric_limits<double>::infinity();
   auto rate = [&](bool flux) {
-    return deterministic_max(
+    return dec.max(deterministic_max(
         nz,
         [&](int k) {
           double m = 0.0;
@@ -41,7 +49,7 @@ TimeStepLimits stable_time_step(const FluidConfig& cfg, const FaceVector& u, con
             }
           return m;
         },
-        0.0, g.cells());
+        0.0, box.cells()));
   };
   TimeStepLimits lim;
   const double rc = rate(false), ra = rate(true);

@@ -1,8 +1,10 @@
 // The VOF/MULES step (fluid::advance_vof) on the boxes of a decomposition reproduces, bitwise, the α_1
-// history of an undecomposed FluidSolver run of a 3-D dam break: every rank runs the whole-grid solver (the
-// reference) and, each step, advances its box's α_1 with the solver's own fluxes φ and Δt through
-// MpiFluidDecomposition. Cuts along x, along y and (on 4 ranks) 2 × 2; y walls and periodic y (a cut periodic
-// direction has kNeighbour sides at both ends).
+// history of an undecomposed FluidSolver run of a 3-D dam break: rank 0 runs the whole-grid solver (the
+// reference) and broadcasts each step's fluxes φ, Δt, face velocity and α_1; each rank advances its box's α_1
+// with those φ and Δt through MpiFluidDecomposition, and computes the next step's time-step limits
+// (fluid::stable_time_step) from its box's face velocity, which must equal the solver's suggest_time_step().
+// Cuts along x, along y and (on 4 ranks) 2 × 2; y walls and periodic y (a cut periodic direction has
+// kNeighbour sides at both ends).
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -12,6 +14,7 @@
 #include "grainflow/solver/fluid/boundary.hpp"
 #include "grainflow/solver/fluid/cases.hpp"
 #include "grainflow/solver/fluid/fluid_solver.hpp"
+#include "grainflow/solver/fluid/time_step.hpp"
 #include "grainflow/solver/fluid/vof.hpp"
 #include "grainflow/solver/parallel/mpi_fluid_decomposition.hpp"
 
@@ -41,7 +44,8 @@ struct History {
   fluid::FluidConfig cfg;
   fluid::Grid grid;  // the solver's (collapsed directions set)
   fluid::Array3 alpha0;
-  std::vector<fluid::FaceVector> phi;
+  std::vector<fluid::FaceVector> phi, u;      // φ and the face velocity after each step
+  std::vector<fluid::TimeStepLimits> limits;  // the solver's suggest_time_step() after each step
   std::vector<double> dt;
   std::vector<fluid::VofStats> vof;
   std::vector<fluid::Array3> alpha;
@@ -67,8 +71,15 @@ History run_reference(bool periodic_y) {
     fluid::StepReport r;
     if (rank == 0) r = s.advance();
     h.phi.push_back(s.face_flux());
+    h.u.push_back(s.face_velocity());
     h.alpha.push_back(s.alpha1());
     for (auto& c : h.phi.back().comp) broadcast(c);
+    for (auto& c : h.u.back().comp) broadcast(c);
+    fluid::TimeStepLimits l;
+    if (rank == 0) l = s.suggest_time_step();
+    double lv[6] = {l.courant, l.alpha, l.viscous, l.capillary, l.chosen, l.growth};
+    MPI_Bcast(lv, 6, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    h.limits.push_back({lv[0], lv[1], lv[2], lv[3], lv[4], lv[5]});
     broadcast(h.alpha.back());
     double v[5] = {r.dt, static_cast<double>(r.vof.subcycles), r.vof.outflow_courant, r.vof.alpha_min,
                    r.vof.alpha_max};
@@ -103,7 +114,7 @@ void check_cut(bool periodic_y, RankGrid rg) {
   fluid::Array3 alpha = fluid::make_cell_field(g);
   copy_box(h.alpha0, dec, alpha);
   const fluid::Array3 af = fluid::make_cell_field(g, 1.0);  // no particles: α_f = 1, as in the solver
-  fluid::FaceVector phi = fluid::make_face_vector(g);
+  fluid::FaceVector phi = fluid::make_face_vector(g), u = fluid::make_face_vector(g);
   fluid::VofWorkspace ws;
   long mismatched = 0;
   double max_diff = 0.0;
@@ -119,6 +130,13 @@ void check_cut(bool periodic_y, RankGrid rg) {
     EXPECT_EQ(st.outflow_courant, h.vof[nu].outflow_courant) << "step " << n;
     EXPECT_EQ(st.alpha_min, h.vof[nu].alpha_min) << "step " << n;
     EXPECT_EQ(st.alpha_max, h.vof[nu].alpha_max) << "step " << n;
+    // The time-step limits of the next step from the box's velocity (rates: maxima over the boxes).
+    for (int c = 0; c < 3; ++c)
+      copy_box(h.u[nu].comp[static_cast<std::size_t>(c)], dec, u.comp[static_cast<std::size_t>(c)]);
+    const fluid::TimeStepLimits lim = fluid::stable_time_step(h.cfg, md, u, af, h.dt[nu]);
+    EXPECT_EQ(lim.courant, h.limits[nu].courant) << "step " << n;
+    EXPECT_EQ(lim.alpha, h.limits[nu].alpha) << "step " << n;
+    EXPECT_EQ(lim.chosen, h.limits[nu].chosen) << "step " << n;
     for (int k = 0; k < g.n[2]; ++k)
       for (int j = 0; j < g.n[1]; ++j)
         for (int i = 0; i < g.n[0]; ++i) {

@@ -18,5 +18,12 @@ struct TimeStepLimits {
 // dt_old <= 0 means "first step" (initial_dt is then the growth reference).
 TimeStepLimits stable_time_step(const FluidConfig& cfg, const FaceVector& u, const Array3& alpha_f,
                                 double dt_old);
+// The same on one box of a decomposition (decomposition.hpp): u and alpha_f are the box's fields (u on all
+// its faces, alpha_f with its ghosts filled), cfg the whole grid's; the two rates are maxima over all boxes,
+// so every box gets the one-process limits, bitwise. The overload above is this one with a
+// SerialDecomposition.
+class FluidDecomposition;
+TimeStepLimits stable_time_step(const FluidConfig& cfg, FluidDecomposition& dec, const FaceVector& u,
+                                const Array3& alpha_f, double dt_old);
 
 }  // namespace grainflow::fluid
