@@ -1,7 +1,8 @@
 // Ghost filling through MpiFluidDecomposition on 1–4 ranks: after fill_cell_ghosts(f, dec) and
 // fill_velocity_ghosts(u, dec) every entry of a box's padded field (ghosts, edges and corners included)
 // equals the undecomposed field's after fill_cell_ghosts(f, bc) / fill_velocity_ghosts(u, bc), bitwise. Walls
-// with a moving lid velocity, an open top, periodic or walled y; cuts along x, y and 2 × 2.
+// with a moving lid velocity, an open top, periodic or walled y; cuts along x, y and 2 × 2. And the explicit
+// momentum operators (momentum.hpp) on the box against the whole grid's, on every unknown face.
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -10,6 +11,7 @@
 
 #include "grainflow/solver/fluid/boundary.hpp"
 #include "grainflow/solver/fluid/decomposition.hpp"
+#include "grainflow/solver/fluid/momentum.hpp"
 #include "grainflow/solver/parallel/mpi_fluid_decomposition.hpp"
 
 namespace fluid = grainflow::fluid;
@@ -77,6 +79,61 @@ void check(bool periodic_y, RankGrid rg) {
     EXPECT_EQ(mismatches(ul.comp[c], ug.comp[c], cart), 0) << "component " << c;
 }
 
+// The explicit momentum operators (advection, viscous stress and its diagonal) on the box's unknown faces,
+// both faces on a cut included, from ghosts filled through the decomposition, against the whole grid's
+// (across a periodic y, the box's face N is the whole grid's face 0).
+void check_momentum(bool periodic_y, RankGrid rg) {
+  fluid::Grid grid = fluid::Grid::box({12, 12, 6}, {1.2, 0.8, 0.6});
+  fluid::Boundaries bc = fluid::Boundaries::closed_box();
+  bc.at(0, 1).wall_velocity = {0.0, 0.3, -0.2};
+  bc.at(2, 1).kind = fluid::BcKind::kOpen;
+  if (periodic_y) bc.at(1, 0).kind = bc.at(1, 1).kind = fluid::BcKind::kPeriodic;
+  const CartesianDecomposition cart(MPI_COMM_WORLD, grid.n, {false, periodic_y, false}, rg);
+  MpiFluidDecomposition dec(cart, grid, bc);
+  fluid::FaceVector ug = fluid::make_face_vector(grid), ul = fluid::make_face_vector(dec.grid());
+  fluid::Array3 amg = fluid::make_cell_field(grid), aml = fluid::make_cell_field(dec.grid());
+  for (int c = 0; c < 3; ++c) fill_pattern(ug.comp[static_cast<std::size_t>(c)], 1.0 + c);
+  fill_pattern(amg, 5.0);
+  fluid::fill_velocity_ghosts(ug, bc);
+  fluid::fill_cell_ghosts(amg, bc);
+  auto copy_box = [&](const fluid::Array3& from, fluid::Array3& to) {
+    for (int k = 0; k < to.nz(); ++k)
+      for (int j = 0; j < to.ny(); ++j)
+        for (int i = 0; i < to.nx(); ++i) to(i, j, k) = from(cart.lo()[0] + i, cart.lo()[1] + j, k);
+  };
+  for (std::size_t c = 0; c < 3; ++c) copy_box(ug.comp[c], ul.comp[c]);
+  copy_box(amg, aml);
+  fluid::fill_velocity_ghosts(ul, dec);
+  fluid::fill_cell_ghosts(aml, dec);
+  fluid::FaceVector advg = fluid::make_face_vector(grid), visg = advg, dgg = advg;
+  fluid::FaceVector advl = fluid::make_face_vector(dec.grid()), visl = advl, dgl = advl;
+  fluid::advection(grid, bc, ug, advg);
+  fluid::viscous(grid, bc, ug, amg, visg, dgg);
+  fluid::advection(dec.grid(), dec.boundaries(), ul, advl);
+  fluid::viscous(dec.grid(), dec.boundaries(), ul, aml, visl, dgl);
+  long bad = 0, faces = 0;
+  for (int c = 0; c < 3; ++c) {
+    const auto cu = static_cast<std::size_t>(c);
+    for (int k = 0; k < dec.grid().n[2] + (c == 2); ++k)
+      for (int j = 0; j < dec.grid().n[1] + (c == 1); ++j)
+        for (int i = 0; i < dec.grid().n[0] + (c == 0); ++i) {
+          const int d = c, n = dec.grid().n[static_cast<std::size_t>(c)];
+          const int id = c == 0 ? i : (c == 1 ? j : k);
+          if (!fluid::face_is_unknown(d, id, n, dec.boundaries())) continue;
+          int gj = cart.lo()[1] + j;
+          if (periodic_y) gj %= grid.n[1];
+          const int gi = cart.lo()[0] + i;
+          ++faces;
+          if (advl.comp[cu](i, j, k) != advg.comp[cu](gi, gj, k) ||
+              visl.comp[cu](i, j, k) != visg.comp[cu](gi, gj, k) ||
+              dgl.comp[cu](i, j, k) != dgg.comp[cu](gi, gj, k))
+            ++bad;
+        }
+  }
+  EXPECT_GT(faces, 0);
+  EXPECT_EQ(bad, 0) << "of " << faces << " faces";
+}
+
 int world_size() {
   int r = 1;
   MPI_Comm_size(MPI_COMM_WORLD, &r);
@@ -106,4 +163,12 @@ TEST(FluidDecompositionGhosts, TwoByTwoMatchesTheUndecomposedFill) {
   if (world_size() != 4) GTEST_SKIP() << "2 x 2 needs 4 ranks";
   check(false, RankGrid{2, 2});
   check(true, RankGrid{2, 2});
+}
+
+TEST(FluidDecompositionMomentum, OperatorsOnTheBoxesMatchTheUndecomposedOnes) {
+  for (const bool periodic_y : {false, true}) {
+    check_momentum(periodic_y, RankGrid{world_size(), 1});
+    check_momentum(periodic_y, RankGrid{1, world_size()});
+    if (world_size() == 4) check_momentum(periodic_y, RankGrid{2, 2});
+  }
 }
