@@ -19,6 +19,10 @@ stage() {  # prints how long the previous stage took
 }
 
 deploy/install-deps.sh
+# ctest runs two tests at once on CI's two cores, and many tests run the engine on 2 OpenMP threads: spinning
+# threads then lose their time slice at every barrier (a packing test measured 9 s passive, over 300 s
+# spinning). Passive waiting changes no result (the engine is bitwise the same for any schedule).
+export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}"
 deploy/build.sh release
 cmake --build --preset release --target format-check
 stage "release build"

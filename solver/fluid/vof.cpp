@@ -176,9 +176,12 @@ VofStats advance_vof(FluidDecomposition& dec, const FaceVector& phi, const Array
             for (int sgn = -1; sgn <= 1; sgn += 2) {
               const I3 N = sh(P, d, sgn);
               const int id = N[static_cast<std::size_t>(d)];
-              const bool outside = id < 0 || id >= g.n[static_cast<std::size_t>(d)];
-              const BcKind side = bc.at(d, id < 0 ? 0 : 1).kind;
-              if (outside && side != BcKind::kPeriodic && side != BcKind::kNeighbour) continue;
+              // A neighbour outside the box counts only across a periodic side or another box (the side's
+              // kind looked up only there: in the inner cells' hot loop the test is the index alone).
+              if (id < 0 || id >= g.n[static_cast<std::size_t>(d)]) {
+                const BcKind side = bc.at(d, id < 0 ? 0 : 1).kind;
+                if (side != BcKind::kPeriodic && side != BcKind::kNeighbour) continue;
+              }
               lo = std::min({lo, alpha1.at(N), aL.at(N)});
               hi = std::max({hi, alpha1.at(N), aL.at(N)});
             }

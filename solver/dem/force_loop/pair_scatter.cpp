@@ -7,31 +7,33 @@ namespace grainflow::dem::force_loop {
 
 namespace {
 
-// One part's updated history back into its array (each entry once: any order).
+// One part's updated history back into its array (each entry once: any order). The first part of the record
+// (always kept) also folds the block's largest overlap into max_ratio (max: exact in any order), in the same
+// loop: a loop of its own cost about 1 % of a 1-thread step on the reference case.
 template <class Part>
-void write_back_part_history(PairBatch& b, typename Part::History* const h) {
+void write_back_part_history(PairBatch& b, typename Part::History* const h, double& max_ratio) {
   constexpr std::size_t kSize = Part::History::kSize;
+  constexpr bool kFoldRatio = history_offset<Part>() == 0;
   const std::uint32_t* const bk = b.entry();
+  const double* const bratio = b.field(PairBatch::kRatio);
   const std::array<double*, kSize> src = b.history_fields<Part>();
+  double ratio = max_ratio;
   for (std::size_t m = 0, np = b.size(); m < np; ++m) {
     double* e = h[bk[m]].values();
     for (std::size_t c = 0; c < kSize; ++c) e[c] = src[c][m];
+    if constexpr (kFoldRatio) ratio = std::max(ratio, bratio[m]);
   }
+  max_ratio = ratio;
 }
 
-// The histories back (a part without an array is skipped: the rolling one without kRolling) and the largest
-// overlap (max: exact in any order).
+// The histories back (a part without an array is skipped: the rolling one without kRolling).
 template <bool kRolling>
 void write_back_histories(PairBatch& b, HistoryArrays histories, double& max_ratio) {
   if constexpr (!kRolling) histories.roll = nullptr;
 #define GRAINFLOW_WRITE_BACK_PART_HISTORY(Part, member) \
-  if (histories.member != nullptr) write_back_part_history<Part>(b, histories.member);
+  if (histories.member != nullptr) write_back_part_history<Part>(b, histories.member, max_ratio);
   GRAINFLOW_FOR_EACH_HISTORY_PART(GRAINFLOW_WRITE_BACK_PART_HISTORY)
 #undef GRAINFLOW_WRITE_BACK_PART_HISTORY
-  const double* const bratio = b.field(PairBatch::kRatio);
-  double ratio = max_ratio;
-  for (std::size_t m = 0, np = b.size(); m < np; ++m) ratio = std::max(ratio, bratio[m]);
-  max_ratio = ratio;
 }
 
 // The partners, flat over the block's pairs in list order: -F, and the torque -crj (en x Ft) + M_r (seen

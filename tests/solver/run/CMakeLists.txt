@@ -31,9 +31,11 @@ target_include_directories(test_scenario_resume PRIVATE ${PROJECT_SOURCE_DIR}/so
 grainflow_add_gtest(NAME test_model_registries LABEL unit SOURCES test_model_registries.cpp LIBS grainflow_run)
 target_include_directories(test_model_registries PRIVATE ${PROJECT_SOURCE_DIR}/solver/run)
 # Packing to a requested column.phi0 (tiny D1 at 0.56 and 0.60) through the job runner, and its cache key:
-# half the tiny column in CI, the whole one in the `slow` build.
+# half the tiny column in CI, the whole one in the `slow` build. The packing runs on 2 threads: passive waiting
+# keeps it fast while ctest runs another test on the other core (spinning threads lose their time slice at
+# every barrier: over 300 s instead of under a minute).
 grainflow_add_gtest(NAME test_packing_target LABEL integration TIMEOUT 300 SOURCES test_packing_target.cpp
-                    LIBS grainflow_run)
+                    LIBS grainflow_run ENVIRONMENT OMP_WAIT_POLICY=passive)
 target_include_directories(test_packing_target PRIVATE ${PROJECT_SOURCE_DIR}/solver/run)
 grainflow_add_gtest(NAME test_packing_target_slow LABEL slow TIMEOUT 600 SOURCES test_packing_target.cpp
                     LIBS grainflow_run)

@@ -27,7 +27,11 @@
 
 namespace grainflow::dem {
 
-class PairBatch {
+// One per thread, side by side in a vector: aligned to a cache line so that one thread's writes to its
+// batch's counters (set_size() every block) do not share a line with the next thread's batch, whose
+// uniform-constants flag load_pair_constants() reads every block (that false sharing cost 5 % of a
+// 2-thread step on the reference case, docs/performance.md).
+class alignas(64) PairBatch {
  public:
   // Per-pair fields. Inputs: the separation d = x_i - x_j (minimum image), |d|^2, radii, masses,
   // v_i - v_j, both spins, the pair constants, the history. Outputs: force and torque on i, en x Ft and the
