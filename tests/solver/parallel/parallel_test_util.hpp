@@ -9,6 +9,13 @@
 
 namespace grainflow::parallel::testing {
 
+// The number of ranks of the run.
+inline int world_size() {
+  int s = 0;
+  MPI_Comm_size(MPI_COMM_WORLD, &s);
+  return s;
+}
+
 // The box [lo, hi) of rank r of the decomposition.
 inline void box_of_rank(const CartesianDecomposition& dec, int r, std::array<int, 3>& lo,
                         std::array<int, 3>& hi) {

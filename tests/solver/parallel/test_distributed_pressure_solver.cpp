@@ -158,10 +158,14 @@ void check_agreement(const Problem& p, RankGrid grid, const char* name) {
         rel_ref, norm2(diff), norm2(x_ref), bound, lambda_min);
 }
 
-int world_size() {
-  int s = 0;
-  MPI_Comm_size(MPI_COMM_WORLD, &s);
-  return s;
+using grainflow::parallel::testing::world_size;
+
+// This rank's part of each of the six face-coefficient fields.
+std::array<std::vector<double>, 6> local_coeffs(const CartesianDecomposition& dec,
+                                                const std::array<std::vector<double>, 6>& coeff) {
+  std::array<std::vector<double>, 6> lc;
+  for (std::size_t f = 0; f < 6; ++f) lc[f] = pt::local_part(dec, coeff[f]);
+  return lc;
 }
 
 }  // namespace
@@ -194,9 +198,7 @@ TEST(DistributedPressureSolver, RepeatedSolveIsBitwiseIdentical) {
   const Problem p{{24, 12, 16}, {false, true, false}, true};
   CartesianDecomposition dec(MPI_COMM_WORLD, p.n, p.periodic);
   const auto coeff = global_coeffs(p);
-  std::array<std::vector<double>, 6> lc;
-  for (int f = 0; f < 6; ++f)
-    lc[static_cast<std::size_t>(f)] = pt::local_part(dec, coeff[static_cast<std::size_t>(f)]);
+  const std::array<std::vector<double>, 6> lc = local_coeffs(dec, coeff);
   std::vector<double> b(coeff[0].size());
   for (std::size_t m = 0; m < b.size(); ++m) b[m] = std::sin(0.01 * static_cast<double>(m));
   const auto bl = pt::local_part(dec, b);
@@ -213,9 +215,7 @@ TEST(DistributedPressureSolver, ReportsAnUnconvergedSolveAndRestartsFromItsGuess
   const Problem p{{24, 12, 16}, {false, true, false}, true};
   CartesianDecomposition dec(MPI_COMM_WORLD, p.n, p.periodic);
   const auto coeff = global_coeffs(p);
-  std::array<std::vector<double>, 6> lc;
-  for (int f = 0; f < 6; ++f)
-    lc[static_cast<std::size_t>(f)] = pt::local_part(dec, coeff[static_cast<std::size_t>(f)]);
+  const std::array<std::vector<double>, 6> lc = local_coeffs(dec, coeff);
   std::vector<double> b(coeff[0].size());
   for (std::size_t m = 0; m < b.size(); ++m) b[m] = std::cos(0.03 * static_cast<double>(m));
   const auto bl = pt::local_part(dec, b);

@@ -17,6 +17,7 @@
 #include "grainflow/solver/fluid/time_step.hpp"
 #include "grainflow/solver/fluid/vof.hpp"
 #include "grainflow/solver/parallel/mpi_fluid_decomposition.hpp"
+#include "parallel_test_util.hpp"
 
 namespace fluid = grainflow::fluid;
 using grainflow::parallel::CartesianDecomposition;
@@ -162,11 +163,7 @@ void check_cut(bool periodic_y, RankGrid rg) {
   EXPECT_NEAR(vol, ref_vol, 4e-13 * ref_vol);
 }
 
-int world_size() {
-  int r = 1;
-  MPI_Comm_size(MPI_COMM_WORLD, &r);
-  return r;
-}
+using grainflow::parallel::testing::world_size;
 
 }  // namespace
 

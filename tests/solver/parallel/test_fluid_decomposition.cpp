@@ -13,6 +13,7 @@
 #include "grainflow/solver/fluid/decomposition.hpp"
 #include "grainflow/solver/fluid/momentum.hpp"
 #include "grainflow/solver/parallel/mpi_fluid_decomposition.hpp"
+#include "parallel_test_util.hpp"
 
 namespace fluid = grainflow::fluid;
 using grainflow::parallel::CartesianDecomposition;
@@ -134,11 +135,7 @@ void check_momentum(bool periodic_y, RankGrid rg) {
   EXPECT_EQ(bad, 0) << "of " << faces << " faces";
 }
 
-int world_size() {
-  int r = 1;
-  MPI_Comm_size(MPI_COMM_WORLD, &r);
-  return r;
-}
+using grainflow::parallel::testing::world_size;
 
 }  // namespace
 

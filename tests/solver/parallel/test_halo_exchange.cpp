@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "grainflow/solver/parallel/halo_exchange.hpp"
+#include "parallel_test_util.hpp"
 
 using grainflow::fluid::Array3;
 using grainflow::parallel::CartesianDecomposition;
@@ -98,11 +99,7 @@ void check_all_fields(const CartesianDecomposition& dec) {
   }
 }
 
-int world_size() {
-  int s = 0;
-  MPI_Comm_size(MPI_COMM_WORLD, &s);
-  return s;
-}
+using grainflow::parallel::testing::world_size;
 
 }  // namespace
 
