@@ -43,13 +43,14 @@
 #include "grainflow/solver/dem/engine.hpp"
 #include "grainflow/solver/dem/engine_state.hpp"
 #include "grainflow/solver/dem/packing.hpp"
+#include "reference_case.hpp"
 
 namespace grainflow::bench {
 namespace {
 
 using namespace grainflow::dem;
 
-constexpr double kL0 = 0.0975, kH0 = 0.049, kWidth = 0.004, kD = 8e-4;
+constexpr double kL0 = kReferenceL0, kH0 = kReferenceH0, kWidth = kReferenceWidth, kD = kReferenceDiameter;
 
 PackingConfig reference_packing_config(int threads) {
   PackingConfig c;
@@ -119,24 +120,8 @@ ParticleStore reference_packing(int threads) {
   return load_packing(path.string());
 }
 
-// The collapse set-up: tank 0.3 m long, periodic slab of the packing's width, gate removed.
 EngineConfig collapse_config(double width, int threads) {
-  EngineConfig e;
-  e.dt = 2e-6;
-  e.skin = 2e-4;
-  e.threads = threads;
-  e.tank.length = 0.3;
-  e.tank.width = width;
-  e.tank.height = 0.1;
-  e.tank.periodic_y = true;
-  e.gate.mode = GateMode::absent;
-  return e;
-}
-
-MaterialSet reference_materials(double rolling_friction) {
-  const Material glass{"glass", 2500.0, 5e7, 0.45};
-  return MaterialSet::single(glass, Interaction{0.9, 0.4, rolling_friction}, glass,
-                             Interaction{0.9, 0.4, rolling_friction});
+  return reference_collapse_config(width, threads);
 }
 
 // FNV-1a-64 over the bytes of ids, positions, velocities and angular velocities (slot order).
@@ -174,16 +159,6 @@ struct RowOptions {
   bool checksum = false;
   double rolling_friction = 0.0;
 };
-
-ParticleStore tile_y(const ParticleStore& base, int copies) {
-  ParticleStore p;
-  const auto n = static_cast<std::uint32_t>(base.size());
-  for (int c = 0; c < copies; ++c)
-    for (std::size_t i = 0; i < base.size(); ++i)
-      p.add(base.id[i] + static_cast<std::uint32_t>(c) * n, {base.x[i], base.y[i] + c * kWidth, base.z[i]},
-            base.radius[i], 2500.0, base.type[i], base.color[i]);
-  return p;
-}
 
 ParticleStore cut_x(const ParticleStore& base, double xmax) {
   ParticleStore p;

@@ -5,3 +5,7 @@ target_link_libraries(grainflow-bench-parallel PRIVATE grainflow_parallel grainf
 # grainflow-bench-parallel-vof: the VOF/MULES step on the boxes of an MPI decomposition.
 add_executable(grainflow-bench-parallel-vof vof_bench.cpp)
 target_link_libraries(grainflow-bench-parallel-vof PRIVATE grainflow_parallel grainflow_options)
+# grainflow-bench-parallel-dem: the DEM on MPI ranks on the reference case (R ranks x 1 thread against one
+# process with T threads).
+add_executable(grainflow-bench-parallel-dem dem_bench.cpp)
+target_link_libraries(grainflow-bench-parallel-dem PRIVATE grainflow_parallel grainflow_options)

@@ -9,6 +9,7 @@
 #include <omp.h>
 
 #include "force_loop/kick_drift.hpp"
+#include "grainflow/solver/dem/engine_state.hpp"
 #include "grainflow/solver/dem/integrator.hpp"
 
 namespace grainflow::dem {
@@ -36,6 +37,7 @@ Preflight preflight(const EngineConfig& cfg, const MaterialSet& mats, const Part
   }
   if (!(cfg.dt > 0.0)) err("dt must be > 0 s");
   if (!(cfg.skin >= 0.0)) err("skin must be >= 0 m");
+  if (!(cfg.min_cell_size >= 0.0)) err("min_cell_size must be >= 0 m");
   if (!(cfg.tank.length > 0.0 && cfg.tank.width > 0.0 && cfg.tank.height > 0.0))
     err("tank length, width and height must be > 0 m");
   if (cfg.reorder_every < 0) err("reorder_every must be >= 0");
@@ -89,6 +91,30 @@ EngineConfig resolve_time_step(EngineConfig cfg, const MaterialSet& mats, const 
 
 Engine::Engine(const EngineConfig& cfg, const MaterialSet& mats, ParticleStore particles)
     : cfg_(resolve_time_step(cfg, mats, particles)), mats_(mats), p_(std::move(particles)), gate_(cfg.gate) {
+  set_up();
+  rebuild(cfg_.reorder_every > 0);
+  if (rolling_) enable_rolling_history();
+  compute_forces_setup_ = true;
+  compute_forces();
+  compute_forces_setup_ = false;
+}
+
+namespace {
+EngineConfig with_state_dt(EngineConfig cfg, double dt) {
+  cfg.dt = dt;
+  cfg.dt_rayleigh_fraction = 0.0;
+  return cfg;
+}
+}  // namespace
+
+Engine::Engine(const EngineConfig& cfg, const MaterialSet& mats, const EngineState& state)
+    : cfg_(with_state_dt(cfg, state.dt)), mats_(mats), p_(state.particles), gate_(cfg.gate) {
+  set_up();
+  restore_state(state);
+  if (rolling_) enable_rolling_history();
+}
+
+void Engine::set_up() {
   preflight_ = preflight(cfg_, mats_, p_);
   if (!preflight_.errors.empty()) {
     std::string all = "DEM engine: invalid settings:";
@@ -104,13 +130,8 @@ Engine::Engine(const EngineConfig& cfg, const MaterialSet& mats, ParticleStore p
   wall_held_.assign(p_.size(), 0);
   double rmax = 0.0;
   for (double r : p_.radius) rmax = std::max(rmax, r);
-  grid_ = CellGrid(cfg_.tank, std::max(2.0 * rmax + cfg_.skin, 1e-12));
+  grid_ = CellGrid(cfg_.tank, std::max({2.0 * rmax + cfg_.skin, cfg_.min_cell_size, 1e-12}));
   check_domain();
-  rebuild(cfg_.reorder_every > 0);
-  if (rolling_) enable_rolling_history();
-  compute_forces_setup_ = true;
-  compute_forces();
-  compute_forces_setup_ = false;
 }
 
 int Engine::threads() const {

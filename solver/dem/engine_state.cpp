@@ -223,6 +223,36 @@ void Engine::restore_state(const EngineState& s) {
     for (const auto& e : errors) all += "\n  - " + e;
     throw std::invalid_argument(all);
   }
+  apply_state(s);
+}
+
+void Engine::replace_state(const EngineState& s) {
+  const std::size_t n = s.particles.size();
+  std::vector<std::string> errors;
+  if (s.wall_slots != wall_slots_)
+    errors.push_back("the state has " + std::to_string(s.wall_slots) + " wall slots per grain, this engine " +
+                     std::to_string(wall_slots_));
+  if (s.dt != cfg_.dt) errors.push_back("the state's dt differs from this engine's");
+  if (s.nl_offsets.size() != n + 1 || s.nl_row_ids.size() != n || s.x0.size() != n ||
+      s.wall_history.size() != n * wall_slots_ || s.nl_history.size() != s.nl_neighbors.size() ||
+      s.nl_touching.size() != s.nl_neighbors.size())
+    errors.push_back("the state's neighbour list or reference positions do not match its particle count");
+  for (std::size_t i = 0; i < n && errors.empty(); ++i)
+    if (s.particles.type[i] >= mats_.grains.size())
+      errors.push_back("particle " + std::to_string(s.particles.id[i]) + " has an undefined material type");
+  if (!errors.empty()) {
+    std::string all = "cannot replace the DEM engine state:";
+    for (const auto& e : errors) all += "\n  - " + e;
+    throw std::invalid_argument(all);
+  }
+  double rmax = 0.0;
+  for (double r : s.particles.radius) rmax = std::max(rmax, r);
+  grid_ = CellGrid(cfg_.tank, std::max({2.0 * rmax + cfg_.skin, cfg_.min_cell_size, 1e-12}));
+  apply_state(s);
+  if (rolling_) enable_rolling_history();
+}
+
+void Engine::apply_state(const EngineState& s) {
   p_ = s.particles;
   nl_.offsets_ = s.nl_offsets;
   nl_.j_ = s.nl_neighbors;

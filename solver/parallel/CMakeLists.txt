@@ -1,8 +1,11 @@
-# grainflow_parallel: the fluid grid's Cartesian decomposition over MPI ranks, the halo exchange of its fields
-# and the distributed pressure solve (hypre Struct PCG + PFMG). Only targets that run on several ranks link it.
+# grainflow_parallel: the fluid grid's Cartesian decomposition over MPI ranks, the halo exchange of its fields,
+# the distributed pressure solve (hypre Struct PCG + PFMG) and the DEM on ranks (ghosts, migration with the
+# contact histories, balanced cuts). Only targets that run on several ranks link it.
 add_library(grainflow_parallel STATIC
   cartesian_decomposition.cpp
+  distributed_dem.cpp
   distributed_pressure_solver.cpp
+  grain_transfer.cpp
   halo_exchange.cpp
   mpi_fluid_decomposition.cpp
   rank_grid.cpp

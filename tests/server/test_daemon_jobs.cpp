@@ -126,8 +126,10 @@ TEST(DaemonJobs, KillMinus9WhileRunningThenRestartResumesFromTheCheckpoint) {
   {
     Daemon d(daemon_args(), data_dir);
     ASSERT_NE(d.port(), 0) << d.output();
-    // Same packing as the first test (cached), another end time: a new job that is killed mid-collapse.
-    id = submit(d.port(), R"({"preset": "D1", "resolution": "tiny", "set": {"numerics.end_T": 1.2}})");
+    // Same packing as the first test (cached), another end time: a new job that is killed mid-collapse. Its
+    // collapse lasts about 5 s on 2 threads, many times the 0.2 s polls below and the 0.3 s checkpoint
+    // interval (to T = 1.2, 1.5 s, a loaded machine could let it finish between two polls).
+    id = submit(d.port(), R"({"preset": "D1", "resolution": "tiny", "set": {"numerics.end_T": 4.0}})");
     wait_for(d.port(), id, [](const json& j) {
       return j["status"] == "running" && j["progress"].is_object() && j["progress"]["phase"] == "collapse";
     });
@@ -156,7 +158,7 @@ TEST(DaemonJobs, KillMinus9WhileRunningThenRestartResumesFromTheCheckpoint) {
   ASSERT_TRUE(job["summary"]["resumed_from_T"].is_number())
       << "the job resumed from its checkpoint, not T = 0: " << job["summary"].dump();
   EXPECT_GT(job["summary"]["resumed_from_T"].get<double>(), 0.0);
-  EXPECT_LT(job["summary"]["resumed_from_T"].get<double>(), 1.2);
+  EXPECT_LT(job["summary"]["resumed_from_T"].get<double>(), 4.0);
   EXPECT_GT(checkpoint_T, 0.0);
   EXPECT_EQ(daemon_series(restarted.port(), id), local_series(job["spec"], "b.h5"))
       << "the resumed run equals an uninterrupted run";

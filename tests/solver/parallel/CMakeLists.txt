@@ -5,6 +5,7 @@
 # ASAN_OPTIONS=detect_leaks=0 on 1–4 ranks (no address or undefined-behaviour error).
 add_executable(test_parallel_mpi
   mpi_gtest_main.cpp
+  test_distributed_dem.cpp
   test_distributed_pressure_solver.cpp
   test_distributed_vof.cpp
   test_fluid_decomposition.cpp
@@ -21,3 +22,12 @@ foreach(np 1 2 3 4)
   set_tests_properties(ParallelMpi.np${np} PROPERTIES LABELS mpi TIMEOUT 120 PROCESSORS 2
                        ENVIRONMENT "${_gf_mpi_env}")
 endforeach()
+
+# (slow label) The DEM on 4 ranks through a whole column collapse: the imbalance against its goal.
+add_executable(test_parallel_mpi_slow mpi_gtest_main.cpp test_distributed_dem_slow.cpp)
+target_link_libraries(test_parallel_mpi_slow PRIVATE grainflow_parallel grainflow_options GTest::gtest)
+add_test(NAME ParallelMpiSlow.np4
+         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 4 --oversubscribe ${MPIEXEC_PREFLAGS}
+                 $<TARGET_FILE:test_parallel_mpi_slow> ${MPIEXEC_POSTFLAGS})
+set_tests_properties(ParallelMpiSlow.np4 PROPERTIES LABELS "mpi;slow" TIMEOUT 3600 PROCESSORS 2
+                     ENVIRONMENT "${_gf_mpi_env}")

@@ -30,6 +30,10 @@ struct EngineConfig {
   int reorder_every = 20;           // spatial sort by cell every N rebuilds (0: never)
   int threads = 0;                  // OpenMP threads (0: omp_get_max_threads())
   bool limit_normal_force = false;  // LIGGGHTS limitForce: clamp tensile Fn to 0 (default off, as LIGGGHTS)
+  // The cell grid's edge is at least this (m); 0: the cut-off 2 r_max + skin of the engine's own grains. A
+  // run on ranks gives every rank's engine the cut-off of all grains, so that their cells, hence their slot
+  // orders, are those of one rank.
+  double min_cell_size = 0.0;
   TankConfig tank;
   GateConfig gate;
 };
@@ -80,6 +84,12 @@ class Engine {
  public:
   // Validates (throws std::invalid_argument with every error of preflight()) and builds the first list.
   Engine(const EngineConfig& cfg, const MaterialSet& mats, ParticleStore particles);
+  // An engine resumed from `state` without the first list build and force evaluation of the constructor
+  // above: the state's grains, histories, forces and dt (cfg's dt and dt_rayleigh_fraction are replaced by
+  // the state's dt), restore_state()'s checks. A state whose list is not a real Verlet list (only the pairs
+  // that carry a history, e.g. a rank's grains after a migration, parallel::DistributedDem) must ask for a
+  // rebuild (force_rebuild): the histories are then carried into the new list by permanent id.
+  Engine(const EngineConfig& cfg, const MaterialSet& mats, const EngineState& state);
 
   void step();
   // Throws ParticleLostError when a grain leaves the domain; the force arrays may then hold the next step's
@@ -97,6 +107,10 @@ class Engine {
   // Contact history of grain `id` with the plane `plane` (tank_planes order) or the gate (plane = planes);
   // roll = 0 while no rolling history is kept.
   ContactHistory wall_history(std::uint32_t id, std::size_t plane) const;
+  // The same by slot (the bulk form, e.g. for sending grains to another rank).
+  ContactHistory wall_history_at(std::size_t slot, std::size_t plane) const {
+    return combine_history(wall_history_view(), slot * wall_slots_ + plane);
+  }
   std::size_t wall_slots() const { return wall_slots_; }
 
   // Replace materials (e.g. reduced friction while filling, then restore mu). Histories are kept.
@@ -113,6 +127,11 @@ class Engine {
   void restore_state(const EngineState& state);
   void save_state(std::ostream& out) const;  // the binary format of engine_state.hpp
   void restore_state(std::istream& in);      // throws StateFormatError for a truncated or foreign file
+  // Another set of grains for this engine, from a state of the same configuration, materials and dt but of
+  // any size (e.g. a rank's grains after a migration, parallel::DistributedDem): what restore_state() sets,
+  // and the cell grid for the state's largest radius. The engine's arrays keep their capacity, so a state
+  // of about the same size costs no new memory. Throws std::invalid_argument as restore_state().
+  void replace_state(const EngineState& state);
 
   // Diagnostics (fixed-order block sums: identical for any thread count).
   double kinetic_energy() const;  // translational + rotational (J)
@@ -121,6 +140,12 @@ class Engine {
   std::size_t memory_bytes() const;
 
  private:
+  // What both constructors set up from cfg_, mats_ and p_: the pre-flight checks (throwing their errors),
+  // the pair table, the walls and their (zero) histories, the cell grid; throws ParticleLostError for a grain
+  // outside the domain.
+  void set_up();
+  // restore_state() after its checks: every array from the state.
+  void apply_state(const EngineState& state);
   void rebuild(bool reorder);
   // One step is kick_drift(), finish_step() (rebuild if due, forces), then the closing kick: run(). Within
   // run(), finish_step(true) also does the closing kick and the next step's kick and drift, chunk by chunk

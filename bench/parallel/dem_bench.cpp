@@ -1,0 +1,154 @@
+// grainflow-bench-parallel-dem: the DEM on MPI ranks (parallel::DistributedDem) on the reference case, for
+// comparing R ranks × 1 thread with 1 rank × T threads. Prints CSV rows (header first) on rank 0:
+//   case,runner,grains,ranks,threads,grid,steps,rate,migrations,ghosts_mean,ghost_values_per_step,imbalance,
+//   migration_s,exchange_s
+// rate: particle-steps per second over --steps steps after 10 untimed ones (the slowest rank's wall time);
+// runner: `engine` (dem::Engine::run on one process, printed with -np 1 only: today's one-process run) or
+// `ranks` (DistributedDem); ghosts_mean: ghost grains per rank at the end; ghost_values_per_step: doubles
+// sent by all ranks per step in the ghost updates (15 per ghost); imbalance: the worst max/mean work;
+// migration_s, exchange_s: the slowest rank's wall time in the timed steps' migrations and in the per-step
+// ghost updates with their reduction (a rank waiting for a slower one counts there).
+// Usage: mpirun -np R grainflow-bench-parallel-dem [--case reference|1M] [--threads T] [--steps N]
+//        [--grid PXxPY]
+// The packing is the one `grainflow-bench dem` caches (GRAINFLOW_BENCH_CACHE or next to that binary, passed
+// here as --cache DIR when it is not the current directory); run that once first.
+#include <mpi.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "../dem/reference_case.hpp"
+#include "grainflow/solver/dem/packing.hpp"
+#include "grainflow/solver/parallel/distributed_dem.hpp"
+
+namespace {
+
+using namespace grainflow;
+using Clock = std::chrono::steady_clock;
+
+struct Options {
+  std::string which = "reference";
+  int threads = 1;
+  std::uint64_t steps = 0;
+  int px = 0, py = 0;
+  std::string cache;
+};
+
+double slowest(MPI_Comm comm, double seconds) {
+  MPI_Allreduce(MPI_IN_PLACE, &seconds, 1, MPI_DOUBLE, MPI_MAX, comm);
+  return seconds;
+}
+
+void run(const Options& o) {
+  int rank = 0, ranks = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  const bool big = o.which == "1M";
+  const int tiles = big ? 23 : 1;
+  const double width = tiles * bench::kReferenceWidth;
+  const std::uint64_t steps = o.steps ? o.steps : (big ? 100 : 2000);
+  dem::ParticleStore grains;
+  std::size_t n = 0;
+  if (rank == 0) {
+    std::filesystem::path dir = o.cache;
+    if (dir.empty()) dir = std::getenv("GRAINFLOW_BENCH_CACHE") ? std::getenv("GRAINFLOW_BENCH_CACHE") : ".";
+    const auto path = dir / "dem_reference_packing.bin";
+    if (!std::filesystem::exists(path)) {
+      std::fprintf(stderr,
+                   "no %s: run `grainflow-bench dem --threads 2 --steps 10` first (it packs and caches)\n",
+                   path.c_str());
+      MPI_Abort(MPI_COMM_WORLD, 2);
+    }
+    grains = bench::tile_y(dem::load_packing(path.string()), tiles);
+    n = grains.size();
+  }
+  MPI_Bcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+  const dem::EngineConfig cfg = bench::reference_collapse_config(width, o.threads);
+  const dem::MaterialSet mats = bench::reference_materials(0.0);
+  if (rank == 0)
+    std::printf(
+        "case,runner,grains,ranks,threads,grid,steps,rate,migrations,ghosts_mean,ghost_values_per_step,"
+        "imbalance,migration_s,exchange_s\n");
+  if (ranks == 1) {
+    dem::Engine e(cfg, mats, grains);
+    e.run(10);
+    const auto t0 = Clock::now();
+    e.run(steps);
+    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    std::printf("%s,engine,%zu,1,%d,1x1,%llu,%.6g,%llu,0,0,1,0,0\n", o.which.c_str(), n, o.threads,
+                static_cast<unsigned long long>(steps),
+                static_cast<double>(n) * static_cast<double>(steps) / s,
+                static_cast<unsigned long long>(e.stats().rebuilds));
+    std::fflush(stdout);
+  }
+  parallel::DistributedDemOptions opt;
+  opt.px = o.px;
+  opt.py = o.py;
+  parallel::DistributedDem d(MPI_COMM_WORLD, cfg, mats, grains, opt);
+  grains = dem::ParticleStore{};
+  d.run(10);
+  const std::uint64_t migrations0 = d.stats().migrations, sent0 = d.stats().ghost_values_sent;
+  const double migration0 = d.stats().migration_s, exchange0 = d.stats().exchange_s;
+  MPI_Barrier(MPI_COMM_WORLD);
+  const auto t0 = Clock::now();
+  d.run(steps);
+  const double s = slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - t0).count());
+  double ghosts = static_cast<double>(d.ghosts());
+  MPI_Allreduce(MPI_IN_PLACE, &ghosts, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  double sent = static_cast<double>(d.stats().ghost_values_sent - sent0);
+  MPI_Allreduce(MPI_IN_PLACE, &sent, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  const double migration_s = slowest(MPI_COMM_WORLD, d.stats().migration_s - migration0);
+  const double exchange_s = slowest(MPI_COMM_WORLD, d.stats().exchange_s - exchange0);
+  if (rank == 0) {
+    std::printf("%s,ranks,%zu,%d,%d,%dx%d,%llu,%.6g,%llu,%.0f,%.0f,%.3f,%.3f,%.3f\n", o.which.c_str(), n,
+                ranks, o.threads, d.px(), d.py(), static_cast<unsigned long long>(steps),
+                static_cast<double>(n) * static_cast<double>(steps) / s,
+                static_cast<unsigned long long>(d.stats().migrations - migrations0), ghosts / ranks,
+                sent / static_cast<double>(steps), d.stats().worst_imbalance, migration_s, exchange_s);
+    std::fflush(stdout);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  MPI_Init(&argc, &argv);
+  Options o;
+  for (int a = 1; a + 1 < argc; a += 2) {
+    const std::string k = argv[a], v = argv[a + 1];
+    if (k == "--case")
+      o.which = v;
+    else if (k == "--threads")
+      o.threads = std::atoi(v.c_str());
+    else if (k == "--steps")
+      o.steps = std::strtoull(v.c_str(), nullptr, 10);
+    else if (k == "--grid")
+      std::sscanf(v.c_str(), "%dx%d", &o.px, &o.py);
+    else if (k == "--cache")
+      o.cache = v;
+  }
+  int code = 0;
+  if (o.which != "reference" && o.which != "1M") {
+    std::fprintf(stderr, "grainflow-bench-parallel-dem: --case must be reference or 1M, not %s\n",
+                 o.which.c_str());
+    code = 2;
+  } else if (o.threads < 1) {
+    std::fprintf(stderr, "grainflow-bench-parallel-dem: --threads must be >= 1\n");
+    code = 2;
+  }
+  if (code != 0) {
+    MPI_Finalize();
+    return code;
+  }
+  try {
+    run(o);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "grainflow-bench-parallel-dem: %s\n", e.what());
+    code = 1;
+  }
+  MPI_Finalize();
+  return code;
+}

@@ -1,0 +1,99 @@
+#!/usr/bin/env python3
+"""The DEM's scaling model on R cores (docs/scaling.md, "The DEM on MPI ranks: a scaling model").
+
+Per step and rank: compute (owned + ghost grains at the measured per-core rate, scaled by the imbalance),
+the ghost update (latency per neighbour message + 15 doubles per ghost over the bandwidth, one allreduce),
+and the migrations (the measured cost per grain, every M steps). The ghost count of a box comes from the
+ghost layer's volume: ghost width G x the box's inner perimeter x the deposit height x phi / grain volume.
+Inputs marked "measured" come from grainflow-bench-parallel-dem and the slow MPI test; the network's latency
+and bandwidth are assumptions (an InfiniBand-class cluster). Prints the rows of the table in the docs.
+
+Usage: python3 bench/parallel/scaling_model.py [--latency-us A] [--bandwidth-gbs B]
+"""
+import argparse
+import math
+
+# Measured on this machine (commands in docs/scaling.md).
+RATE_PER_CORE = 13.3e6      # particle-steps/s, 1 thread, reference case (grainflow-bench dem --threads 1)
+MIGRATION_S_PER_GRAIN = 5.4e-6  # s per grain held (owned + ghost), 2 ranks (grainflow-bench-parallel-dem)
+STEPS_PER_MIGRATION = 122   # 700 migrations in 85140 steps through a collapse to T = 8 (slow MPI test)
+IMBALANCE = 1.10            # measured worst 1.05-1.06 on 4 ranks; 1.10 assumed for many more boxes
+
+# The paper-resolution D1 column, full width (docs/scaling.md "Grain counts and memory").
+D = 0.8e-3                  # grain diameter (m)
+G = 1.08e-3                 # ghost width 2 r_max + skin (m)
+PHI = 0.61
+L0, H0 = 0.0975, 0.049      # column length and height (m)
+STEPS_D1 = 3.55e5           # D1 to T = 10 at dt = 2 us
+S1_OVER_D1 = 65.0 / 25.0    # S1 to rest / D1 to rest at paper resolution on 2 cores (docs/validation.md)
+
+
+def grain_volume():
+    return math.pi / 6.0 * D ** 3
+
+
+def rank_grid(ranks, length, width):
+    """choose_rank_grid's rule: the factorisation with the least cut area, counted in ghost widths."""
+    nx, ny = int(length / G), int(width / G)
+    best = None
+    for px in range(ranks, 0, -1):
+        if ranks % px:
+            continue
+        py = ranks // px
+        if px > nx or py > ny:
+            continue
+        cut = (px - 1) * ny + (py - 1) * nx
+        if best is None or cut < best[0]:
+            best = (cut, px, py)
+    return best[1], best[2]
+
+
+def model(grains, width, ranks, latency, bandwidth, grid=None, migration_factor=1.0):
+    """Seconds per step on `ranks` single-thread ranks, and the pieces, for the column l0 x h0 x width."""
+    px, py = grid if grid else rank_grid(ranks, 0.3, width)
+    # Boxes over the column (the cuts follow the grains): inner faces only; a box has up to 2 along x and
+    # 2 along y, the edge boxes fewer (the mean count is 2 (p - 1) / p per direction).
+    bx, by = L0 / px, width / py
+    faces_x = 2.0 * (px - 1) / px if px > 1 else 0.0
+    faces_y = 2.0 * (py - 1) / py if py > 1 else 0.0
+    ghost_volume = G * H0 * (faces_x * by + faces_y * bx) + (faces_x * faces_y) * G * G * H0
+    ghosts = ghost_volume * PHI / grain_volume()
+    owned = grains / ranks
+    compute = (owned + ghosts) / RATE_PER_CORE * IMBALANCE
+    neighbours = (3 if px > 1 else 1) * (3 if py > 1 else 1) - 1
+    exchange = neighbours * latency + 15 * 8 * ghosts / bandwidth + math.ceil(math.log2(max(ranks, 2))) * latency
+    migration = migration_factor * MIGRATION_S_PER_GRAIN * (owned + ghosts) / STEPS_PER_MIGRATION
+    step = compute + exchange + migration
+    ideal = grains / (ranks * RATE_PER_CORE)
+    return dict(px=px, py=py, owned=owned, ghosts=ghosts, compute=compute, exchange=exchange,
+                migration=migration, step=step, efficiency=ideal / step)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--latency-us", type=float, default=2.0)
+    ap.add_argument("--bandwidth-gbs", type=float, default=10.0)
+    ap.add_argument("--best-grid", action="store_true",
+                    help="the factorisation with the fewest ghosts over the column instead of the tank's rule")
+    ap.add_argument("--migration-factor", type=float, default=1.0,
+                    help="scale the measured migration cost (e.g. 0.1: moving only the grains that cross)")
+    a = ap.parse_args()
+    lat, bw = a.latency_us * 1e-6, a.bandwidth_gbs * 1e9
+    slab = model(43484, 0.004, 2, lat, bw)
+    print(f"check, reference slab on 2 ranks: {slab['ghosts']:.0f} ghosts per rank (measured 446)")
+    print("cores,grid,grains_per_rank,ghosts_per_rank,compute_ms,exchange_ms,migration_ms,step_ms,"
+          "efficiency,D1_T10_min,S1_min")
+    for ranks in (16, 64, 256):
+        grid = None
+        if a.best_grid:
+            grids = [(px, ranks // px) for px in range(1, ranks + 1) if ranks % px == 0]
+            grid = min(grids, key=lambda g: model(1.09e6, 0.1, ranks, lat, bw, g)["ghosts"])
+        m = model(1.09e6, 0.1, ranks, lat, bw, grid, a.migration_factor)
+        d1 = m["step"] * STEPS_D1 / 60.0
+        print(f"{ranks},{m['px']}x{m['py']},{m['owned']:.0f},{m['ghosts']:.0f},{1e3 * m['compute']:.3f},"
+              f"{1e3 * m['exchange']:.3f},{1e3 * m['migration']:.3f},{1e3 * m['step']:.3f},"
+              f"{m['efficiency']:.2f},{d1:.1f},{S1_OVER_D1 * d1:.1f}")
+
+
+if __name__ == "__main__":
+    main()

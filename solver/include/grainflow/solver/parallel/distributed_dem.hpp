@@ -1,0 +1,158 @@
+#pragma once
+// The DEM on MPI ranks (docs/parallel.md, "The grains on ranks"): the tank cut into px × py boxes
+// (dem::DomainCuts, x and y; z never), one per rank, each rank running a dem::Engine over the grains it owns
+// and the ghosts it needs.
+//
+// - Ghosts: every grain within the ghost width G = 2 r_max + skin (in x and in y, periodic y by its nearest
+//   image) of another box is a ghost there. Forces on a pair of an owned grain and a ghost are computed on
+//   both sides (no reverse communication: the ghost's own force on its copy is not used); after every step
+//   each owner sends its ghosts' state (position, velocity, angular velocity, force, torque: 15 values) to
+//   the ranks that hold them, which overwrite their copies. The next step's kick and drift of a ghost then
+//   use its owner's force, so a ghost's position after the drift is its owner's.
+// - Migration (at the list rebuilds): when any owned grain may, after the next drift, have moved skin / 2
+//   from where it was at the last migration (max |displacement| + dt max |v| + dt² max |F| / m, the maxima
+//   over all grains of all ranks), the grains are redistributed before that step: every grain goes to the box
+//   its position falls in, with its wall histories, and every touching contact goes with its two grains, its
+//   history taken from the owner of the lower id (the one rank where the pair has been in the list since the
+//   contact began). Each rank then resumes a new engine from the grains it received (dem::Engine's state
+//   constructor), its first step rebuilding the list with the histories carried by id. Ghosts are re-selected
+//   at the same time. Between migrations no grain moves more than skin / 2, so every grain within contact
+//   distance of an owned grain is in the rank's engine (G − 2 · skin / 2 = 2 r_max).
+// - Load balance: at every `recut_every`-th migration the cut planes are re-placed at the weighted quantiles
+//   of the grains' work (dem::balanced_cuts: 1 + the entries of the grain's list row), from every rank's
+//   owned grains gathered on all ranks. The imbalance (max / mean of the ranks' work) is measured at each
+//   migration over the grains each rank owned during the period that ends.
+// - Rank of box (ix, iy): ix py + iy, the fluid's Cartesian order (cartesian_decomposition.hpp).
+//
+// Determinism: for a fixed rank grid and thread count the run is bitwise reproducible (the exchanges are
+// ordered by rank and id). Across rank counts it is not bitwise: a grain's force is the same contact terms
+// summed in another order (its engine's slot order), and those rounding differences grow as in any chaotic
+// granular flow; docs/parallel.md states the measured agreement with one process.
+#include <mpi.h>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "grainflow/solver/dem/domain_cuts.hpp"
+#include "grainflow/solver/dem/engine.hpp"
+#include "grainflow/solver/dem/engine_state.hpp"
+#include "grainflow/solver/parallel/grain_transfer.hpp"
+
+namespace grainflow::parallel {
+
+struct DistributedDemOptions {
+  int px = 0, py = 0;   // boxes along x and y; 0, 0: chosen from the rank count (least cut area)
+  int recut_every = 1;  // re-place the cuts at every n-th migration (0: keep the first cuts)
+};
+
+struct DistributedDemStats {
+  std::uint64_t steps = 0;
+  std::uint64_t migrations = 0;  // redistributions of the grains (the first one included)
+  std::uint64_t recuts = 0;
+  double imbalance = 1.0;        // max / mean work of the ranks over the period ending at the last migration
+  double worst_imbalance = 1.0;  // the largest such value so far, and the time it was measured
+  double worst_imbalance_time = 0.0;
+  std::uint64_t ghost_values_sent = 0;  // doubles this rank sent in the per-step ghost updates, in total
+  double migration_s = 0.0;             // wall time this rank spent in migrations (re-cuts included)
+  double exchange_s = 0.0;              // wall time in the per-step ghost updates and the step's reduction
+};
+
+class DistributedDem {
+ public:
+  // Collective over comm (px py = its size). `grains` is read on rank 0 only (the others pass an empty
+  // store): grains without contact history (a fresh packing); the first forces are evaluated as by the
+  // one-process engine's constructor. Throws std::invalid_argument (on every rank) for a rank grid that does
+  // not fit the tank or settings the engine refuses.
+  DistributedDem(MPI_Comm comm, const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
+                 const dem::ParticleStore& grains, const DistributedDemOptions& opt = {});
+  // From one engine state on rank 0 (a checkpoint, gather_state() of a run on any rank count, or a
+  // one-process engine's capture_state()): grains, forces and contact and wall histories kept.
+  DistributedDem(MPI_Comm comm, const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
+                 const dem::EngineState& state, const DistributedDemOptions& opt = {});
+  ~DistributedDem();
+  DistributedDem(const DistributedDem&) = delete;
+  DistributedDem& operator=(const DistributedDem&) = delete;
+
+  // Collective. Throws dem::ParticleLostError on every rank when a grain leaves the domain on any.
+  void run(std::uint64_t steps);
+
+  double time() const { return time_; }
+  double dt() const { return cfg_.dt; }
+  int rank() const { return rank_; }
+  int ranks() const { return size_; }
+  int px() const { return cuts_.px(); }
+  int py() const { return cuts_.py(); }
+  double ghost_width() const { return ghost_width_; }
+  const dem::DomainCuts& cuts() const { return cuts_; }
+  const DistributedDemStats& stats() const { return stats_; }
+  std::size_t owned() const { return owned_ids_.size(); }
+  std::size_t ghosts() const;
+  // This rank's engine (null while it holds no grain): its owned grains and its ghosts.
+  const dem::Engine* local_engine() const { return engine_.get(); }
+
+  // The owned grains of every rank, in id order, on rank 0 (an empty store elsewhere). Collective.
+  dem::ParticleStore gather_grains() const;
+  // The whole run as one engine state on rank 0 (empty elsewhere): the grains in id order, their wall
+  // histories and touching contacts, a rebuild due (grain_transfer.hpp). A one-process engine resumes it
+  // with dem::Engine(cfg, mats, state), a run on any number of ranks with the constructor above. Collective.
+  dem::EngineState gather_state() const;
+  // Over all grains, the ranks' partial sums added in rank order (identical on every rank). Collective.
+  double kinetic_energy() const;
+  dem::Vec3 momentum() const;
+
+ private:
+  void set_up(const dem::EngineConfig& cfg, const dem::MaterialSet& mats, const dem::ParticleStore* root);
+  GrainSet owned_set() const;  // the owned grains and the contacts this rank sends
+  // Sends `owned` (this rank's grains and the contacts whose lower id it owns; `positions` holds every grain
+  // this rank has, for a contact partner it does not own) to the new owners and ghost holders, and resumes
+  // this rank's engine from what it receives. Collective.
+  void distribute(const GrainSet& owned, const dem::ParticleStore& positions, bool fresh);
+  void migrate();
+  void recut(const std::vector<double>& xyw);  // x, y, id, work of every owned grain
+  void measure_imbalance(const std::vector<double>& owned_work);
+  std::vector<double> owned_work() const;
+  void destinations(double x, double y, std::vector<int>& out) const;  // owner first, then ghost ranks
+  void map_slots();
+  void exchange_ghosts();
+  // Over the owned grains: max |x - x_migration|^2, max |v|^2, max (|F| / m)^2.
+  std::array<double, 3> motion_maxima() const;
+  int engine_threads() const;  // the engine's OpenMP threads
+
+  MPI_Comm comm_ = MPI_COMM_NULL;
+  int rank_ = 0, size_ = 1;
+  dem::EngineConfig cfg_;
+  dem::MaterialSet mats_;
+  DistributedDemOptions opt_;
+  dem::DomainCutOptions cut_opt_;
+  dem::DomainCuts cuts_;
+  double ghost_width_ = 0.0;
+  bool held_ = false;
+  std::size_t wall_slots_ = 0;
+  double time_ = 0.0;
+  dem::GateConfig gate_;
+  std::unique_ptr<dem::Engine> engine_;
+  std::vector<std::uint32_t> owned_ids_;  // sorted
+  std::vector<std::uint32_t> local_ids_;  // this rank's grains (owned and ghosts), sorted
+  std::vector<double> xm_, ym_, zm_;      // their positions at the last migration, local_ids_ order
+  std::vector<double> xm_slot_, ym_slot_, zm_slot_;  // the same per engine slot
+  std::vector<std::uint8_t> owned_mask_;             // per engine slot: 1 for an owned grain
+  std::vector<std::uint32_t> owned_slot_;
+  struct Partner {
+    int rank = 0;
+    std::vector<std::uint32_t> ids;    // sorted
+    std::vector<std::uint32_t> slots;  // engine slot of ids[k]
+    std::vector<double> buffer;
+  };
+  std::vector<Partner> send_, recv_;
+  // The migration's buffers, kept between migrations (their memory is reused, not faulted in again).
+  std::vector<std::vector<double>> grains_to_, contacts_to_;
+  std::vector<double> send_buffer_, recv_buffer_;
+  std::uint64_t reorders_seen_ = ~std::uint64_t{0};
+  std::uint64_t migrations_since_recut_ = 0;
+  bool migrate_next_ = false;
+  DistributedDemStats stats_;
+};
+
+}  // namespace grainflow::parallel

@@ -1,0 +1,670 @@
+#include "grainflow/solver/parallel/distributed_dem.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include <omp.h>
+
+#include "grainflow/solver/parallel/rank_grid.hpp"
+#include "grainflow/solver/parallel/rank_ordered_sum.hpp"
+
+namespace grainflow::parallel {
+
+namespace {
+constexpr int kGhostTag = 7411;
+constexpr std::size_t kGhostValues = 15;  // x, v, w, F, T
+
+// Every rank throws std::invalid_argument(message) when rank 0's message is not empty.
+void throw_if_root_failed(MPI_Comm comm, int rank, const std::string& message) {
+  int length = rank == 0 ? static_cast<int>(message.size()) : 0;
+  MPI_Bcast(&length, 1, MPI_INT, 0, comm);
+  if (length == 0) return;
+  std::string text = rank == 0 ? message : std::string(static_cast<std::size_t>(length), ' ');
+  MPI_Bcast(text.data(), length, MPI_CHAR, 0, comm);
+  throw std::invalid_argument(text);
+}
+
+// (id, slot) of every grain of p, ordered by id.
+std::vector<std::pair<std::uint32_t, std::uint32_t>> id_index(const dem::ParticleStore& p) {
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> idx(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) idx[i] = {p.id[i], static_cast<std::uint32_t>(i)};
+  std::sort(idx.begin(), idx.end());
+  return idx;
+}
+
+std::int64_t find_slot(const std::vector<std::pair<std::uint32_t, std::uint32_t>>& idx, std::uint32_t id) {
+  const auto it = std::lower_bound(idx.begin(), idx.end(), std::make_pair(id, std::uint32_t{0}));
+  return it != idx.end() && it->first == id ? static_cast<std::int64_t>(it->second) : -1;
+}
+
+// Distance from v to the interval [lo, hi] (0 inside).
+double interval_distance(double v, double lo, double hi) {
+  return std::max({0.0, lo - v, v - hi});
+}
+
+// Index of the slab [planes[k], planes[k + 1]) holding v (clamped to the first and last).
+int slab_of(const std::vector<double>& planes, double v) {
+  const auto it = std::upper_bound(planes.begin() + 1, planes.end() - 1, v);
+  return static_cast<int>(it - (planes.begin() + 1));
+}
+
+// Counts and displacements of an all-to-all of per-rank buffers.
+struct Layout {
+  std::vector<int> counts, displs;
+  int total = 0;
+};
+Layout layout_of(const std::vector<int>& counts);
+
+// Every rank's `mine` on rank 0, one after the other in rank order (`l` their places); empty elsewhere.
+std::vector<double> gather_on_root(MPI_Comm comm, int rank, int size, const std::vector<double>& mine,
+                                   Layout& l) {
+  const int count = static_cast<int>(mine.size());
+  std::vector<int> counts(static_cast<std::size_t>(size));
+  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
+  l = layout_of(counts);
+  std::vector<double> all(rank == 0 ? static_cast<std::size_t>(l.total) : 0);
+  MPI_Gatherv(mine.data(), count, MPI_DOUBLE, all.data(), l.counts.data(), l.displs.data(), MPI_DOUBLE, 0,
+              comm);
+  return all;
+}
+
+Layout layout_of(const std::vector<int>& counts) {
+  Layout l;
+  l.counts = counts;
+  l.displs.resize(counts.size());
+  for (std::size_t r = 0; r < counts.size(); ++r) {
+    l.displs[r] = l.total;
+    l.total += counts[r];
+  }
+  return l;
+}
+}  // namespace
+
+DistributedDem::DistributedDem(MPI_Comm comm, const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
+                               const dem::ParticleStore& grains, const DistributedDemOptions& opt)
+    : opt_(opt) {
+  MPI_Comm_dup(comm, &comm_);
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+  set_up(cfg, mats, rank_ == 0 ? &grains : nullptr);
+  GrainSet set;
+  set.wall_slots = wall_slots_;
+  if (held_) set.grains.enable_held_force();
+  if (rank_ == 0) {
+    set.grains = grains;
+    set.wall.assign(grains.size() * wall_slots_, dem::ContactHistory{});
+  }
+  std::vector<double> xyw;
+  for (std::size_t i = 0; i < set.grains.size(); ++i)
+    xyw.insert(xyw.end(), {set.grains.x[i], set.grains.y[i], static_cast<double>(set.grains.id[i]), 1.0});
+  recut(xyw);
+  distribute(set, set.grains, true);
+}
+
+DistributedDem::DistributedDem(MPI_Comm comm, const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
+                               const dem::EngineState& state, const DistributedDemOptions& opt)
+    : opt_(opt) {
+  MPI_Comm_dup(comm, &comm_);
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+  dem::EngineConfig c = cfg;
+  if (rank_ == 0) {
+    c.dt = state.dt;
+    c.dt_rayleigh_fraction = 0.0;
+  }
+  set_up(c, mats, rank_ == 0 ? &state.particles : nullptr);
+  std::string error;
+  if (rank_ == 0 && state.wall_slots != wall_slots_)
+    error = "distributed DEM: the state has " + std::to_string(state.wall_slots) +
+            " wall slots per grain, this tank " + std::to_string(wall_slots_);
+  throw_if_root_failed(comm_, rank_, error);
+  // The clock: time and gate of the state.
+  double t = rank_ == 0 ? state.time : 0.0;
+  MPI_Bcast(&t, 1, MPI_DOUBLE, 0, comm_);
+  time_ = t;
+  dem::GateConfig g = rank_ == 0 ? state.gate : dem::GateConfig{};
+  MPI_Bcast(&g, sizeof g, MPI_BYTE, 0, comm_);
+  gate_ = g;
+  GrainSet set;
+  set.wall_slots = wall_slots_;
+  if (held_) set.grains.enable_held_force();
+  std::vector<double> xyw;
+  if (rank_ == 0) {
+    set = grain_set_of(state);
+    for (std::size_t i = 0; i < set.grains.size(); ++i) {
+      const double row =
+          i + 1 < state.nl_offsets.size() ? state.nl_offsets[i + 1] - state.nl_offsets[i] : 0.0;
+      xyw.insert(xyw.end(),
+                 {set.grains.x[i], set.grains.y[i], static_cast<double>(set.grains.id[i]), 1.0 + row});
+    }
+  }
+  recut(xyw);
+  distribute(set, set.grains, false);
+}
+
+DistributedDem::~DistributedDem() {
+  if (comm_ != MPI_COMM_NULL) MPI_Comm_free(&comm_);
+}
+
+void DistributedDem::set_up(const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
+                            const dem::ParticleStore* root) {
+  mats_ = mats;
+  cfg_ = cfg;
+  // On rank 0: the time step resolved from all grains and the engine's pre-flight errors, shared.
+  std::string error;
+  double values[3] = {0.0, 0.0, 0.0};  // dt, r_max, held
+  if (rank_ == 0) {
+    try {
+      cfg_ = dem::resolve_time_step(cfg, mats, *root);
+      const dem::Preflight pf = dem::preflight(cfg_, mats, *root);
+      for (const auto& e : pf.errors)
+        error += (error.empty() ? "DEM engine: invalid settings:\n  - " : "\n  - ") + e;
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+    values[0] = cfg_.dt;
+    for (double r : root->radius) values[1] = std::max(values[1], r);
+    values[2] = root->held_force_enabled() ? 1.0 : 0.0;
+  }
+  throw_if_root_failed(comm_, rank_, error);
+  MPI_Bcast(values, 3, MPI_DOUBLE, 0, comm_);
+  cfg_.dt = values[0];
+  cfg_.dt_rayleigh_fraction = 0.0;
+  held_ = values[2] != 0.0;
+  wall_slots_ = dem::tank_planes(cfg_.tank).size() + 1;
+  ghost_width_ = 2.0 * values[1] + cfg_.skin;
+  cfg_.min_cell_size = ghost_width_;  // every rank's cells those of one rank (engine.hpp)
+  gate_ = cfg_.gate;
+  // The rank grid: requested, or the least cut area over the tank measured in ghost widths.
+  const std::array<int, 3> cells{std::max(1, static_cast<int>(cfg_.tank.length / ghost_width_)),
+                                 std::max(1, static_cast<int>(cfg_.tank.width / ghost_width_)), 1};
+  const RankGrid grid = opt_.px == 0 && opt_.py == 0 ? choose_rank_grid(size_, cells)
+                                                     : checked_rank_grid({opt_.px, opt_.py}, size_, cells);
+  cut_opt_ = dem::DomainCutOptions{grid.px, grid.py, ghost_width_, 0.0};
+  cuts_ = dem::equal_cuts(cfg_.tank, cut_opt_);
+}
+
+std::size_t DistributedDem::ghosts() const {
+  std::size_t n = 0;
+  for (const Partner& p : recv_) n += p.ids.size();
+  return n;
+}
+
+void DistributedDem::destinations(double x, double y, std::vector<int>& out) const {
+  out.clear();
+  const int py = cuts_.py();
+  const int owner_box = cuts_.box_of(x, y);  // ix + px iy
+  const int ox = owner_box % cuts_.px(), oy = owner_box / cuts_.px();
+  const int owner = ox * py + oy;
+  out.push_back(owner);
+  const double g = ghost_width_, w = cfg_.tank.width;
+  const int ix0 = slab_of(cuts_.x, x - g), ix1 = slab_of(cuts_.x, x + g);
+  for (int ix = ix0; ix <= ix1; ++ix) {
+    if (!(interval_distance(x, cuts_.x[static_cast<std::size_t>(ix)],
+                            cuts_.x[static_cast<std::size_t>(ix) + 1]) < g))
+      continue;
+    for (int iy = 0; iy < py; ++iy) {
+      const double lo = cuts_.y[static_cast<std::size_t>(iy)], hi = cuts_.y[static_cast<std::size_t>(iy) + 1];
+      double dy = interval_distance(y, lo, hi);
+      if (cfg_.tank.periodic_y && py > 1)
+        dy = std::min({dy, interval_distance(y - w, lo, hi), interval_distance(y + w, lo, hi)});
+      const int r = ix * py + iy;
+      if (dy < g && r != owner) out.push_back(r);
+    }
+  }
+}
+
+void DistributedDem::recut(const std::vector<double>& xyw) {
+  const int mine = static_cast<int>(xyw.size());
+  std::vector<int> counts(static_cast<std::size_t>(size_));
+  MPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
+  const Layout l = layout_of(counts);
+  std::vector<double> all(static_cast<std::size_t>(l.total));
+  MPI_Allgatherv(xyw.data(), mine, MPI_DOUBLE, all.data(), l.counts.data(), l.displs.data(), MPI_DOUBLE,
+                 comm_);
+  dem::ParticleStore p;  // positions and ids only: what balanced_cuts reads
+  std::vector<double> work;
+  for (std::size_t k = 0; k + 3 < all.size(); k += 4) {
+    p.x.push_back(all[k]);
+    p.y.push_back(all[k + 1]);
+    p.id.push_back(static_cast<std::uint32_t>(all[k + 2]));
+    work.push_back(all[k + 3]);
+  }
+  cuts_ = dem::balanced_cuts(p, work, cfg_.tank, cut_opt_);
+  ++stats_.recuts;
+  migrations_since_recut_ = 0;
+}
+
+void DistributedDem::measure_imbalance(const std::vector<double>& owned_work) {
+  double mine = 0.0;
+  for (double w : owned_work) mine += w;
+  std::vector<double> per_rank(static_cast<std::size_t>(size_));
+  MPI_Allgather(&mine, 1, MPI_DOUBLE, per_rank.data(), 1, MPI_DOUBLE, comm_);
+  stats_.imbalance = dem::imbalance(per_rank);
+  if (stats_.imbalance > stats_.worst_imbalance) {
+    stats_.worst_imbalance = stats_.imbalance;
+    stats_.worst_imbalance_time = time_;
+  }
+}
+
+std::vector<double> DistributedDem::owned_work() const {
+  std::vector<double> out;
+  if (!engine_) return out;
+  const std::vector<double> work = dem::grain_work(engine_->neighbors(), engine_->particles().size());
+  out.reserve(owned_slot_.size());
+  for (std::uint32_t s : owned_slot_) out.push_back(work[s]);
+  return out;
+}
+
+GrainSet DistributedDem::owned_set() const {
+  GrainSet set;
+  set.wall_slots = wall_slots_;
+  if (held_) set.grains.enable_held_force();
+  if (!engine_) return set;
+  const dem::ParticleStore& p = engine_->particles();
+  reserve_grains(set, owned_slot_.size());
+  std::vector<double> record;
+  std::vector<dem::ContactHistory> wall(wall_slots_);
+  for (std::uint32_t slot : owned_slot_) {
+    for (std::size_t w = 0; w < wall_slots_; ++w) wall[w] = engine_->wall_history_at(slot, w);
+    record.clear();
+    append_grain(p, slot, wall.data(), wall_slots_, record);
+    read_grain(record.data(), set);
+  }
+  // The touching contacts whose lower id this rank owns, from the engine's list (its rows are the slots).
+  const dem::NeighborList& nl = engine_->neighbors();
+  for (std::size_t i = 0; i < nl.rows(); ++i)
+    for (std::uint32_t k = nl.begin(i); k < nl.end(i); ++k) {
+      if (nl.history_empty(k)) continue;
+      const std::uint32_t row = p.id[i], partner = p.id[nl.neighbor(k)];
+      const ContactRecord c = row < partner ? ContactRecord{row, partner, nl.history(k)}
+                                            : ContactRecord{partner, row, negated(nl.history(k))};
+      if (std::binary_search(owned_ids_.begin(), owned_ids_.end(), c.a)) set.contacts.push_back(c);
+    }
+  return set;
+}
+
+void DistributedDem::distribute(const GrainSet& owned, const dem::ParticleStore& positions, bool fresh) {
+  const auto R = static_cast<std::size_t>(size_);
+  // Where each owned grain goes (its new owner first, then the ranks that keep it as a ghost).
+  const std::size_t n = owned.grains.size();
+  // Destinations of grain i: dest[dest_at[i], dest_at[i + 1]).
+  std::vector<int> dest, d;
+  std::vector<std::size_t> dest_at(n + 1, 0);
+  dest.reserve(n + n / 4);
+  for (std::size_t i = 0; i < n; ++i) {
+    destinations(owned.grains.x[i], owned.grains.y[i], d);
+    dest.insert(dest.end(), d.begin(), d.end());
+    dest_at[i + 1] = dest.size();
+  }
+  const auto owned_idx = id_index(owned.grains);
+  const auto pos_idx = id_index(positions);
+  grains_to_.resize(R);
+  contacts_to_.resize(R);
+  std::vector<int> grain_count(R, 0), contact_count(R, 0);
+  for (const int r : dest) ++grain_count[static_cast<std::size_t>(r)];
+  const std::size_t record = grain_record_size(held_, 1);  // a typical one
+  for (std::size_t r = 0; r < R; ++r) {
+    grains_to_[r].clear();
+    grains_to_[r].reserve(static_cast<std::size_t>(grain_count[r]) * record);
+    contacts_to_[r].clear();
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t k = dest_at[i]; k < dest_at[i + 1]; ++k)
+      append_grain(owned.grains, i, owned.wall.data() + i * wall_slots_, wall_slots_,
+                   grains_to_[static_cast<std::size_t>(dest[k])]);
+  // A contact goes where both its grains go. Its lower id a is owned here; b is owned here too or a ghost
+  // whose position this rank holds.
+  std::vector<int>& db = d;
+  for (const ContactRecord& c : owned.contacts) {
+    const std::int64_t ia = find_slot(owned_idx, c.a);
+    if (ia < 0) continue;
+    const std::int64_t ib = find_slot(owned_idx, c.b);
+    if (ib >= 0) {
+      const auto b = static_cast<std::size_t>(ib);
+      db.assign(dest.begin() + static_cast<std::ptrdiff_t>(dest_at[b]),
+                dest.begin() + static_cast<std::ptrdiff_t>(dest_at[b + 1]));
+    } else {
+      const std::int64_t pb = find_slot(pos_idx, c.b);
+      if (pb < 0) continue;  // the partner is not here: not a contact of an owned grain (cannot happen)
+      destinations(positions.x[static_cast<std::size_t>(pb)], positions.y[static_cast<std::size_t>(pb)], db);
+    }
+    const auto a = static_cast<std::size_t>(ia);
+    for (std::size_t k = dest_at[a]; k < dest_at[a + 1]; ++k) {
+      const int r = dest[k];
+      if (std::find(db.begin(), db.end(), r) != db.end()) {
+        append_contact(c, contacts_to_[static_cast<std::size_t>(r)]);
+        ++contact_count[static_cast<std::size_t>(r)];
+      }
+    }
+  }
+  // One buffer per destination: grain count, grain records, contact count, contact records.
+  std::vector<double>& send = send_buffer_;
+  send.clear();
+  std::size_t total = 0;
+  for (std::size_t r = 0; r < R; ++r) total += 2 + grains_to_[r].size() + contacts_to_[r].size();
+  send.reserve(total);
+  std::vector<int> send_counts(R);
+  for (std::size_t r = 0; r < R; ++r) {
+    const std::size_t before = send.size();
+    send.push_back(grain_count[r]);
+    send.insert(send.end(), grains_to_[r].begin(), grains_to_[r].end());
+    send.push_back(contact_count[r]);
+    send.insert(send.end(), contacts_to_[r].begin(), contacts_to_[r].end());
+    send_counts[r] = static_cast<int>(send.size() - before);
+  }
+  std::vector<int> recv_counts(R);
+  MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, comm_);
+  const Layout sl = layout_of(send_counts), rl = layout_of(recv_counts);
+  std::vector<double>& recv = recv_buffer_;
+  recv.resize(static_cast<std::size_t>(rl.total));
+  MPI_Alltoallv(send.data(), sl.counts.data(), sl.displs.data(), MPI_DOUBLE, recv.data(), rl.counts.data(),
+                rl.displs.data(), MPI_DOUBLE, comm_);
+  GrainSet local;
+  local.wall_slots = wall_slots_;
+  if (held_) local.grains.enable_held_force();
+  std::size_t incoming = 0;
+  for (std::size_t r = 0; r < R; ++r)
+    if (recv_counts[r] > 0)
+      incoming += static_cast<std::size_t>(recv[static_cast<std::size_t>(rl.displs[r])]);
+  reserve_grains(local, incoming);
+  for (std::size_t r = 0; r < R; ++r) read_grain_block(recv.data() + rl.displs[r], local);
+  // The ghost plans, from the received positions: every rank computes a grain's owner and ghost ranks from
+  // the same position and cuts.
+  send_.clear();
+  recv_.clear();
+  std::vector<Partner> to(R), from(R);
+  owned_ids_.clear();
+  for (std::size_t i = 0; i < local.grains.size(); ++i) {
+    destinations(local.grains.x[i], local.grains.y[i], d);
+    const std::uint32_t id = local.grains.id[i];
+    if (d[0] == rank_) {
+      owned_ids_.push_back(id);
+      for (std::size_t k = 1; k < d.size(); ++k) to[static_cast<std::size_t>(d[k])].ids.push_back(id);
+    } else {
+      from[static_cast<std::size_t>(d[0])].ids.push_back(id);
+    }
+  }
+  for (std::size_t r = 0; r < R; ++r) {
+    for (auto* side : {&to, &from}) {
+      Partner& p = (*side)[r];
+      if (p.ids.empty()) continue;
+      p.rank = static_cast<int>(r);
+      std::sort(p.ids.begin(), p.ids.end());
+      (side == &to ? send_ : recv_).push_back(std::move(p));
+    }
+  }
+  std::sort(owned_ids_.begin(), owned_ids_.end());
+  // Reference positions of this rank's grains for the migration test (id order; per slot in map_slots()).
+  local_ids_ = local.grains.id;
+  {
+    std::vector<std::uint32_t> order(local_ids_.size());
+    std::iota(order.begin(), order.end(), 0U);
+    std::sort(order.begin(), order.end(),
+              [&](std::uint32_t a, std::uint32_t b) { return local_ids_[a] < local_ids_[b]; });
+    xm_.resize(order.size());
+    ym_.resize(order.size());
+    zm_.resize(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      local_ids_[k] = local.grains.id[order[k]];
+      xm_[k] = local.grains.x[order[k]];
+      ym_[k] = local.grains.y[order[k]];
+      zm_[k] = local.grains.z[order[k]];
+    }
+  }
+  // This rank's engine over its grains.
+  // This rank's engine over its grains: the same engine again where it has one (its arrays keep their
+  // memory), a new one otherwise.
+  if (local.grains.size() == 0) {
+    engine_.reset();
+  } else if (fresh) {
+    engine_ = std::make_unique<dem::Engine>(cfg_, mats_, std::move(local.grains));
+  } else {
+    dem::EngineState clock;
+    clock.gate = gate_;
+    clock.time = time_;
+    clock.dt = cfg_.dt;
+    if (engine_) clock.stats = engine_->stats();
+    const dem::EngineState state = engine_state_of(std::move(local), clock);
+    if (engine_)
+      engine_->replace_state(state);
+    else
+      engine_ = std::make_unique<dem::Engine>(cfg_, mats_, state);
+  }
+  reorders_seen_ = ~std::uint64_t{0};
+  map_slots();
+  ++stats_.migrations;
+  ++migrations_since_recut_;
+  migrate_next_ = false;
+  // A fresh start evaluated the ghosts' first forces from this rank's grains only: take their owners'.
+  if (fresh) exchange_ghosts();
+}
+
+void DistributedDem::migrate() {
+  const double t0 = MPI_Wtime();
+  const GrainSet owned = owned_set();
+  const std::vector<double> work = owned_work();  // owned_slot_ order = owned.grains order
+  measure_imbalance(work);
+  if (opt_.recut_every > 0 && migrations_since_recut_ >= static_cast<std::uint64_t>(opt_.recut_every)) {
+    std::vector<double> xyw;
+    xyw.reserve(4 * owned.grains.size());
+    for (std::size_t i = 0; i < owned.grains.size(); ++i)
+      xyw.insert(xyw.end(),
+                 {owned.grains.x[i], owned.grains.y[i], static_cast<double>(owned.grains.id[i]), work[i]});
+    recut(xyw);
+  }
+  distribute(owned, engine_ ? engine_->particles() : owned.grains, false);
+  stats_.migration_s += MPI_Wtime() - t0;
+}
+
+void DistributedDem::map_slots() {
+  if (!engine_) {
+    owned_slot_.clear();
+    return;
+  }
+  if (engine_->stats().reorders == reorders_seen_) return;
+  const auto idx = id_index(engine_->particles());
+  auto slots = [&](const std::vector<std::uint32_t>& ids, std::vector<std::uint32_t>& out) {
+    out.resize(ids.size());
+    for (std::size_t k = 0; k < ids.size(); ++k) out[k] = static_cast<std::uint32_t>(find_slot(idx, ids[k]));
+  };
+  slots(owned_ids_, owned_slot_);
+  for (Partner& p : send_) slots(p.ids, p.slots);
+  for (Partner& p : recv_) slots(p.ids, p.slots);
+  const dem::ParticleStore& p = engine_->particles();
+  const std::size_t n = p.size();
+  xm_slot_.resize(n);
+  ym_slot_.resize(n);
+  zm_slot_.resize(n);
+  owned_mask_.assign(n, 0);
+  for (std::size_t s = 0; s < n; ++s) {
+    const auto k = static_cast<std::size_t>(std::lower_bound(local_ids_.begin(), local_ids_.end(), p.id[s]) -
+                                            local_ids_.begin());
+    xm_slot_[s] = xm_[k];
+    ym_slot_[s] = ym_[k];
+    zm_slot_[s] = zm_[k];
+  }
+  for (std::uint32_t s : owned_slot_) owned_mask_[s] = 1;
+  reorders_seen_ = engine_->stats().reorders;
+}
+
+void DistributedDem::exchange_ghosts() {
+  std::vector<MPI_Request> requests;
+  requests.reserve(send_.size() + recv_.size());
+  for (Partner& p : recv_) {
+    p.buffer.resize(kGhostValues * p.ids.size());
+    requests.emplace_back();
+    MPI_Irecv(p.buffer.data(), static_cast<int>(p.buffer.size()), MPI_DOUBLE, p.rank, kGhostTag, comm_,
+              &requests.back());
+  }
+  const dem::ParticleStore* src = engine_ ? &engine_->particles() : nullptr;
+  for (Partner& p : send_) {
+    p.buffer.clear();
+    for (std::uint32_t s : p.slots)
+      p.buffer.insert(p.buffer.end(), {src->x[s], src->y[s], src->z[s], src->vx[s], src->vy[s], src->vz[s],
+                                       src->wx[s], src->wy[s], src->wz[s], src->fx[s], src->fy[s], src->fz[s],
+                                       src->tx[s], src->ty[s], src->tz[s]});
+    stats_.ghost_values_sent += p.buffer.size();
+    requests.emplace_back();
+    MPI_Isend(p.buffer.data(), static_cast<int>(p.buffer.size()), MPI_DOUBLE, p.rank, kGhostTag, comm_,
+              &requests.back());
+  }
+  MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+  if (!engine_) return;
+  dem::ParticleStore& p = engine_->particles();
+  for (const Partner& q : recv_) {
+    const double* v = q.buffer.data();
+    for (std::uint32_t s : q.slots) {
+      for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx,
+                      &p.ty, &p.tz})
+        (*a)[s] = *v++;
+    }
+  }
+}
+
+int DistributedDem::engine_threads() const {
+  return cfg_.threads > 0 ? cfg_.threads : omp_get_max_threads();
+}
+
+std::array<double, 3> DistributedDem::motion_maxima() const {
+  std::array<double, 3> m{0.0, 0.0, 0.0};
+  if (!engine_) return m;
+  const dem::ParticleStore& p = engine_->particles();
+  const std::size_t n = p.size();
+  const bool periodic = cfg_.tank.periodic_y;
+  const double period = cfg_.tank.width;
+  const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data(), *vx = p.vx.data(), *vy = p.vy.data(),
+               *vz = p.vz.data(), *fx = p.fx.data(), *fy = p.fy.data(), *fz = p.fz.data(),
+               *im = p.inv_mass.data(), *x0 = xm_slot_.data(), *y0 = ym_slot_.data(), *z0 = zm_slot_.data();
+  const std::uint8_t* owned = owned_mask_.data();
+  double d2 = 0.0, v2 = 0.0, a2 = 0.0;
+#pragma omp parallel for simd schedule(static) reduction(max : d2, v2, a2) num_threads(engine_threads())
+  for (std::size_t s = 0; s < n; ++s) {
+    const double dx = x[s] - x0[s], dz = z[s] - z0[s];
+    const double dy = periodic ? dem::minimum_image(y[s] - y0[s], period) : y[s] - y0[s];
+    const double w = owned[s] ? 1.0 : 0.0;  // the ghosts' velocities and forces are not their owners' yet
+    d2 = std::max(d2, w * (dx * dx + dy * dy + dz * dz));
+    v2 = std::max(v2, w * (vx[s] * vx[s] + vy[s] * vy[s] + vz[s] * vz[s]));
+    a2 = std::max(a2, w * (fx[s] * fx[s] + fy[s] * fy[s] + fz[s] * fz[s]) * im[s] * im[s]);
+  }
+  return {d2, v2, a2};
+}
+
+void DistributedDem::run(std::uint64_t steps) {
+  for (std::uint64_t s = 0; s < steps; ++s) {
+    if (migrate_next_) migrate();
+    bool lost = false;
+    dem::LostParticleEvent event;
+    if (engine_) {
+      try {
+        engine_->step();
+      } catch (const dem::ParticleLostError& e) {
+        lost = true;
+        event = e.event();
+      }
+    }
+    time_ += cfg_.dt;
+    ++stats_.steps;
+    if (!lost) map_slots();
+    // One reduction: the lost-grain flag and the maxima over all owned grains of the squared displacement
+    // since the last migration, speed and acceleration (the same values on any rank count).
+    const std::array<double, 3> m = lost ? std::array<double, 3>{0.0, 0.0, 0.0} : motion_maxima();
+    double flags[4] = {lost ? 1.0 : 0.0, m[0], m[1], m[2]};
+    const double t0 = MPI_Wtime();
+    MPI_Allreduce(MPI_IN_PLACE, flags, 4, MPI_DOUBLE, MPI_MAX, comm_);
+    if (flags[0] > 0.0) {
+      // The lowest rank that lost a grain names it on every rank.
+      int who = lost ? rank_ : size_;
+      MPI_Allreduce(MPI_IN_PLACE, &who, 1, MPI_INT, MPI_MIN, comm_);
+      double v[5] = {static_cast<double>(event.id), event.position.x, event.position.y, event.position.z,
+                     event.time};
+      MPI_Bcast(v, 5, MPI_DOUBLE, who, comm_);
+      int length = static_cast<int>(event.cause.size());
+      MPI_Bcast(&length, 1, MPI_INT, who, comm_);
+      event.cause.resize(static_cast<std::size_t>(length));
+      MPI_Bcast(event.cause.data(), length, MPI_CHAR, who, comm_);
+      event.id = static_cast<std::uint32_t>(v[0]);
+      event.position = {v[1], v[2], v[3]};
+      event.time = v[4];
+      throw dem::ParticleLostError(event);
+    }
+    exchange_ghosts();
+    stats_.exchange_s += MPI_Wtime() - t0;
+    // An upper bound of any grain's displacement after the next drift, dt |v + dt F / (2 m)| more:
+    // max |d| + dt max |v| + dt^2 max |F| / m.
+    const double dt = cfg_.dt;
+    const double bound = std::sqrt(flags[1]) + dt * std::sqrt(flags[2]) + dt * dt * std::sqrt(flags[3]);
+    migrate_next_ = bound >= 0.5 * cfg_.skin;
+  }
+}
+
+dem::ParticleStore DistributedDem::gather_grains() const {
+  std::vector<double> mine;
+  if (engine_)
+    for (std::uint32_t s : owned_slot_) append_grain(engine_->particles(), s, nullptr, 0, mine);
+  Layout l;
+  const std::vector<double> all = gather_on_root(comm_, rank_, size_, mine, l);
+  GrainSet set;
+  if (held_) set.grains.enable_held_force();
+  if (rank_ != 0) return set.grains;
+  for (const double* in = all.data(); in < all.data() + all.size();) in = read_grain(in, set);
+  std::vector<std::uint32_t> order(set.grains.size());
+  std::iota(order.begin(), order.end(), 0U);
+  std::sort(order.begin(), order.end(),
+            [&](std::uint32_t a, std::uint32_t b) { return set.grains.id[a] < set.grains.id[b]; });
+  set.grains.permute(order);
+  return set.grains;
+}
+
+dem::EngineState DistributedDem::gather_state() const {
+  const GrainSet owned = owned_set();
+  std::vector<double> mine;
+  append_grain_block(owned, mine);
+  Layout l;
+  const std::vector<double> all = gather_on_root(comm_, rank_, size_, mine, l);
+  if (rank_ != 0) return {};
+  GrainSet set;
+  set.wall_slots = wall_slots_;
+  if (held_) set.grains.enable_held_force();
+  for (int r = 0; r < size_; ++r) read_grain_block(all.data() + l.displs[static_cast<std::size_t>(r)], set);
+  dem::EngineState clock;
+  clock.gate = gate_;
+  clock.time = time_;
+  clock.dt = cfg_.dt;
+  if (engine_) clock.stats = engine_->stats();
+  return engine_state_of(std::move(set), clock);
+}
+
+double DistributedDem::kinetic_energy() const {
+  double e = 0.0;
+  if (engine_) {
+    const dem::ParticleStore& p = engine_->particles();
+    for (std::uint32_t s : owned_slot_) {
+      const double v2 = p.vx[s] * p.vx[s] + p.vy[s] * p.vy[s] + p.vz[s] * p.vz[s];
+      const double w2 = p.wx[s] * p.wx[s] + p.wy[s] * p.wy[s] + p.wz[s] * p.wz[s];
+      e += 0.5 * p.mass[s] * v2 + 0.5 * w2 / p.inv_inertia[s];
+    }
+  }
+  return rank_ordered_sum(comm_, e);
+}
+
+dem::Vec3 DistributedDem::momentum() const {
+  dem::Vec3 m{0.0, 0.0, 0.0};
+  if (engine_) {
+    const dem::ParticleStore& p = engine_->particles();
+    for (std::uint32_t s : owned_slot_) {
+      m.x += p.mass[s] * p.vx[s];
+      m.y += p.mass[s] * p.vy[s];
+      m.z += p.mass[s] * p.vz[s];
+    }
+  }
+  return {rank_ordered_sum(comm_, m.x), rank_ordered_sum(comm_, m.y), rank_ordered_sum(comm_, m.z)};
+}
+
+}  // namespace grainflow::parallel

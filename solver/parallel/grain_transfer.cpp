@@ -1,0 +1,214 @@
+#include "grainflow/solver/parallel/grain_transfer.hpp"
+
+#include <algorithm>
+#include <array>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+namespace grainflow::parallel {
+
+namespace {
+using dem::ContactHistory;
+using dem::ParticleStore;
+
+// The double arrays of a grain record, in record order.
+std::array<std::vector<double>*, 22> double_arrays(ParticleStore& p) {
+  return {&p.x,  &p.y,  &p.z,  &p.vx, &p.vy, &p.vz, &p.wx, &p.wy,     &p.wz,   &p.fx,       &p.fy,
+          &p.fz, &p.tx, &p.ty, &p.tz, &p.ex, &p.ey, &p.ez, &p.radius, &p.mass, &p.inv_mass, &p.inv_inertia};
+}
+std::array<const std::vector<double>*, 22> double_arrays(const ParticleStore& p) {
+  return {&p.x,  &p.y,  &p.z,  &p.vx, &p.vy, &p.vz, &p.wx, &p.wy,     &p.wz,   &p.fx,       &p.fy,
+          &p.fz, &p.tx, &p.ty, &p.tz, &p.ex, &p.ey, &p.ez, &p.radius, &p.mass, &p.inv_mass, &p.inv_inertia};
+}
+std::array<std::vector<double>*, kHeldValues> held_arrays(ParticleStore& p) {
+  return {&p.held_beta,      &p.held_ux,        &p.held_uy,       &p.held_uz,
+          &p.held_impulse_x, &p.held_impulse_y, &p.held_impulse_z};
+}
+std::array<const std::vector<double>*, kHeldValues> held_arrays(const ParticleStore& p) {
+  return {&p.held_beta,      &p.held_ux,        &p.held_uy,       &p.held_uz,
+          &p.held_impulse_x, &p.held_impulse_y, &p.held_impulse_z};
+}
+
+void append_history(const ContactHistory& h, double sign, std::vector<double>& out) {
+  const auto* v = reinterpret_cast<const double*>(&h);  // trivially copyable, no padding (static_assert)
+  for (std::size_t c = 0; c < dem::kContactHistoryValues; ++c) out.push_back(sign * v[c]);
+}
+const double* read_history(const double* in, ContactHistory& h) {
+  auto* v = reinterpret_cast<double*>(&h);
+  std::copy_n(in, dem::kContactHistoryValues, v);
+  return in + dem::kContactHistoryValues;
+}
+}  // namespace
+
+ContactHistory negated(ContactHistory h) {
+  auto* v = reinterpret_cast<double*>(&h);
+  for (std::size_t c = 0; c < dem::kContactHistoryValues; ++c) v[c] = -v[c];
+  return h;
+}
+
+void reserve_grains(GrainSet& set, std::size_t n) {
+  ParticleStore& p = set.grains;
+  const std::size_t total = p.size() + n;
+  for (auto* a : double_arrays(p)) a->reserve(total);
+  if (p.held_force_enabled())
+    for (auto* a : held_arrays(p)) a->reserve(total);
+  p.id.reserve(total);
+  p.type.reserve(total);
+  p.color.reserve(total);
+  set.wall.reserve(total * set.wall_slots);
+}
+
+std::size_t grain_record_size(bool held, std::size_t walls_touched) {
+  return kGrainValues + (held ? kHeldValues : 0) + 1 + walls_touched * dem::kContactHistoryValues;
+}
+
+void append_grain(const ParticleStore& p, std::size_t slot, const ContactHistory* wall,
+                  std::size_t wall_slots, std::vector<double>& out) {
+  for (const auto* a : double_arrays(p)) out.push_back((*a)[slot]);
+  out.push_back(static_cast<double>(p.id[slot]));
+  out.push_back(static_cast<double>(p.type[slot]));
+  out.push_back(static_cast<double>(p.color[slot]));
+  if (p.held_force_enabled())
+    for (const auto* a : held_arrays(p)) out.push_back((*a)[slot]);
+  // The wall slots with a history (a bit each), then those histories: most grains touch no wall.
+  unsigned mask = 0;
+  for (std::size_t s = 0; s < wall_slots; ++s)
+    if (!wall[s].empty()) mask |= 1U << s;
+  out.push_back(static_cast<double>(mask));
+  for (std::size_t s = 0; s < wall_slots; ++s)
+    if (mask & (1U << s)) append_history(wall[s], 1.0, out);
+}
+
+const double* read_grain(const double* in, GrainSet& set) {
+  ParticleStore& p = set.grains;
+  for (auto* a : double_arrays(p)) a->push_back(*in++);
+  p.id.push_back(static_cast<std::uint32_t>(*in++));
+  p.type.push_back(static_cast<std::uint16_t>(*in++));
+  p.color.push_back(static_cast<std::int32_t>(*in++));
+  if (p.held_force_enabled())
+    for (auto* a : held_arrays(p)) a->push_back(*in++);
+  const auto mask = static_cast<unsigned>(*in++);
+  for (std::size_t s = 0; s < set.wall_slots; ++s) {
+    set.wall.emplace_back();
+    if (mask & (1U << s)) in = read_history(in, set.wall.back());
+  }
+  return in;
+}
+
+void append_contact(const ContactRecord& c, std::vector<double>& out) {
+  out.push_back(static_cast<double>(c.a));
+  out.push_back(static_cast<double>(c.b));
+  append_history(c.history, 1.0, out);
+}
+
+const double* read_contact(const double* in, ContactRecord& c) {
+  c.a = static_cast<std::uint32_t>(in[0]);
+  c.b = static_cast<std::uint32_t>(in[1]);
+  return read_history(in + 2, c.history);
+}
+
+void append_grain_block(const GrainSet& set, std::vector<double>& out) {
+  out.push_back(static_cast<double>(set.grains.size()));
+  for (std::size_t i = 0; i < set.grains.size(); ++i)
+    append_grain(set.grains, i, set.wall.data() + i * set.wall_slots, set.wall_slots, out);
+  out.push_back(static_cast<double>(set.contacts.size()));
+  for (const ContactRecord& c : set.contacts) append_contact(c, out);
+}
+
+const double* read_grain_block(const double* in, GrainSet& set) {
+  const auto grains = static_cast<std::size_t>(*in++);
+  for (std::size_t k = 0; k < grains; ++k) in = read_grain(in, set);
+  const auto contacts = static_cast<std::size_t>(*in++);
+  for (std::size_t k = 0; k < contacts; ++k) {
+    set.contacts.emplace_back();
+    in = read_contact(in, set.contacts.back());
+  }
+  return in;
+}
+
+std::vector<ContactRecord> contact_records(const dem::EngineState& s) {
+  std::vector<ContactRecord> out;
+  const std::size_t rows = s.nl_offsets.empty() ? 0 : s.nl_offsets.size() - 1;
+  for (std::size_t i = 0; i < rows; ++i)
+    for (std::uint32_t k = s.nl_offsets[i]; k < s.nl_offsets[i + 1]; ++k) {
+      if (s.nl_history[k].empty()) continue;
+      const std::uint32_t row = s.nl_row_ids[i], partner = s.nl_row_ids[s.nl_neighbors[k]];
+      // The list stores the history seen from the row's grain (neighbor_list.hpp).
+      if (row < partner)
+        out.push_back({row, partner, s.nl_history[k]});
+      else
+        out.push_back({partner, row, negated(s.nl_history[k])});
+    }
+  std::sort(out.begin(), out.end(), [](const ContactRecord& l, const ContactRecord& r) {
+    return l.a != r.a ? l.a < r.a : l.b < r.b;
+  });
+  return out;
+}
+
+GrainSet grain_set_of(const dem::EngineState& state) {
+  GrainSet set;
+  set.grains = state.particles;
+  set.wall = state.wall_history;
+  set.wall_slots = static_cast<std::size_t>(state.wall_slots);
+  set.contacts = contact_records(state);
+  return set;
+}
+
+dem::EngineState engine_state_of(GrainSet set, const dem::EngineState& clock) {
+  ParticleStore& p = set.grains;
+  const std::size_t n = p.size(), ws = set.wall_slots;
+  if (set.wall.size() != n * ws)
+    throw std::invalid_argument("grain transfer: " + std::to_string(set.wall.size()) +
+                                " wall histories for " + std::to_string(n) + " grains of " +
+                                std::to_string(ws) + " slots");
+  std::vector<std::uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0U);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
+  p.permute(order);
+  for (std::size_t k = 1; k < n; ++k)
+    if (p.id[k] == p.id[k - 1])
+      throw std::invalid_argument("grain transfer: grain " + std::to_string(p.id[k]) + " received twice");
+  dem::EngineState s;
+  s.wall_history.resize(n * ws);
+  for (std::size_t k = 0; k < n; ++k)
+    std::copy_n(set.wall.begin() + static_cast<std::ptrdiff_t>(order[k] * ws), ws,
+                s.wall_history.begin() + static_cast<std::ptrdiff_t>(k * ws));
+  // Slots are in id order, so a contact a < b sits in the row of a's slot with partner b's slot > a's, seen
+  // from a: the half list's convention.
+  auto slot_of = [&](std::uint32_t id) -> std::int64_t {
+    const auto it = std::lower_bound(p.id.begin(), p.id.end(), id);
+    return it != p.id.end() && *it == id ? it - p.id.begin() : -1;
+  };
+  std::stable_sort(
+      set.contacts.begin(), set.contacts.end(),
+      [](const ContactRecord& l, const ContactRecord& r) { return l.a != r.a ? l.a < r.a : l.b < r.b; });
+  s.nl_offsets.assign(n + 1, 0);
+  for (std::size_t k = 0; k < set.contacts.size(); ++k) {
+    const ContactRecord& c = set.contacts[k];
+    const std::int64_t sa = slot_of(c.a), sb = slot_of(c.b);
+    if (sa < 0 || sb < 0 || c.a >= c.b) continue;
+    if (k > 0 && set.contacts[k - 1].a == c.a && set.contacts[k - 1].b == c.b)
+      continue;  // a contact received twice keeps its first record
+    ++s.nl_offsets[static_cast<std::size_t>(sa) + 1];
+    s.nl_neighbors.push_back(static_cast<std::uint32_t>(sb));
+    s.nl_history.push_back(c.history);
+  }
+  for (std::size_t i = 0; i < n; ++i) s.nl_offsets[i + 1] += s.nl_offsets[i];
+  s.nl_touching.assign(s.nl_neighbors.size(), 1);
+  s.nl_row_ids = p.id;
+  s.x0 = p.x;
+  s.y0 = p.y;
+  s.z0 = p.z;
+  s.particles = std::move(p);
+  s.wall_slots = ws;
+  s.gate = clock.gate;
+  s.time = clock.time;
+  s.dt = clock.dt;
+  s.force_rebuild = true;
+  s.stats = clock.stats;
+  s.builds_since_reorder = 0;
+  return s;
+}
+
+}  // namespace grainflow::parallel

@@ -1,0 +1,484 @@
+// The DEM on ranks (distributed_dem.hpp) against one process: a column of grains collapsing as the gate
+// lifts, its grains and touching contacts crossing the moving cuts, run on every rank count the test is
+// launched with (1-4) and by a one-process engine on each rank; the grain transfer format; the restart from
+// a gathered state; determinism; the lost-grain and bad-rank-grid errors.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <random>
+#include <string>
+
+#include "grainflow/solver/dem/engine.hpp"
+#include "grainflow/solver/dem/engine_state.hpp"
+#include "grainflow/solver/parallel/distributed_dem.hpp"
+#include "grainflow/solver/parallel/grain_transfer.hpp"
+#include "parallel_test_util.hpp"
+
+using namespace grainflow;
+using grainflow::parallel::DistributedDem;
+using grainflow::parallel::DistributedDemOptions;
+using grainflow::parallel::DistributedDemStats;
+
+namespace {
+
+constexpr double kDiameter = 1e-3;  // mean grain diameter (m); radii 0.45-0.55 mm
+constexpr double kColumnLength = 0.010, kColumnHeight = 0.015;
+
+int world_rank() {
+  int r = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &r);
+  return r;
+}
+
+// Glass softened to Y = 5 MPa (a Rayleigh time of 63 us for 1 mm grains, so that 4000 steps reach
+// T = t / sqrt(h0 / g) of about 1.5); mu = 0.4, e = 0.9, rolling friction mu_r.
+dem::MaterialSet materials(double mu_r) {
+  const dem::Material glass{"glass", 2500.0, 5e6, 0.45};
+  return dem::MaterialSet::single(glass, dem::Interaction{0.9, 0.4, mu_r}, glass,
+                                  dem::Interaction{0.9, 0.4, mu_r});
+}
+
+constexpr double kLiftStart = 0.05;  // s: the column settles against the gate first
+
+// A column of l0 x h0 on a jittered lattice (spacing 1.15 d, no initial overlap) against a gate at x = l0
+// lifted at 1 m/s from t = 50 ms, in a 50 mm tank `width` wide (periodic slab or side walls).
+dem::EngineConfig collapse_config(double width, bool periodic) {
+  dem::EngineConfig c;
+  c.dt_rayleigh_fraction = 0.15;
+  c.skin = 2e-4;
+  c.threads = 1;
+  c.tank.length = 0.05;
+  c.tank.width = width;
+  c.tank.height = 0.04;
+  c.tank.periodic_y = periodic;
+  c.gate = dem::GateConfig{dem::GateMode::lifting, kColumnLength + 1e-4, 0.002, 1.0, kLiftStart};
+  return c;
+}
+
+dem::ParticleStore column(double width, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> jitter(-0.02 * kDiameter, 0.02 * kDiameter);
+  std::uniform_real_distribution<double> radius(0.45 * kDiameter, 0.55 * kDiameter);
+  const double s = 1.15 * kDiameter;
+  const int nx = static_cast<int>(kColumnLength / s), ny = static_cast<int>(width / s),
+            nz = static_cast<int>(kColumnHeight / s);
+  dem::ParticleStore p;
+  std::uint32_t id = 0;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        p.add(id++, {(i + 0.5) * s + jitter(rng), (j + 0.5) * s + jitter(rng), (k + 0.5) * s + jitter(rng)},
+              radius(rng), 2500.0);
+  return p;
+}
+
+// The column settled against the gate until it starts to lift (about 5900 steps): the state, with its
+// contact and wall histories, the comparisons start from.
+dem::EngineState settled_column(const dem::EngineConfig& cfg, const dem::MaterialSet& mats, double width,
+                                std::uint64_t seed) {
+  dem::Engine e(cfg, mats, column(width, seed));
+  e.run(static_cast<std::uint64_t>(kLiftStart / e.config().dt));
+  return e.capture_state();
+}
+
+dem::ParticleStore in_id_order(dem::ParticleStore p) {
+  std::vector<std::uint32_t> order(p.size());
+  std::iota(order.begin(), order.end(), 0U);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
+  p.permute(order);
+  return p;
+}
+
+struct Difference {
+  double position = 0.0;  // max |x - x_ref| / d
+  double velocity = 0.0;  // max |v - v_ref| / max |v_ref|
+  double force = 0.0;     // max |F - F_ref| / max |F_ref|
+};
+
+// Both in id order, the same grains.
+Difference difference(const dem::ParticleStore& a, const dem::ParticleStore& ref) {
+  Difference d;
+  double vmax = 0.0, fmax = 0.0, dv = 0.0, df = 0.0;
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    d.position =
+        std::max({d.position, std::fabs(a.x[i] - ref.x[i]) / kDiameter,
+                  std::fabs(a.y[i] - ref.y[i]) / kDiameter, std::fabs(a.z[i] - ref.z[i]) / kDiameter});
+    vmax = std::max({vmax, std::fabs(ref.vx[i]), std::fabs(ref.vy[i]), std::fabs(ref.vz[i])});
+    fmax = std::max({fmax, std::fabs(ref.fx[i]), std::fabs(ref.fy[i]), std::fabs(ref.fz[i])});
+    dv = std::max(
+        {dv, std::fabs(a.vx[i] - ref.vx[i]), std::fabs(a.vy[i] - ref.vy[i]), std::fabs(a.vz[i] - ref.vz[i])});
+    df = std::max(
+        {df, std::fabs(a.fx[i] - ref.fx[i]), std::fabs(a.fy[i] - ref.fy[i]), std::fabs(a.fz[i] - ref.fz[i])});
+  }
+  d.velocity = dv / vmax;
+  d.force = df / fmax;
+  return d;
+}
+
+// The owner rank of each grain (id order) under the run's current cuts, on rank 0.
+std::vector<int> owners(const DistributedDem& run, const dem::ParticleStore& grains) {
+  std::vector<int> out(grains.size());
+  for (std::size_t i = 0; i < grains.size(); ++i) {
+    const int box = run.cuts().box_of(grains.x[i], grains.y[i]);
+    out[i] = (box % run.px()) * run.py() + box / run.px();
+  }
+  return out;
+}
+
+struct Case {
+  const char* name;
+  double width;
+  bool periodic;
+  double mu_r;
+  bool settled;             // start from the settled column (contact histories) instead of the fresh lattice
+  dem::Vec3 push{0, 0, 0};  // velocity added to every settled grain, the gate open: a block sliding
+};
+
+// Runs `steps` in blocks of `block` on the ranks and in a one-process engine; returns the largest
+// difference seen at the ends of the blocks and, for a sliding block, checks that most grains changed
+// owners.
+Difference compare_with_one_process(const Case& c, std::uint64_t steps, std::uint64_t block,
+                                    const DistributedDemOptions& opt = {}) {
+  dem::EngineConfig cfg = collapse_config(c.width, c.periodic);
+  const dem::MaterialSet mats = materials(c.mu_r);
+  const dem::ParticleStore grains = column(c.width, 17);
+  const bool root = world_rank() == 0;
+  dem::EngineState start = c.settled ? settled_column(cfg, mats, c.width, 17) : dem::EngineState{};
+  const bool sliding = c.push.x != 0.0 || c.push.y != 0.0;
+  if (sliding) {
+    cfg.gate.lift_start = 0.0;  // lifted 50 mm by now: open
+    start.gate = cfg.gate;
+    for (std::size_t i = 0; i < start.particles.size(); ++i) {
+      start.particles.vx[i] += c.push.x;
+      start.particles.vy[i] += c.push.y;
+    }
+  }
+  dem::Engine ref = c.settled ? dem::Engine(cfg, mats, start) : dem::Engine(cfg, mats, grains);
+  DistributedDem run =
+      c.settled ? DistributedDem(MPI_COMM_WORLD, cfg, mats, root ? start : dem::EngineState{}, opt)
+                : DistributedDem(MPI_COMM_WORLD, cfg, mats, root ? grains : dem::ParticleStore{}, opt);
+  Difference worst;
+  std::vector<int> first_owner;
+  std::size_t changed_owner = 0, contacts = 0;
+  for (std::uint64_t done = 0; done < steps; done += block) {
+    ref.run(block);
+    run.run(block);
+    EXPECT_EQ(run.time(), ref.time());
+    const dem::ParticleStore got = run.gather_grains();
+    if (root) {
+      const dem::ParticleStore want = in_id_order(ref.particles());
+      EXPECT_EQ(got.size(), want.size());
+      if (got.size() != want.size()) break;
+      const Difference d = difference(got, want);
+      worst.position = std::max(worst.position, d.position);
+      worst.velocity = std::max(worst.velocity, d.velocity);
+      worst.force = std::max(worst.force, d.force);
+      const std::vector<int> o = owners(run, got);
+      if (first_owner.empty()) first_owner = o;
+      changed_owner = 0;
+      for (std::size_t i = 0; i < o.size(); ++i) changed_owner += o[i] != first_owner[i] ? 1 : 0;
+      contacts = std::max(contacts, parallel::contact_records(ref.capture_state()).size());
+    }
+  }
+  if (root) {
+    std::printf(
+        "%s on %d ranks (%d x %d), %zu grains, up to %zu touching contacts: %llu migrations, %zu grains "
+        "changed owner, worst imbalance %.3f; max |dx| / d %.2e, |dv| / v_max %.2e, |dF| / F_max %.2e\n",
+        c.name, run.ranks(), run.px(), run.py(), grains.size(), contacts,
+        static_cast<unsigned long long>(run.stats().migrations), changed_owner, run.stats().worst_imbalance,
+        worst.position, worst.velocity, worst.force);
+    if (run.ranks() > 1 && sliding) {
+      EXPECT_GT(changed_owner, grains.size() / 4) << "the test must move grains across the cuts";
+    }
+  }
+  EXPECT_GT(run.stats().migrations, 10U);
+  return worst;
+}
+
+// Tolerances of the comparisons with one process. A rank sums a grain's contact forces in another order
+// than one process (its engine's slot order), a difference of 1e-16 relative that a dense colliding pack
+// amplifies about tenfold every 300 steps (measured from the settled column: 1e-13 after 600 steps,
+// 1e-11 after 1000, 1e-7 after 2000, O(1) after 4000: the run is chaotic). Over the 800 steps compared
+// here: |dx| / d <= 1e-9 and |dF| / F_max <= 1e-6. A history dropped once is 1e-1 (the test below).
+constexpr double kPositionTolerance = 1e-9;
+constexpr double kForceTolerance = 1e-6;
+
+void expect_agrees_with_one_process(const Case& c, std::uint64_t steps, std::uint64_t block,
+                                    const DistributedDemOptions& opt = {}) {
+  const Difference d = compare_with_one_process(c, steps, block, opt);
+  EXPECT_LT(d.position, kPositionTolerance);
+  EXPECT_LT(d.force, kForceTolerance);
+}
+
+}  // namespace
+
+// The transfer format alone: an engine's state taken apart into grain and contact records and put back
+// resumes an engine whose next steps agree with the original's to rounding (the resumed one sums each
+// grain's contacts in another slot order), and every touching contact keeps its history.
+TEST(GrainTransfer, AStateTakenApartAndPutBackResumesTheSameRun) {
+  const dem::EngineConfig cfg = collapse_config(0.004, true);
+  const dem::MaterialSet mats = materials(0.1);
+  dem::Engine a(cfg, mats, settled_column(cfg, mats, 0.004, 5));
+  a.run(300);  // the gate lifting, the column starting to spread
+  const dem::EngineState s = a.capture_state();
+  std::vector<double> buffer;
+  parallel::GrainSet set = parallel::grain_set_of(s);
+  ASSERT_GT(set.contacts.size(), 100U);
+  // Through the packed records, in reverse order.
+  parallel::GrainSet unpacked;
+  unpacked.wall_slots = set.wall_slots;
+  for (std::size_t i = set.grains.size(); i-- > 0;)
+    parallel::append_grain(set.grains, i, set.wall.data() + i * set.wall_slots, set.wall_slots, buffer);
+  for (const auto& c : set.contacts) parallel::append_contact(c, buffer);
+  const double* in = buffer.data();
+  for (std::size_t i = 0; i < set.grains.size(); ++i) in = parallel::read_grain(in, unpacked);
+  for (std::size_t k = 0; k < set.contacts.size(); ++k) {
+    unpacked.contacts.emplace_back();
+    in = parallel::read_contact(in, unpacked.contacts.back());
+  }
+  ASSERT_EQ(in, buffer.data() + buffer.size());
+  std::size_t expected = set.contacts.size() * parallel::kContactValues;
+  std::size_t touched = 0;
+  for (std::size_t i = 0; i < set.grains.size(); ++i) {
+    std::size_t walls = 0;
+    for (std::size_t w = 0; w < set.wall_slots; ++w)
+      walls += set.wall[i * set.wall_slots + w].empty() ? 0 : 1;
+    expected += parallel::grain_record_size(false, walls);
+    touched += walls;
+  }
+  EXPECT_EQ(buffer.size(), expected);
+  EXPECT_GT(touched, 20U);  // the floor, the end wall and the gate hold histories, and they travel
+  const std::size_t n = set.grains.size(), ws = set.wall_slots;  // unpacked holds them in reverse order
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t w = 0; w < ws; ++w)
+      for (int c = 0; c < 3; ++c)
+        ASSERT_EQ(unpacked.wall[(n - 1 - i) * ws + w].shear[c], set.wall[i * ws + w].shear[c]) << i;
+  dem::Engine b(cfg, mats, parallel::engine_state_of(unpacked, s));
+  EXPECT_EQ(b.time(), a.time());
+  a.run(200);
+  b.run(200);
+  const Difference d = difference(in_id_order(b.particles()), in_id_order(a.particles()));
+  // Rounding only (kPositionTolerance below); a lost history changes the force by 10 % or more.
+  EXPECT_LT(d.position, 1e-9);
+  EXPECT_LT(d.force, 1e-6);
+  const auto ca = parallel::contact_records(a.capture_state());
+  const auto cb = parallel::contact_records(b.capture_state());
+  ASSERT_EQ(ca.size(), cb.size());
+  double worst = 0.0, scale = 0.0;
+  for (std::size_t k = 0; k < ca.size(); ++k) {
+    ASSERT_EQ(ca[k].a, cb[k].a);
+    ASSERT_EQ(ca[k].b, cb[k].b);
+    for (int c = 0; c < 3; ++c) {
+      worst = std::max(worst, std::fabs(ca[k].history.shear[c] - cb[k].history.shear[c]));
+      scale = std::max(scale, std::fabs(ca[k].history.shear[c]));
+    }
+  }
+  EXPECT_LT(worst, 1e-7 * scale);
+}
+
+// The tolerance of the comparisons below means something: the same run with the contact histories dropped
+// once (what a migration that forgot them would do) differs from the reference far beyond it.
+TEST(DistributedDem, DroppingTheContactHistoriesOnceIsFarOutsideTheTolerance) {
+  const dem::EngineConfig cfg = collapse_config(0.004, true);
+  const dem::MaterialSet mats = materials(0.0);
+  const dem::EngineState settled = settled_column(cfg, mats, 0.004, 17);
+  dem::Engine ref(cfg, mats, settled);
+  dem::EngineState s = settled;
+  for (auto& h : s.nl_history) h = dem::ContactHistory{};
+  dem::Engine forgot(cfg, mats, s);
+  ref.run(800);
+  forgot.run(800);
+  const Difference d = difference(in_id_order(forgot.particles()), in_id_order(ref.particles()));
+  std::printf("histories dropped once: |dx| / d %.2e, |dF| / F_max %.2e\n", d.position, d.force);
+  EXPECT_GT(d.force, 1e-3);
+  EXPECT_GT(d.position, 1e-6);
+}
+
+TEST(DistributedDem, AFreshLatticeFallingAndLandingAgreesWithOneProcess) {
+  expect_agrees_with_one_process({"fresh lattice, periodic slab", 0.004, true, 0.0, false}, 2400, 400);
+}
+
+// A settled block of touching grains pushed at (1, 0.5) m/s over the floor of a periodic slab: in 800 steps
+// (7 mm) most grains cross the x cuts with their contact and floor histories (and the y cuts, wrapping in
+// y, where there are any); the cuts stay where they were placed.
+TEST(DistributedDem, ASlidingBlockCarriesItsHistoriesAcrossTheCuts) {
+  DistributedDemOptions opt;
+  opt.recut_every = 0;
+  if (parallel::testing::world_size() == 4) opt.px = opt.py = 2;
+  expect_agrees_with_one_process(
+      {"sliding block, periodic", 0.006, true, 0.1, true, dem::Vec3{1.0, 0.5, 0.0}}, 800, 100, opt);
+}
+
+TEST(DistributedDem, AWalledCollapseWithRollingFrictionAgreesWithOneProcess) {
+  expect_agrees_with_one_process({"collapse, side walls, mu_r 0.1", 0.005, false, 0.1, true}, 800, 100);
+}
+
+TEST(DistributedDem, CutsAcrossTheTankAgreeWithOneProcess) {
+  // Cuts along y where the rank count allows (2 x 2 on 4 ranks, 1 x 2 on 2): boxes across a walled tank.
+  const int ranks = parallel::testing::world_size();
+  if (ranks != 2 && ranks != 4) GTEST_SKIP() << "needs 2 or 4 ranks";
+  DistributedDemOptions opt;
+  opt.px = ranks / 2;
+  opt.py = 2;
+  expect_agrees_with_one_process({"collapse, walls, cuts across", 0.005, false, 0.1, true}, 800, 100, opt);
+}
+
+// The ranks against the same run on one rank (MPI_COMM_SELF on rank 0), through the collapse until long
+// after the one-process engine's rounding differences have grown to O(1). Every rank's engine holds its
+// grains in the global (cell, id) order's subsequence after each migration. A grain's sums follow the
+// order of its rows in the force loop's chunks (neighbor_list.hpp, chunk_rows()), so they are those of one
+// rank while every engine's list is at most two chunks (two x 256 rows, checked below): these small runs are
+// then bitwise the same on any rank count, which makes the test sensitive to one wrong bit of a ghost's state
+// or of a migrated history. Larger runs sum in chunk orders that depend on the rank's grain count and agree
+// to rounding only (docs/parallel.md; the slow test's collapse).
+dem::ParticleStore bitwise_case(MPI_Comm comm, const Case& c, std::uint64_t steps,
+                                const DistributedDemOptions& opt, DistributedDemStats* stats,
+                                std::size_t* chunks = nullptr) {
+  const dem::EngineConfig cfg = collapse_config(c.width, c.periodic);
+  const dem::MaterialSet mats = materials(c.mu_r);
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  DistributedDem run =
+      c.settled
+          ? DistributedDem(comm, cfg, mats,
+                           rank == 0 ? settled_column(cfg, mats, c.width, 41) : dem::EngineState{}, opt)
+          : DistributedDem(comm, cfg, mats, rank == 0 ? column(c.width, 41) : dem::ParticleStore{}, opt);
+  run.run(steps);
+  if (stats) *stats = run.stats();
+  if (chunks && run.local_engine()) {
+    const dem::Engine& e = *run.local_engine();
+    *chunks = (e.particles().size() + e.neighbors().chunk_rows() - 1) / e.neighbors().chunk_rows();
+  }
+  return run.gather_grains();
+}
+
+void expect_bitwise_across_rank_counts(const Case& c, std::uint64_t steps, const DistributedDemOptions& opt) {
+  DistributedDemStats stats;
+  const dem::ParticleStore many = bitwise_case(MPI_COMM_WORLD, c, steps, opt, &stats);
+  if (world_rank() != 0) return;
+  std::size_t chunks = 0;
+  const dem::ParticleStore one = bitwise_case(MPI_COMM_SELF, c, steps, {}, nullptr, &chunks);
+  ASSERT_LE(chunks, 2U) << "the bitwise comparison needs engines of at most two chunks";
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < one.size(); ++i)
+    differ +=
+        one.x[i] != many.x[i] || one.vz[i] != many.vz[i] || one.fx[i] != many.fx[i] || one.wy[i] != many.wy[i]
+            ? 1
+            : 0;
+  std::printf(
+      "%s, %llu steps on %d ranks against 1: %llu migrations, worst imbalance %.3f, %zu of %zu grains "
+      "differ\n",
+      c.name, static_cast<unsigned long long>(steps), parallel::testing::world_size(),
+      static_cast<unsigned long long>(stats.migrations), stats.worst_imbalance, differ, one.size());
+  EXPECT_EQ(differ, 0U);
+}
+
+TEST(DistributedDem, ASmallWalledCollapseIsBitwiseTheSameOnAnyRankCount) {
+  expect_bitwise_across_rank_counts({"collapse, side walls, mu_r 0.1", 0.005, false, 0.1, true}, 5000, {});
+}
+
+TEST(DistributedDem, SmallRunsWithCutsAcrossAWalledTankAreBitwiseTheSameAsOneRank) {
+  const int ranks = parallel::testing::world_size();
+  if (ranks != 2 && ranks != 4) GTEST_SKIP() << "needs 2 or 4 ranks";
+  DistributedDemOptions opt;
+  opt.px = ranks / 2;
+  opt.py = 2;
+  expect_bitwise_across_rank_counts({"collapse, side walls, cuts across", 0.005, false, 0.1, true}, 5000,
+                                    opt);
+}
+
+TEST(DistributedDem, ASmallFallingLatticeIsBitwiseTheSameOnAnyRankCount) {
+  expect_bitwise_across_rank_counts({"fresh lattice, periodic slab", 0.004, true, 0.0, false}, 8000, {});
+}
+
+TEST(DistributedDem, SameRanksAndThreadsAreBitwiseReproducible) {
+  const dem::EngineConfig cfg = collapse_config(0.004, true);
+  const dem::MaterialSet mats = materials(0.1);
+  const dem::ParticleStore grains = column(0.004, 23);
+  const bool root = world_rank() == 0;
+  DistributedDem a(MPI_COMM_WORLD, cfg, mats, root ? grains : dem::ParticleStore{});
+  DistributedDem b(MPI_COMM_WORLD, cfg, mats, root ? grains : dem::ParticleStore{});
+  a.run(1500);
+  b.run(1500);
+  const dem::ParticleStore pa = a.gather_grains(), pb = b.gather_grains();
+  EXPECT_EQ(pa.x, pb.x);
+  EXPECT_EQ(pa.vz, pb.vz);
+  EXPECT_EQ(pa.fx, pb.fx);
+  EXPECT_EQ(pa.wy, pb.wy);
+  EXPECT_EQ(a.kinetic_energy(), b.kinetic_energy());
+}
+
+// A state gathered from the ranks resumes on one process and on the ranks; both continue the run (to
+// rounding), with every touching contact's history.
+TEST(DistributedDem, AGatheredStateResumesOnOneProcessAndOnTheRanks) {
+  const dem::EngineConfig cfg = collapse_config(0.005, false);
+  const dem::MaterialSet mats = materials(0.1);
+  const dem::ParticleStore grains = column(0.005, 29);
+  const bool root = world_rank() == 0;
+  DistributedDem first(MPI_COMM_WORLD, cfg, mats,
+                       root ? settled_column(cfg, mats, 0.005, 29) : dem::EngineState{});
+  first.run(800);
+  const dem::EngineState saved = first.gather_state();
+  // The saved state through its binary format, as a checkpoint file would hold it.
+  dem::EngineState reread;
+  if (root) {
+    reread = dem::decode_engine_state(dem::encode_engine_state(saved));
+    EXPECT_EQ(reread.particles.size(), grains.size());
+    EXPECT_GT(parallel::contact_records(reread).size(), 100U);
+  }
+  DistributedDem resumed(MPI_COMM_WORLD, cfg, mats, reread);
+  first.run(500);
+  resumed.run(500);
+  EXPECT_EQ(resumed.time(), first.time());
+  const dem::ParticleStore a = first.gather_grains(), b = resumed.gather_grains();
+  if (root) {
+    dem::Engine one(cfg, mats, reread);
+    one.run(500);
+    const Difference on_ranks = difference(b, a);
+    const Difference on_one = difference(in_id_order(one.particles()), a);
+    std::printf("resumed on %d ranks: |dx| / d %.2e |dF| / F_max %.2e; on one process: %.2e %.2e\n",
+                resumed.ranks(), on_ranks.position, on_ranks.force, on_one.position, on_one.force);
+    EXPECT_LT(on_ranks.position, 1e-6);
+    EXPECT_LT(on_ranks.force, 1e-4);
+    EXPECT_LT(on_one.position, 1e-6);
+    EXPECT_LT(on_one.force, 1e-4);
+  }
+}
+
+TEST(DistributedDem, AGrainLeavingTheDomainIsReportedOnEveryRank) {
+  dem::EngineConfig cfg = collapse_config(0.004, true);
+  cfg.tank.height = 0.02;
+  const dem::MaterialSet mats = materials(0.0);
+  dem::ParticleStore grains = column(0.004, 31);
+  const std::size_t top = grains.size() - 1;
+  grains.set_velocity(top, {0.0, 0.0, 20.0});  // leaves the 20 mm tracked height within 300 steps
+  const bool root = world_rank() == 0;
+  DistributedDem run(MPI_COMM_WORLD, cfg, mats, root ? grains : dem::ParticleStore{});
+  std::string message;
+  try {
+    run.run(3000);
+  } catch (const dem::ParticleLostError& e) {
+    message = e.what();
+    EXPECT_EQ(e.event().id, grains.id[top]);
+  }
+  EXPECT_NE(message.find("above the tracked height"), std::string::npos) << message;
+}
+
+TEST(DistributedDem, ARankGridThatDoesNotFitIsRefusedOnEveryRank) {
+  const dem::EngineConfig cfg = collapse_config(0.004, true);
+  DistributedDemOptions opt;
+  opt.px = parallel::testing::world_size();
+  opt.py = 2;  // px py is twice the rank count
+  std::string message;
+  try {
+    DistributedDem run(MPI_COMM_WORLD, cfg, materials(0.0),
+                       world_rank() == 0 ? column(0.004, 3) : dem::ParticleStore{}, opt);
+  } catch (const std::invalid_argument& e) {
+    message = e.what();
+  }
+  EXPECT_NE(message.find("is not the"), std::string::npos) << message;
+}
