@@ -2,7 +2,9 @@
 # Side-by-side: grainflow-bench dem vs LIGGGHTS 3.8 (Debian package) on the DEM reference case, from the
 # same settled packing, same walls, contact law, dt and skin, same number of steps, on 1 and 2 cores.
 # Usage: bench/liggghts/compare.sh [path/to/grainflow-bench] [steps]
-# Prints both throughputs (particle-steps/s), memory per particle, and the ratio ours / LIGGGHTS-best.
+# Prints both throughputs (particle-steps/s), memory per particle, and the ratio ours / LIGGGHTS-best. Where
+# the MPI build's grainflow-bench-parallel-dem sits beside the bench (bench/parallel/), it also runs ours on
+# 2 MPI ranks x 1 thread, the rank layout of LIGGGHTS's 2-rank rows, and prints that ratio.
 set -euo pipefail
 HERE="$(cd "$(dirname "$0")" && pwd)"
 BENCH="${1:-build/release/bench/grainflow-bench}"
@@ -21,6 +23,11 @@ trap 'rm -rf "$WORK"' EXIT
 
 MPIRUN=(mpirun --oversubscribe)
 [ "$(id -u)" = 0 ] && MPIRUN+=(--allow-run-as-root)
+MPI_BENCH="$(dirname "$BENCH")/parallel/grainflow-bench-parallel-dem"
+if [ -x "$MPI_BENCH" ]; then
+  OMP_NUM_THREADS=1 "${MPIRUN[@]}" -np 2 "$MPI_BENCH" --threads 1 --steps "$STEPS" \
+      --cache "${GRAINFLOW_BENCH_CACHE:-$(dirname "$BENCH")}" > "$WORK/ours_ranks.csv"
+fi
 # LIGGGHTS splits its box into equal slabs. Split in x ("2 1 1", its default for this box) the second rank
 # owns x > 0.15 m and the column (x < 0.0975 m) holds no grain there: 2 ranks then run at about 1 rank's
 # speed. Split in y (the slab's periodic width, "1 2 1") each rank holds half the grains. Both 2-rank layouts
@@ -44,6 +51,11 @@ for t in (1, 2):
         r = list(csv.DictReader(f))[0]
     rows.append(("grainflow", t, int(r["particles"]), float(r["particle_steps_per_s"]),
                  float(r["peak_rss_bytes_per_particle"])))
+import os
+if os.path.exists(f"{work}/ours_ranks.csv"):
+    with open(f"{work}/ours_ranks.csv") as f:
+        r = [x for x in csv.DictReader(f) if x["runner"] == "ranks"][0]
+    rows.append(("grainflow(2 ranks)", 2, int(r["grains"]), float(r["rate"]), float("nan")))
 for np, layout in ((1, "111"), (2, "211"), (2, "121")):
     tag = f"{np}.{layout}"
     log = open(f"{work}/log.{tag}").read()
@@ -57,6 +69,10 @@ for r in rows:
 ours = max(r[3] for r in rows if r[0] == "grainflow")
 theirs = max(r[3] for r in rows if r[0].startswith("liggghts"))
 print(f"ratio (grainflow best / LIGGGHTS best) = {ours / theirs:.2f}  (goal >= 3)")
+ranks = [r[3] for r in rows if r[0] == "grainflow(2 ranks)"]
+if ranks:
+    theirs2 = max(r[3] for r in rows if r[0].startswith("liggghts") and r[1] == 2)
+    print(f"ratio on 2 MPI ranks (grainflow 2 x 1 / LIGGGHTS best 2-rank layout) = {ranks[0] / theirs2:.2f}")
 ours_mem = min(r[4] for r in rows if r[0] == "grainflow")
 theirs_mem = min(r[4] for r in rows if r[0].startswith("liggghts"))
 print(f"memory per particle (grainflow best / LIGGGHTS best) = {ours_mem / theirs_mem:.2f}  (goal <= 0.5)")

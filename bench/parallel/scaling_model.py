@@ -8,7 +8,7 @@ ghost layer's volume: ghost width G x the box's inner perimeter x the deposit he
 Inputs marked "measured" come from grainflow-bench-parallel-dem and the slow MPI test; the network's latency
 and bandwidth are assumptions (an InfiniBand-class cluster). Prints the rows of the table in the docs.
 
-Usage: python3 bench/parallel/scaling_model.py [--latency-us A] [--bandwidth-gbs B]
+Usage: python3 bench/parallel/scaling_model.py [--latency-us A] [--bandwidth-gbs B] [--migration-factor F]
 """
 import argparse
 import math
@@ -33,7 +33,8 @@ def grain_volume():
 
 
 def rank_grid(ranks, length, width):
-    """choose_rank_grid's rule: the factorisation with the least cut area, counted in ghost widths."""
+    """DistributedDem's rule: the factorisation with the least cut area over the grains' extent (the
+    column), counted in ghost widths."""
     nx, ny = int(length / G), int(width / G)
     best = None
     for px in range(ranks, 0, -1):
@@ -50,7 +51,7 @@ def rank_grid(ranks, length, width):
 
 def model(grains, width, ranks, latency, bandwidth, grid=None, migration_factor=1.0):
     """Seconds per step on `ranks` single-thread ranks, and the pieces, for the column l0 x h0 x width."""
-    px, py = grid if grid else rank_grid(ranks, 0.3, width)
+    px, py = grid if grid else rank_grid(ranks, L0, width)
     # Boxes over the column (the cuts follow the grains): inner faces only; a box has up to 2 along x and
     # 2 along y, the edge boxes fewer (the mean count is 2 (p - 1) / p per direction).
     bx, by = L0 / px, width / py
@@ -73,8 +74,6 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--latency-us", type=float, default=2.0)
     ap.add_argument("--bandwidth-gbs", type=float, default=10.0)
-    ap.add_argument("--best-grid", action="store_true",
-                    help="the factorisation with the fewest ghosts over the column instead of the tank's rule")
     ap.add_argument("--migration-factor", type=float, default=1.0,
                     help="scale the measured migration cost (e.g. 0.1: moving only the grains that cross)")
     a = ap.parse_args()
@@ -84,11 +83,7 @@ def main():
     print("cores,grid,grains_per_rank,ghosts_per_rank,compute_ms,exchange_ms,migration_ms,step_ms,"
           "efficiency,D1_T10_min,S1_min")
     for ranks in (16, 64, 256):
-        grid = None
-        if a.best_grid:
-            grids = [(px, ranks // px) for px in range(1, ranks + 1) if ranks % px == 0]
-            grid = min(grids, key=lambda g: model(1.09e6, 0.1, ranks, lat, bw, g)["ghosts"])
-        m = model(1.09e6, 0.1, ranks, lat, bw, grid, a.migration_factor)
+        m = model(1.09e6, 0.1, ranks, lat, bw, None, a.migration_factor)
         d1 = m["step"] * STEPS_D1 / 60.0
         print(f"{ranks},{m['px']}x{m['py']},{m['owned']:.0f},{m['ghosts']:.0f},{1e3 * m['compute']:.3f},"
               f"{1e3 * m['exchange']:.3f},{1e3 * m['migration']:.3f},{1e3 * m['step']:.3f},"

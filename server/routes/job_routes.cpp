@@ -89,6 +89,7 @@ void add_job_routes(Router& router, JobServices s) {
     api::SpecReport report;
     if (auto failure = read_job_request(request, body, s.config.limits, spec, report)) return *failure;
     const json preflight = run::preflight(spec);
+    for (const auto& w : preflight["warnings"]) report.warn(w["field"], w["message"]);
     const std::string hash = api::spec_hash(spec);
     if (dry_run)
       return json_response(request, http::status::ok,

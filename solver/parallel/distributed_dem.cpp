@@ -158,7 +158,7 @@ void DistributedDem::set_up(const dem::EngineConfig& cfg, const dem::MaterialSet
   cfg_ = cfg;
   // On rank 0: the time step resolved from all grains and the engine's pre-flight errors, shared.
   std::string error;
-  double values[3] = {0.0, 0.0, 0.0};  // dt, r_max, held
+  double values[5] = {0.0, 0.0, 0.0, 0.0, 0.0};  // dt, r_max, held, the grains' extent in x and in y
   if (rank_ == 0) {
     try {
       cfg_ = dem::resolve_time_step(cfg, mats, *root);
@@ -171,9 +171,15 @@ void DistributedDem::set_up(const dem::EngineConfig& cfg, const dem::MaterialSet
     values[0] = cfg_.dt;
     for (double r : root->radius) values[1] = std::max(values[1], r);
     values[2] = root->held_force_enabled() ? 1.0 : 0.0;
+    if (root->size() > 0) {
+      const auto [x0, x1] = std::minmax_element(root->x.begin(), root->x.end());
+      const auto [y0, y1] = std::minmax_element(root->y.begin(), root->y.end());
+      values[3] = *x1 - *x0;
+      values[4] = cfg_.tank.periodic_y ? cfg_.tank.width : *y1 - *y0;
+    }
   }
   throw_if_root_failed(comm_, rank_, error);
-  MPI_Bcast(values, 3, MPI_DOUBLE, 0, comm_);
+  MPI_Bcast(values, 5, MPI_DOUBLE, 0, comm_);
   cfg_.dt = values[0];
   cfg_.dt_rayleigh_fraction = 0.0;
   held_ = values[2] != 0.0;
@@ -181,11 +187,21 @@ void DistributedDem::set_up(const dem::EngineConfig& cfg, const dem::MaterialSet
   ghost_width_ = 2.0 * values[1] + cfg_.skin;
   cfg_.min_cell_size = ghost_width_;  // every rank's cells those of one rank (engine.hpp)
   gate_ = cfg_.gate;
-  // The rank grid: requested, or the least cut area over the tank measured in ghost widths.
-  const std::array<int, 3> cells{std::max(1, static_cast<int>(cfg_.tank.length / ghost_width_)),
-                                 std::max(1, static_cast<int>(cfg_.tank.width / ghost_width_)), 1};
-  const RankGrid grid = opt_.px == 0 && opt_.py == 0 ? choose_rank_grid(size_, cells)
-                                                     : checked_rank_grid({opt_.px, opt_.py}, size_, cells);
+  // The rank grid: requested, or the least cut area over the grains' extent (the cuts follow the grains, so
+  // their boxes split that extent, not the tank), both measured in ghost widths; over the tank where the
+  // grains' extent holds too few ghost widths for the ranks.
+  auto in_ghost_widths = [this](double a) { return std::max(1, static_cast<int>(a / ghost_width_)); };
+  const std::array<int, 3> tank{in_ghost_widths(cfg_.tank.length), in_ghost_widths(cfg_.tank.width), 1};
+  RankGrid grid;
+  if (opt_.px != 0 || opt_.py != 0) {
+    grid = checked_rank_grid({opt_.px, opt_.py}, size_, tank);
+  } else {
+    try {
+      grid = choose_rank_grid(size_, {in_ghost_widths(values[3]), in_ghost_widths(values[4]), 1});
+    } catch (const std::invalid_argument&) {
+      grid = choose_rank_grid(size_, tank);
+    }
+  }
   cut_opt_ = dem::DomainCutOptions{grid.px, grid.py, ghost_width_, 0.0};
   cuts_ = dem::equal_cuts(cfg_.tank, cut_opt_);
 }

@@ -1,5 +1,7 @@
 #include "grainflow/solver/run/job_runner.hpp"
 
+#include <sstream>
+
 #include <stdexcept>
 #include <vector>
 
@@ -64,6 +66,22 @@ nlohmann::json preflight(const api::JobSpec& spec) {
   }
   out["runnable"] = unsupported.empty();
   out["unsupported"] = unsupported;
+  // What the solver knows and the spec's own checks do not: the solid fractions the calibrated fill reaches
+  // (dem::fill_friction_for, docs/dem.md "Packing"). An explicit column.fill_friction is the user's choice.
+  nlohmann::json warnings = nlohmann::json::array();
+  if (spec.scenario.kind == api::scenario_kind::collapse && !spec.column.fill_friction) {
+    const dem::PhiRange reach = dem::reachable_phi_range();
+    const double phi0 = spec.column.phi0;
+    if (phi0 < reach.min - 0.01 || phi0 > reach.max + 0.01) {
+      std::ostringstream m;
+      m << "column.phi0: " << phi0 << " is outside what the calibrated fill reaches, " << reach.min << " to "
+        << reach.max
+        << " (+- 0.01; equal grains in a periodic slab); the packing stops near the closer end and "
+        << "the result reports the phi0 it reached (phi0_achieved), or set column.fill_friction";
+      warnings.push_back({{"field", "column.phi0"}, {"message", m.str()}});
+    }
+  }
+  out["warnings"] = warnings;
   return out;
 }
 

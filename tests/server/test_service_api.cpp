@@ -70,6 +70,20 @@ TEST(ServiceApi, DryRunValidatesAndEstimates) {
   EXPECT_LE(body["estimate"]["grains"].get<int>(), 2000);
 }
 
+// The solver's pre-flight warnings reach the reply: a packing target outside the calibrated fill's range.
+TEST(ServiceApi, DryRunWarnsOfAPackingTargetTheFillCannotReach) {
+  Fixture f;
+  const auto r = f.api.handle(post_json(
+      "/api/v1/jobs?dry_run=1", R"({"preset": "D1", "resolution": "tiny", "set": {"column.phi0": 0.52}})"));
+  ASSERT_EQ(r.result(), http::status::ok) << r.body();
+  const auto body = json::parse(r.body());
+  bool named = false;
+  for (const auto& w : body["warnings"])
+    named = named || (w["field"] == "column.phi0" &&
+                      w["message"].get<std::string>().find("calibrated fill") != std::string::npos);
+  EXPECT_TRUE(named) << body["warnings"].dump();
+}
+
 TEST(ServiceApi, InvalidSpecIs400WithEveryFieldError) {
   Fixture f;
   auto& api = f.api;

@@ -226,5 +226,27 @@ TEST(JobRunner, AirOverADryCollapseBarelyChangesItsRunout) {
   }
 }
 
+// The pre-flight names a packing target the calibrated fill cannot reach, with the reachable range, before
+// any packing runs; a target inside it, or an explicit fill friction, gets no such warning.
+TEST(JobRunner, PreflightWarnsOfAPackingTargetTheFillCannotReach) {
+  auto spec = tiny("D1", 1.0);
+  auto warnings_on_phi0 = [](const nlohmann::json& p) {
+    std::string all;
+    for (const auto& w : p["warnings"])
+      if (w["field"] == "column.phi0") all += w["message"].get<std::string>();
+    return all;
+  };
+  EXPECT_EQ(warnings_on_phi0(preflight(spec)), "");  // the presets' 0.61
+  spec.column.phi0 = 0.52;
+  const std::string loose = warnings_on_phi0(preflight(spec));
+  EXPECT_NE(loose.find("outside what the calibrated fill reaches"), std::string::npos) << loose;
+  EXPECT_NE(loose.find("0.561"), std::string::npos) << loose;  // names the range (dem::reachable_phi_range)
+  spec.column.fill_friction = 0.5;
+  EXPECT_EQ(warnings_on_phi0(preflight(spec)), "");
+  spec.column.fill_friction.reset();
+  spec.column.phi0 = 0.56;  // within 0.01 of the range's end
+  EXPECT_EQ(warnings_on_phi0(preflight(spec)), "");
+}
+
 }  // namespace
 }  // namespace grainflow::run
