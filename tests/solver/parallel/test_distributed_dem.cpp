@@ -196,6 +196,12 @@ Difference compare_with_one_process(const Case& c, std::uint64_t steps, std::uin
     }
   }
   EXPECT_GT(run.stats().migrations, 10U);
+  // The migration test keeps every grain within skin / 2 of where it was at the last migration, so an
+  // engine rebuilds only at the migrations (each one's forced rebuild), never on its own displacement test.
+  if (const dem::Engine* e = run.local_engine()) {
+    EXPECT_LE(e->stats().rebuilds, run.stats().migrations + (c.settled ? 0 : 1))
+        << "an engine rebuilt between two migrations";
+  }
   return worst;
 }
 
