@@ -15,7 +15,7 @@ import math
 
 # Measured on this machine (commands in docs/scaling.md).
 RATE_PER_CORE = 13.3e6      # particle-steps/s, 1 thread, reference case (grainflow-bench dem --threads 1)
-MIGRATION_S_PER_GRAIN = 5.4e-6  # s per grain held (owned + ghost), 2 ranks (grainflow-bench-parallel-dem)
+MIGRATION_S_PER_GRAIN = 4.8e-6  # s per grain held (owned + ghost), 2 ranks (grainflow-bench-parallel-dem)
 STEPS_PER_MIGRATION = 122   # 700 migrations in 85140 steps through a collapse to T = 8 (slow MPI test)
 IMBALANCE = 1.10            # measured worst 1.05-1.06 on 4 ranks; 1.10 assumed for many more boxes
 

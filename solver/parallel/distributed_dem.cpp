@@ -278,11 +278,11 @@ std::vector<double> DistributedDem::owned_work() const {
   return out;
 }
 
-GrainSet DistributedDem::owned_set() const {
-  GrainSet set;
+void DistributedDem::owned_set(GrainSet& set) const {
+  clear_grains(set);
   set.wall_slots = wall_slots_;
-  if (held_) set.grains.enable_held_force();
-  if (!engine_) return set;
+  if (held_ && !set.grains.held_force_enabled()) set.grains.enable_held_force();
+  if (!engine_) return;
   const dem::ParticleStore& p = engine_->particles();
   reserve_grains(set, owned_slot_.size());
   std::vector<double> record;
@@ -303,7 +303,6 @@ GrainSet DistributedDem::owned_set() const {
                                             : ContactRecord{partner, row, negated(nl.history(k))};
       if (std::binary_search(owned_ids_.begin(), owned_ids_.end(), c.a)) set.contacts.push_back(c);
     }
-  return set;
 }
 
 void DistributedDem::distribute(const GrainSet& owned, const dem::ParticleStore& positions, bool fresh) {
@@ -382,9 +381,10 @@ void DistributedDem::distribute(const GrainSet& owned, const dem::ParticleStore&
   recv.resize(static_cast<std::size_t>(rl.total));
   MPI_Alltoallv(send.data(), sl.counts.data(), sl.displs.data(), MPI_DOUBLE, recv.data(), rl.counts.data(),
                 rl.displs.data(), MPI_DOUBLE, comm_);
-  GrainSet local;
+  GrainSet& local = local_;  // its arrays keep their memory from one migration to the next
+  clear_grains(local);
   local.wall_slots = wall_slots_;
-  if (held_) local.grains.enable_held_force();
+  if (held_ && !local.grains.held_force_enabled()) local.grains.enable_held_force();
   std::size_t incoming = 0;
   for (std::size_t r = 0; r < R; ++r)
     if (recv_counts[r] > 0)
@@ -447,11 +447,11 @@ void DistributedDem::distribute(const GrainSet& owned, const dem::ParticleStore&
     clock.time = time_;
     clock.dt = cfg_.dt;
     if (engine_) clock.stats = engine_->stats();
-    const dem::EngineState state = engine_state_of(std::move(local), clock);
+    fill_engine_state(local, clock, state_);
     if (engine_)
-      engine_->replace_state(state);
+      engine_->replace_state(state_);
     else
-      engine_ = std::make_unique<dem::Engine>(cfg_, mats_, state);
+      engine_ = std::make_unique<dem::Engine>(cfg_, mats_, state_);
   }
   reorders_seen_ = ~std::uint64_t{0};
   map_slots();
@@ -464,7 +464,8 @@ void DistributedDem::distribute(const GrainSet& owned, const dem::ParticleStore&
 
 void DistributedDem::migrate() {
   const double t0 = MPI_Wtime();
-  const GrainSet owned = owned_set();
+  GrainSet& owned = owned_buffer_;
+  owned_set(owned);
   const std::vector<double> work = owned_work();  // owned_slot_ order = owned.grains order
   measure_imbalance(work);
   if (opt_.recut_every > 0 && migrations_since_recut_ >= static_cast<std::uint64_t>(opt_.recut_every)) {
@@ -639,7 +640,8 @@ dem::ParticleStore DistributedDem::gather_grains() const {
 }
 
 dem::EngineState DistributedDem::gather_state() const {
-  const GrainSet owned = owned_set();
+  GrainSet owned;
+  owned_set(owned);
   std::vector<double> mine;
   append_grain_block(owned, mine);
   Layout l;
@@ -654,7 +656,7 @@ dem::EngineState DistributedDem::gather_state() const {
   clock.time = time_;
   clock.dt = cfg_.dt;
   if (engine_) clock.stats = engine_->stats();
-  return engine_state_of(std::move(set), clock);
+  return engine_state_of(set, clock);
 }
 
 double DistributedDem::kinetic_energy() const {

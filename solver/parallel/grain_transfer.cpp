@@ -155,21 +155,49 @@ GrainSet grain_set_of(const dem::EngineState& state) {
   return set;
 }
 
-dem::EngineState engine_state_of(GrainSet set, const dem::EngineState& clock) {
+void clear_grains(GrainSet& set) {
   ParticleStore& p = set.grains;
-  const std::size_t n = p.size(), ws = set.wall_slots;
+  for (auto* a : double_arrays(p)) a->clear();
+  for (auto* a : held_arrays(p)) a->clear();
+  p.id.clear();
+  p.type.clear();
+  p.color.clear();
+  set.wall.clear();
+  set.contacts.clear();
+}
+
+void fill_engine_state(const GrainSet& set, const dem::EngineState& clock, dem::EngineState& s) {
+  const ParticleStore& in = set.grains;
+  const std::size_t n = in.size(), ws = set.wall_slots;
   if (set.wall.size() != n * ws)
     throw std::invalid_argument("grain transfer: " + std::to_string(set.wall.size()) +
                                 " wall histories for " + std::to_string(n) + " grains of " +
                                 std::to_string(ws) + " slots");
   std::vector<std::uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0U);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
-  p.permute(order);
+  std::sort(order.begin(), order.end(),
+            [&](std::uint32_t a, std::uint32_t b) { return in.id[a] < in.id[b]; });
+  // The grains in id order, gathered into the state's arrays (their memory reused from the last time).
+  ParticleStore& p = s.particles;
+  if (in.held_force_enabled() && !p.held_force_enabled()) p.enable_held_force();
+  auto gather = [&](const auto& src, auto& dst) {
+    dst.resize(n);
+    for (std::size_t k = 0; k < n; ++k) dst[k] = src[order[k]];
+  };
+  const auto from = double_arrays(in);
+  const auto to = double_arrays(p);
+  for (std::size_t a = 0; a < from.size(); ++a) gather(*from[a], *to[a]);
+  if (in.held_force_enabled()) {
+    const auto hf = held_arrays(in);
+    const auto ht = held_arrays(p);
+    for (std::size_t a = 0; a < hf.size(); ++a) gather(*hf[a], *ht[a]);
+  }
+  gather(in.id, p.id);
+  gather(in.type, p.type);
+  gather(in.color, p.color);
   for (std::size_t k = 1; k < n; ++k)
     if (p.id[k] == p.id[k - 1])
       throw std::invalid_argument("grain transfer: grain " + std::to_string(p.id[k]) + " received twice");
-  dem::EngineState s;
   s.wall_history.resize(n * ws);
   for (std::size_t k = 0; k < n; ++k)
     std::copy_n(set.wall.begin() + static_cast<std::ptrdiff_t>(order[k] * ws), ws,
@@ -180,16 +208,23 @@ dem::EngineState engine_state_of(GrainSet set, const dem::EngineState& clock) {
     const auto it = std::lower_bound(p.id.begin(), p.id.end(), id);
     return it != p.id.end() && *it == id ? it - p.id.begin() : -1;
   };
-  std::stable_sort(
-      set.contacts.begin(), set.contacts.end(),
-      [](const ContactRecord& l, const ContactRecord& r) { return l.a != r.a ? l.a < r.a : l.b < r.b; });
+  std::vector<std::uint32_t> by_pair(set.contacts.size());
+  std::iota(by_pair.begin(), by_pair.end(), 0U);
+  std::stable_sort(by_pair.begin(), by_pair.end(), [&](std::uint32_t l, std::uint32_t r) {
+    const ContactRecord &cl = set.contacts[l], &cr = set.contacts[r];
+    return cl.a != cr.a ? cl.a < cr.a : cl.b < cr.b;
+  });
   s.nl_offsets.assign(n + 1, 0);
-  for (std::size_t k = 0; k < set.contacts.size(); ++k) {
+  s.nl_neighbors.clear();
+  s.nl_history.clear();
+  const ContactRecord* previous = nullptr;
+  for (const std::uint32_t k : by_pair) {
     const ContactRecord& c = set.contacts[k];
     const std::int64_t sa = slot_of(c.a), sb = slot_of(c.b);
     if (sa < 0 || sb < 0 || c.a >= c.b) continue;
-    if (k > 0 && set.contacts[k - 1].a == c.a && set.contacts[k - 1].b == c.b)
-      continue;  // a contact received twice keeps its first record
+    if (previous && previous->a == c.a && previous->b == c.b)
+      continue;  // a contact received twice: the first
+    previous = &c;
     ++s.nl_offsets[static_cast<std::size_t>(sa) + 1];
     s.nl_neighbors.push_back(static_cast<std::uint32_t>(sb));
     s.nl_history.push_back(c.history);
@@ -200,7 +235,6 @@ dem::EngineState engine_state_of(GrainSet set, const dem::EngineState& clock) {
   s.x0 = p.x;
   s.y0 = p.y;
   s.z0 = p.z;
-  s.particles = std::move(p);
   s.wall_slots = ws;
   s.gate = clock.gate;
   s.time = clock.time;
@@ -208,6 +242,11 @@ dem::EngineState engine_state_of(GrainSet set, const dem::EngineState& clock) {
   s.force_rebuild = true;
   s.stats = clock.stats;
   s.builds_since_reorder = 0;
+}
+
+dem::EngineState engine_state_of(const GrainSet& set, const dem::EngineState& clock) {
+  dem::EngineState s;
+  fill_engine_state(set, clock, s);
   return s;
 }
 

@@ -104,7 +104,7 @@ class DistributedDem {
 
  private:
   void set_up(const dem::EngineConfig& cfg, const dem::MaterialSet& mats, const dem::ParticleStore* root);
-  GrainSet owned_set() const;  // the owned grains and the contacts this rank sends
+  void owned_set(GrainSet& out) const;  // the owned grains and the contacts this rank sends
   // Sends `owned` (this rank's grains and the contacts whose lower id it owns; `positions` holds every grain
   // this rank has, for a contact partner it does not own) to the new owners and ghost holders, and resumes
   // this rank's engine from what it receives. Collective.
@@ -149,6 +149,8 @@ class DistributedDem {
   // The migration's buffers, kept between migrations (their memory is reused, not faulted in again).
   std::vector<std::vector<double>> grains_to_, contacts_to_;
   std::vector<double> send_buffer_, recv_buffer_;
+  GrainSet owned_buffer_, local_;
+  dem::EngineState state_;
   std::uint64_t reorders_seen_ = ~std::uint64_t{0};
   std::uint64_t migrations_since_recut_ = 0;
   bool migrate_next_ = false;

@@ -71,8 +71,13 @@ std::vector<ContactRecord> contact_records(const dem::EngineState& s);
 // whose two grains are in it (a pseudo-list: the engine must rebuild before its first force evaluation, and
 // force_rebuild is set; the histories are then carried into the real list by id), the reference positions
 // the current ones; the gate, time, dt, statistics of `clock`. Throws std::invalid_argument for a grain id
-// held twice or wall histories that do not match the grains.
-dem::EngineState engine_state_of(GrainSet set, const dem::EngineState& clock);
+// held twice or wall histories that do not match the grains. fill_engine_state() writes into `out`, whose
+// arrays keep their memory from one call to the next.
+dem::EngineState engine_state_of(const GrainSet& set, const dem::EngineState& clock);
+void fill_engine_state(const GrainSet& set, const dem::EngineState& clock, dem::EngineState& out);
+
+// Empties every array of `set`, keeping their memory.
+void clear_grains(GrainSet& set);
 
 // The grains of `state` with their wall histories and touching contacts.
 GrainSet grain_set_of(const dem::EngineState& state);
