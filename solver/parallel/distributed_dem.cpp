@@ -89,9 +89,7 @@ Layout layout_of(const std::vector<int>& counts) {
 DistributedDem::DistributedDem(MPI_Comm comm, const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
                                const dem::ParticleStore& grains, const DistributedDemOptions& opt)
     : opt_(opt) {
-  MPI_Comm_dup(comm, &comm_);
-  MPI_Comm_rank(comm_, &rank_);
-  MPI_Comm_size(comm_, &size_);
+  join(comm);
   set_up(cfg, mats, rank_ == 0 ? &grains : nullptr);
   GrainSet set;
   set.wall_slots = wall_slots_;
@@ -110,9 +108,7 @@ DistributedDem::DistributedDem(MPI_Comm comm, const dem::EngineConfig& cfg, cons
 DistributedDem::DistributedDem(MPI_Comm comm, const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
                                const dem::EngineState& state, const DistributedDemOptions& opt)
     : opt_(opt) {
-  MPI_Comm_dup(comm, &comm_);
-  MPI_Comm_rank(comm_, &rank_);
-  MPI_Comm_size(comm_, &size_);
+  join(comm);
   dem::EngineConfig c = cfg;
   if (rank_ == 0) {
     c.dt = state.dt;
@@ -146,6 +142,12 @@ DistributedDem::DistributedDem(MPI_Comm comm, const dem::EngineConfig& cfg, cons
   }
   recut(xyw);
   distribute(set, set.grains, false);
+}
+
+void DistributedDem::join(MPI_Comm comm) {
+  MPI_Comm_dup(comm, &comm_);  // a message space of its own
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
 }
 
 DistributedDem::~DistributedDem() {

@@ -323,13 +323,17 @@ TEST(DistributedDem, AWalledCollapseWithRollingFrictionAgreesWithOneProcess) {
   expect_agrees_with_one_process({"collapse, side walls, mu_r 0.1", 0.005, false, 0.1, true}, 800, 100);
 }
 
-TEST(DistributedDem, CutsAcrossTheTankAgreeWithOneProcess) {
-  // Cuts along y where the rank count allows (2 x 2 on 4 ranks, 1 x 2 on 2): boxes across a walled tank.
+// Cuts along y where the rank count allows (2 x 2 on 4 ranks, 1 x 2 on 2): boxes across a walled tank.
+bool cuts_across(DistributedDemOptions& opt) {
   const int ranks = parallel::testing::world_size();
-  if (ranks != 2 && ranks != 4) GTEST_SKIP() << "needs 2 or 4 ranks";
-  DistributedDemOptions opt;
   opt.px = ranks / 2;
   opt.py = 2;
+  return ranks == 2 || ranks == 4;
+}
+
+TEST(DistributedDem, CutsAcrossTheTankAgreeWithOneProcess) {
+  DistributedDemOptions opt;
+  if (!cuts_across(opt)) GTEST_SKIP() << "needs 2 or 4 ranks";
   expect_agrees_with_one_process({"collapse, walls, cuts across", 0.005, false, 0.1, true}, 800, 100, opt);
 }
 
@@ -388,11 +392,8 @@ TEST(DistributedDem, ASmallWalledCollapseIsBitwiseTheSameOnAnyRankCount) {
 }
 
 TEST(DistributedDem, SmallRunsWithCutsAcrossAWalledTankAreBitwiseTheSameAsOneRank) {
-  const int ranks = parallel::testing::world_size();
-  if (ranks != 2 && ranks != 4) GTEST_SKIP() << "needs 2 or 4 ranks";
   DistributedDemOptions opt;
-  opt.px = ranks / 2;
-  opt.py = 2;
+  if (!cuts_across(opt)) GTEST_SKIP() << "needs 2 or 4 ranks";
   expect_bitwise_across_rank_counts({"collapse, side walls, cuts across", 0.005, false, 0.1, true}, 5000,
                                     opt);
 }

@@ -103,6 +103,7 @@ class DistributedDem {
   dem::Vec3 momentum() const;
 
  private:
+  void join(MPI_Comm comm);  // comm_ (a duplicate of comm), rank_, size_
   void set_up(const dem::EngineConfig& cfg, const dem::MaterialSet& mats, const dem::ParticleStore* root);
   void owned_set(GrainSet& out) const;  // the owned grains and the contacts this rank sends
   // Sends `owned` (this rank's grains and the contacts whose lower id it owns; `positions` holds every grain
