@@ -684,6 +684,12 @@ components:
         unsupported: {type: array, items: {type: string}}
         solves_fluid: {type: boolean}
         aspect_ratio: {type: number}
+        ranks: {type: integer, minimum: 1, description: numerics.ranks}
+        ghost_width_m: {type: number, minimum: 0, description: 'd_max + skin: the DEM ghost layer of a box on ranks'}
+        memory_per_rank_bytes:
+          type: number
+          minimum: 0
+          description: 'memory of a rank other than 0 (rank 0 needs memory_bytes: it packs and gathers all grains)'
     Progress:
       type: [object, "null"]
       properties:

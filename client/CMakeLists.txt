@@ -6,3 +6,8 @@ target_link_libraries(grainflow_client PUBLIC grainflow_api CLI11::CLI11 Boost::
                       PRIVATE grainflow_options)
 add_executable(grainflow main.cpp run_command.cpp)
 target_link_libraries(grainflow PRIVATE grainflow_client grainflow_api grainflow_run CLI11::CLI11 grainflow_options)
+# Built with MPI, `grainflow run` started by mpirun or srun runs on those ranks (solver/run/mpi).
+if(GRAINFLOW_MPI)
+  target_link_libraries(grainflow PRIVATE grainflow_run_mpi)
+  target_compile_definitions(grainflow PRIVATE GRAINFLOW_WITH_MPI)
+endif()

@@ -14,6 +14,9 @@
 #include "grainflow/api/spec_io.hpp"
 #include "grainflow/solver/run/job_runner.hpp"
 #include "spec_commands.hpp"
+#ifdef GRAINFLOW_WITH_MPI
+#include "grainflow/solver/run/run_on_ranks.hpp"
+#endif
 
 namespace grainflow::cli {
 namespace {
@@ -72,13 +75,70 @@ void print_progress(const run::Progress& p, bool json, bool tty) {
   }
 }
 
+// The ranks of this run: MPI initialised when an MPI launcher started the process (mpirun, srun), finalised
+// at the end; one rank otherwise.
+class RunRanks {
+ public:
+  RunRanks() {
+#ifdef GRAINFLOW_WITH_MPI
+    if (!run::launched_by_mpi()) return;
+    int provided = 0;
+    MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+    MPI_Comm_size(MPI_COMM_WORLD, &size_);
+    mpi_ = true;
+#endif
+  }
+  ~RunRanks() {
+#ifdef GRAINFLOW_WITH_MPI
+    if (mpi_) MPI_Finalize();
+#endif
+  }
+  RunRanks(const RunRanks&) = delete;
+  RunRanks& operator=(const RunRanks&) = delete;
+  int rank() const {
+    return rank_;
+  }
+  int size() const {
+    return size_;
+  }
+  // run_job, or the run on MPI ranks: the summary on rank 0, nullopt on the others.
+  std::optional<run::RunSummary> run(const api::JobSpec& spec, const run::RunOptions& options) const {
+#ifdef GRAINFLOW_WITH_MPI
+    if (mpi_) return run::run_job_on_ranks(MPI_COMM_WORLD, spec, options);
+#endif
+    return run::run_job(spec, options);
+  }
+
+ private:
+  bool mpi_ = false;
+  int rank_ = 0, size_ = 1;
+};
+
 int run_local(const RunOptionsCli& o) {
+  // Before anything else (MPI's start-up included), so that a cancel that comes early still cancels.
+  // mpirun passes SIGUSR1 on to every rank without ending the job itself (it ends the job on SIGTERM): the
+  // daemon cancels a run on ranks with it.
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+  std::signal(SIGUSR1, on_interrupt);
+  const RunRanks ranks;
+  const bool root = ranks.rank() == 0;
   api::JobSpec spec;
   api::SpecReport report;
   if (auto code = spec_from_command_line(o.preset, o.resolution, o.spec_file, o.sets, spec, report))
     return *code;
-  print_report(report);
+  if (root) print_report(report);
   if (!report.ok()) return exit_invalid_spec;
+  // Under mpirun or srun the launch decides the ranks; a spec that asks for others is refused.
+  if (ranks.size() > 1 && spec.numerics.ranks == 1) spec.numerics.ranks = ranks.size();
+  if (spec.numerics.ranks != ranks.size()) {
+    if (root)
+      std::cerr << "error: numerics.ranks: " << spec.numerics.ranks << " ranks asked, this run has "
+                << ranks.size() << " (start it with `mpirun -np " << spec.numerics.ranks
+                << " grainflow run ...`, or set numerics.ranks=" << ranks.size() << ")\n";
+    return exit_invalid_spec;
+  }
 
   if ((o.resume || o.checkpoint_interval_s >= 0.0) && o.checkpoint_dir.empty()) {
     std::cerr << "error: --resume and --checkpoint-interval-s need --checkpoint-dir DIR\n";
@@ -90,23 +150,25 @@ int run_local(const RunOptionsCli& o) {
   options.checkpoint_interval_s = o.checkpoint_interval_s;
   options.progress_interval_s = o.progress_interval_s;
   options.resume = o.resume;
-  options.on_notice = [](const std::string& m) { std::cerr << "checkpoint: " << m << "\n"; };
+  options.on_notice = [root](const std::string& m) {
+    if (root) std::cerr << "checkpoint: " << m << "\n";
+  };
   options.output = o.out;
   options.threads = o.threads;
   if (!o.no_cache)
     options.packing_cache_dir = o.packing_cache.empty() ? default_cache_dir() : o.packing_cache;
   options.cancel = &interrupted;
   options.on_progress = [&](const run::Progress& p) { print_progress(p, o.progress_json, tty); };
-  std::signal(SIGINT, on_interrupt);
-  std::signal(SIGTERM, on_interrupt);
   run::RunSummary summary;
   try {
-    summary = run::run_job(spec, options);
+    auto ran = ranks.run(spec, options);
+    if (!ran) return exit_ok;  // a rank other than 0: rank 0 reports
+    summary = std::move(*ran);
   } catch (const std::invalid_argument& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    if (root) std::cerr << "error: " << e.what() << "\n";
     return exit_invalid_spec;
   } catch (const std::exception& e) {
-    std::cerr << (tty ? "\n" : "") << "error: the run failed: " << e.what() << "\n";
+    if (root) std::cerr << (tty ? "\n" : "") << "error: the run failed: " << e.what() << "\n";
     return exit_failure;
   }
   if (tty && !o.progress_json) std::cerr << "\n";
@@ -128,6 +190,13 @@ int run_local(const RunOptionsCli& o) {
     std::cout << std::setprecision(4) << "status            " << summary.status << "\n"
               << "grains            " << summary.grains << " (phi0 " << summary.phi0_achieved
               << (summary.packing_from_cache ? ", cached packing" : "") << ")\n"
+              << (summary.ranks.ranks > 1
+                      ? "ranks             " + std::to_string(summary.ranks.ranks) + " (" +
+                            std::to_string(summary.ranks.px) + " x " + std::to_string(summary.ranks.py) +
+                            "), " + std::to_string(summary.ranks.migrations) +
+                            " migrations, worst imbalance " + std::to_string(summary.ranks.worst_imbalance) +
+                            "\n"
+                      : std::string())
               << (summary.resumed_from_T >= 0.0
                       ? "resumed from T    " + std::to_string(summary.resumed_from_T) + " (checkpoint)\n"
                       : std::string())
@@ -168,8 +237,9 @@ void add_run_command(CLI::App& app) {
   run->add_option("--packing-cache", o->packing_cache,
                   "Directory of cached packings (default ~/.cache/grainflow)");
   run->add_flag("--no-packing-cache", o->no_cache, "Always pack anew");
-  run->add_option("--checkpoint-dir", o->checkpoint_dir,
-                  "Write checkpoints to DIR (periodically, and on SIGINT/SIGTERM); removed on success");
+  run->add_option(
+      "--checkpoint-dir", o->checkpoint_dir,
+      "Write checkpoints to DIR (periodically, and on SIGINT/SIGTERM/SIGUSR1); removed on success");
   run->add_option("--checkpoint-interval-s", o->checkpoint_interval_s,
                   "Wall-clock seconds between checkpoints (default 60; 0 = after every engine chunk)")
       ->check(CLI::Range(0.0, 1e6));

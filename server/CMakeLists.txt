@@ -20,6 +20,7 @@ add_library(grainflow_server STATIC
   jobs/worker_pool.cpp
   jobs/job_events.cpp
   jobs/slurm_executor.cpp
+  jobs/rank_job.cpp
   store/job_store.cpp)
 target_include_directories(grainflow_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(grainflow_server PUBLIC grainflow_api grainflow_run Boost::headers CLI11::CLI11 Threads::Threads SQLite::SQLite3

@@ -122,6 +122,9 @@ void add_options(CLI::App& app, ServerConfig& c) {
   app.add_option("--max-dem-steps", c.limits.max_dem_steps, "Most DEM time steps of one job")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1'000'000'000'000}))
       ->capture_default_str();
+  app.add_option("--max-ranks", c.limits.max_ranks, "Most MPI ranks of one job (numerics.ranks)")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{4096}))
+      ->capture_default_str();
   app.add_option("--max-cfd-steps", c.limits.max_cfd_steps, "Most CFD time steps of one job (estimated)")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1'000'000'000'000}))
       ->capture_default_str();

@@ -40,7 +40,13 @@ struct ServerConfig {
   std::int64_t max_queued = 1000;                       // 429 beyond
   std::string packing_cache;                            // "" = <data-dir>/cache/packings
   std::string dashboard_dir = default_dashboard_dir();  // the dashboard's static files (GET /)
-  api::ValidationLimits limits;
+  // A job's limits; numerics.ranks at most 1 unless --max-ranks allows more (the local executor starts such a
+  // job through mpirun, the Slurm executor with --ntasks).
+  api::ValidationLimits limits = [] {
+    api::ValidationLimits l;
+    l.max_ranks = 1;
+    return l;
+  }();
   // Live events and results (see server/routes/event_routes.hpp, result_routes.hpp).
   int max_streams = 64;                         // open event streams at most (503 beyond)
   int sse_keepalive_s = 15;                     // ": keepalive" comment on an idle event stream

@@ -24,4 +24,5 @@ target_compile_options(grainflow_solver PRIVATE -fno-math-errno -fno-trapping-ma
 # library of its own so that grainflow_solver and its users do not depend on MPI.
 if(GRAINFLOW_MPI)
   add_subdirectory(parallel)
+  add_subdirectory(run/mpi)
 endif()

@@ -91,6 +91,12 @@ SpecEstimate estimate(const JobSpec& s) {
   }
   e.memory_bytes =
       bytes_per_grain * static_cast<double>(e.grains) + bytes_per_cell * static_cast<double>(e.cell_count);
+  e.ranks = s.numerics.ranks;
+  e.ghost_width = e.d_max + s.numerics.neighbor_skin * s.grains.diameter;
+  const double rank_share = std::min(
+      1.0, 1.0 / static_cast<double>(e.ranks) + (e.ranks > 1 ? 2.0 * e.ghost_width / s.column.l0 : 0.0));
+  e.memory_per_rank_bytes =
+      e.ranks > 1 ? bytes_per_grain * static_cast<double>(e.grains) * rank_share : e.memory_bytes;
   const double end_T = e.end_time / e.time_scale;
   e.snapshots = saturating_count(std::floor(end_T / s.output.snapshot_interval_T) + 1.0);
   e.series_rows = saturating_count(std::floor(end_T / s.output.series_interval_T) + 1.0);
@@ -122,7 +128,10 @@ nlohmann::json to_json(const SpecEstimate& e) {
           {"cfd_steps", e.cfd_steps},
           {"snapshots", e.snapshots},
           {"series_rows", e.series_rows},
-          {"output_bytes", e.output_bytes}};
+          {"output_bytes", e.output_bytes},
+          {"ranks", e.ranks},
+          {"ghost_width_m", e.ghost_width},
+          {"memory_per_rank_bytes", e.memory_per_rank_bytes}};
 }
 
 }  // namespace grainflow::api

@@ -93,6 +93,39 @@ void check_dam_break(const JobSpec& s, SpecReport& r) {
             "fluid.depth: " + m(s.fluid.depth) + " is not below tank.height " + m(s.tank.height));
 }
 
+// numerics.ranks: what runs on ranks (the dry collapse), the limit, and a rank grid px x py = ranks whose
+// boxes are each at least one ghost width G wide (parallel::DistributedDem's condition: px <= L / G and
+// py <= W / G, each at least 1).
+void check_ranks(const JobSpec& s, const SpecEstimate& e, const ValidationLimits& limits, SpecReport& r) {
+  const std::int64_t ranks = s.numerics.ranks;
+  if (ranks <= 1) return;
+  const std::string asked = "numerics.ranks: " + std::to_string(ranks);
+  if (ranks > limits.max_ranks) {
+    r.error("numerics.ranks", asked + " is above this server's limit of " + std::to_string(limits.max_ranks) +
+                                  " rank" + (limits.max_ranks == 1 ? "" : "s") + " per job");
+    return;
+  }
+  if (s.scenario.kind != scenario_kind::collapse || e.solves_fluid) {
+    r.error("numerics.ranks", asked +
+                                  ": only the dry collapse runs on several ranks in this build (no water, no "
+                                  "air: fluid.depth = 0, fluid.air_in_dry_runs = false); use 1");
+    return;
+  }
+  const auto fit = [&](double extent) {
+    return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor(extent / e.ghost_width)));
+  };
+  const std::int64_t nx = fit(s.tank.length), ny = fit(s.tank.width);
+  bool any = false;
+  for (std::int64_t px = 1; px <= ranks && !any; ++px) any = ranks % px == 0 && px <= nx && ranks / px <= ny;
+  if (!any)
+    r.error("numerics.ranks", asked + " ranks cannot cut the tank into boxes of at least the ghost width " +
+                                  m(e.ghost_width) + " (d_max + skin): at most " + std::to_string(nx) +
+                                  " along x and " + std::to_string(ny) + " along y, px x py = ranks");
+  else if (e.grains < 1000 * ranks)
+    r.warn("numerics.ranks", asked + " ranks for about " + num(static_cast<double>(e.grains)) +
+                                 " grains: under 1000 grains a rank, the exchanges cost more than they save");
+}
+
 void check_numerics(const JobSpec& s, const SpecEstimate& e, const ValidationLimits& limits, SpecReport& r) {
   if (e.grains > 0) {
     // DEM step against the Rayleigh time: above 20% is risky (LIGGGHTS guidance), above 60% the Hertz
@@ -140,6 +173,7 @@ void check_numerics(const JobSpec& s, const SpecEstimate& e, const ValidationLim
             std::string(s.numerics.end_time ? "numerics.end_time" : "numerics.end_T") +
                 ": the run would simulate " + num(e.end_time) + " s, more than the limit of " +
                 num(limits.max_simulated_time_s) + " s");
+  check_ranks(s, e, limits, r);
   const std::string step_field = s.numerics.dem_dt ? "numerics.dem_dt" : "numerics.dem_dt_rayleigh_fraction";
   if (e.grains > 0 && e.dem_steps > limits.max_dem_steps)
     r.error(step_field, step_field + ": the run would take " + num(static_cast<double>(e.dem_steps)) +

@@ -1,5 +1,7 @@
 #include "jobs/slurm_executor.hpp"
 
+#include "jobs/rank_job.hpp"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -38,32 +40,6 @@ std::string join(const std::vector<std::string>& words, char sep) {
   return out;
 }
 
-std::string tail_of_file(const fs::path& file, std::size_t max_bytes) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) return {};
-  in.seekg(0, std::ios::end);
-  const auto size = static_cast<std::size_t>(std::max<std::streamoff>(0, in.tellg()));
-  const std::size_t start = size > max_bytes ? size - max_bytes : 0;
-  in.seekg(static_cast<std::streamoff>(start));
-  std::string text(size - start, '\0');
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
-  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
-  return text;
-}
-
-// grainflow next to grainflowd (installed layout), or in the build tree (server/../client), else PATH.
-std::string default_grainflow() {
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    for (const fs::path& candidate :
-         {self.parent_path() / "grainflow", self.parent_path().parent_path() / "client" / "grainflow"}) {
-      if (fs::exists(candidate, ec)) return candidate.string();
-    }
-  }
-  return "grainflow";
-}
-
 }  // namespace
 
 // ---- pure helpers ----
@@ -98,8 +74,15 @@ std::vector<std::string> grainflow_run_argv(const std::string& grainflow, const 
   return argv;
 }
 
-std::string batch_script(const std::string& job_id, const std::vector<std::string>& argv) {
+std::string batch_script(const std::string& job_id, const std::vector<std::string>& argv, int ranks,
+                         int threads) {
   std::vector<std::string> quoted;
+  // A job on ranks: srun starts the allocation's tasks, which find each other through PMIx (Open MPI's
+  // launch interface, Slurm's mpi_pmix plugin). srun does not take sbatch's --cpus-per-task from the
+  // allocation (Slurm 22.05 and later): it is given again.
+  if (ranks > 1)
+    quoted = {"srun", "--mpi=pmix", "--ntasks=" + std::to_string(ranks),
+              "--cpus-per-task=" + std::to_string(std::max(1, threads))};
   for (const auto& a : argv) quoted.push_back(shell_quote(a));
   return "#!/bin/sh\n"
          "# grainflowd job " +
@@ -110,14 +93,14 @@ std::string batch_script(const std::string& job_id, const std::vector<std::strin
 }
 
 std::vector<std::string> sbatch_argv(const SlurmSettings& s, const std::string& job_id,
-                                     const fs::path& job_dir, int threads) {
+                                     const fs::path& job_dir, int threads, int ranks) {
   std::vector<std::string> argv = {"sbatch",
                                    "--parsable",
                                    "--job-name=grainflow-" + job_id,
                                    "--chdir=" + job_dir.string(),
                                    "--output=" + (job_dir / "slurm.out").string(),
                                    "--error=" + (job_dir / "slurm.err").string(),
-                                   "--ntasks=1",
+                                   "--ntasks=" + std::to_string(ranks),
                                    "--cpus-per-task=" + std::to_string(threads),
                                    "--requeue"};  // a requeued job resumes from its checkpoint
   if (!s.partition.empty()) argv.push_back("--partition=" + s.partition);
@@ -350,6 +333,9 @@ void SlurmExecutor::adopt_running() {
 
 void SlurmExecutor::submit(const JobRecord& job) {
   const fs::path dir = fs::absolute(layout_.job_dir(job.id));
+  // numerics.ranks of the stored (validated, canonical) spec: one Slurm task per rank.
+  const json numerics = job.spec.is_object() ? job.spec.value("numerics", json::object()) : json::object();
+  const int ranks = numerics.is_object() ? std::max(1, numerics.value("ranks", 1)) : 1;
   try {
     fs::create_directories(dir);
     fs::create_directories(fs::absolute(layout_.packing_cache()));
@@ -361,9 +347,10 @@ void SlurmExecutor::submit(const JobRecord& job) {
     }
     {
       std::ofstream script(dir / "job.sbatch");
-      script << batch_script(
-          job.id, grainflow_run_argv(settings_.grainflow, dir, fs::absolute(layout_.packing_cache()),
-                                     threads_per_job_));
+      script << batch_script(job.id,
+                             grainflow_run_argv(settings_.grainflow, dir,
+                                                fs::absolute(layout_.packing_cache()), threads_per_job_),
+                             ranks, threads_per_job_);
       if (!script.flush()) throw std::runtime_error("cannot write " + (dir / "job.sbatch").string());
     }
     fs::permissions(dir / "job.sbatch", fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec);
@@ -373,7 +360,7 @@ void SlurmExecutor::submit(const JobRecord& job) {
     publish(job.id, {{"type", "status"}, {"status", "failed"}});
     return;
   }
-  const auto r = run_process(sbatch_argv(settings_, job.id, dir, threads_per_job_), command_timeout_s);
+  const auto r = run_process(sbatch_argv(settings_, job.id, dir, threads_per_job_, ranks), command_timeout_s);
   const auto slurm_id = r.exit_code == 0 ? parse_sbatch_id(r.out) : std::nullopt;
   if (!slurm_id) {
     const std::string error =
@@ -438,7 +425,7 @@ void SlurmExecutor::collect(const std::string& id, Tracked& t, const std::string
     error = "Slurm job " + t.slurm_id + " ended " +
             (slurm_state.empty() ? "unknown to squeue and sacct" : slurm_state);
     if (phase == SlurmPhase::completed) error += " without a summary line";
-    const std::string err = tail_of_file(layout_.job_dir(id) / "slurm.err", 600);
+    const std::string err = end_of_file(layout_.job_dir(id) / "slurm.err", 600);
     if (!err.empty()) error += "; its stderr ends: " + err;
   }
   const bool has_result = fs::exists(layout_.result_file(id));

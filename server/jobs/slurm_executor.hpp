@@ -85,11 +85,14 @@ class SlurmExecutor final : public Executor {
 std::vector<std::string> grainflow_run_argv(const std::string& grainflow,
                                             const std::filesystem::path& job_dir,
                                             const std::filesystem::path& packing_cache, int threads);
-// A POSIX sh batch script that execs `argv`; every word single-quoted.
-std::string batch_script(const std::string& job_id, const std::vector<std::string>& argv);
-// The sbatch command line (argv) for one job: options from the settings, then the script path.
+// A POSIX sh batch script that execs `argv` (through `srun --mpi=pmix --ntasks=R --cpus-per-task=T` for a
+// job on R > 1 ranks of T threads); every word of argv single-quoted.
+std::string batch_script(const std::string& job_id, const std::vector<std::string>& argv, int ranks = 1,
+                         int threads = 1);
+// The sbatch command line (argv) for one job: --ntasks=ranks --cpus-per-task=threads (threads per rank),
+// options from the settings, then the script path.
 std::vector<std::string> sbatch_argv(const SlurmSettings& settings, const std::string& job_id,
-                                     const std::filesystem::path& job_dir, int threads);
+                                     const std::filesystem::path& job_dir, int threads, int ranks = 1);
 // "12345" or "12345;cluster" (sbatch --parsable) -> "12345"; nullopt for anything else.
 std::optional<std::string> parse_sbatch_id(const std::string& output);
 // Lines "ID|STATE[|…]" (squeue -o '%i|%T', sacct -P) -> id -> STATE (first word, upper case).

@@ -1,12 +1,17 @@
 #include "jobs/worker_pool.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
+#include <tuple>
 
 #include "grainflow/api/spec_io.hpp"
 #include "grainflow/solver/run/job_runner.hpp"
 #include "jobs/disk_space.hpp"
+#include "jobs/rank_job.hpp"
+#include "jobs/slurm_executor.hpp"
 
 namespace grainflow::server {
 namespace {
@@ -39,7 +44,8 @@ WorkerPool::WorkerPool(JobStore& store, const DataLayout& layout, int workers, i
       workers_(workers),
       threads_per_job_(threads_per_job),
       events_(std::move(events)),
-      min_free_mb_(min_free_mb) {}
+      min_free_mb_(min_free_mb),
+      grainflow_(default_grainflow()) {}
 
 WorkerPool::~WorkerPool() {
   stop();
@@ -176,6 +182,52 @@ void WorkerPool::work() {
   }
 }
 
+// `mpirun -np R grainflow run --spec <job dir>/spec.json …` with the options run_job would have had: the
+// threads of the job shared by its ranks, its checkpoints, the packing cache. The run's progress lines go to
+// options.on_progress; `stop` (the job's cancel or the pool's shutdown) cancels it.
+std::pair<JobStatus, nlohmann::json> WorkerPool::run_on_ranks(const JobRecord& job, const api::JobSpec& spec,
+                                                              const run::RunOptions& options,
+                                                              const std::function<bool()>& stop) {
+  const auto dir = layout_.job_dir(job.id);
+  {
+    std::ofstream file(dir / "spec.json");
+    file << job.spec.dump();
+    if (!file.flush()) throw std::runtime_error("cannot write " + (dir / "spec.json").string());
+  }
+  const int ranks = static_cast<int>(spec.numerics.ranks);
+  const int threads = threads_per_job_ > 0 ? std::max(1, threads_per_job_ / ranks) : 0;
+  // The Slurm executor's command (its --out is this layout's result file), with this pool's checkpoint
+  // directory.
+  std::vector<std::string> grainflow =
+      grainflow_run_argv(grainflow_, dir, options.packing_cache_dir, threads);
+  const auto checkpoint_flag = std::find(grainflow.begin(), grainflow.end(), "--checkpoint-dir");
+  if (checkpoint_flag != grainflow.end()) *std::next(checkpoint_flag) = options.checkpoint_dir.string();
+  grainflow.insert(grainflow.end(), {"--progress-interval-s", std::to_string(options.progress_interval_s)});
+  if (options.checkpoint_interval_s >= 0.0)
+    grainflow.insert(grainflow.end(),
+                     {"--checkpoint-interval-s", std::to_string(options.checkpoint_interval_s)});
+  const RankJobResult r = run_rank_job(
+      mpirun_argv("mpirun", ranks, grainflow), dir / "ranks.err",
+      [&](const nlohmann::json& progress) {
+        run::Progress p;
+        p.phase = progress.value("phase", "");
+        p.fraction = progress.value("fraction", 0.0);
+        p.t = progress.value("t", 0.0);
+        p.T = progress.value("T", 0.0);
+        p.wall_s = progress.value("wall_s", 0.0);
+        p.eta_s = progress.value("eta_s", 0.0);
+        p.particle_steps_per_s = progress.value("particle_steps_per_s", 0.0);
+        if (progress.contains("packing")) p.packing = progress["packing"];
+        options.on_progress(p);
+      },
+      stop);
+  if (r.error.empty())
+    return {r.summary.value("status", "") == "succeeded" ? JobStatus::succeeded : JobStatus::cancelled,
+            r.summary};
+  throw std::runtime_error("the run on " + std::to_string(ranks) +
+                           " ranks failed: " + (r.error.empty() ? std::string("no summary") : r.error));
+}
+
 void WorkerPool::run_one(const JobRecord& job) {
   auto flag = std::make_shared<std::atomic<bool>>(false);
   {
@@ -218,9 +270,14 @@ void WorkerPool::run_one(const JobRecord& job) {
       }
       publish(job.id, {{"type", "progress"}, {"progress", p.to_json()}});
     };
-    const auto outcome = run::run_job(spec, options);
-    summary = outcome.to_json();
-    status = outcome.status == "succeeded" ? JobStatus::succeeded : JobStatus::cancelled;
+    if (spec.numerics.ranks > 1) {  // through mpirun (rank_job.hpp), the same progress and outcome
+      std::tie(status, summary) =
+          run_on_ranks(job, spec, options, [&] { return flag->load() || shutdown_.load(); });
+    } else {
+      const auto outcome = run::run_job(spec, options);
+      summary = outcome.to_json();
+      status = outcome.status == "succeeded" ? JobStatus::succeeded : JobStatus::cancelled;
+    }
   } catch (...) {
     error = describe(std::current_exception());
     status = JobStatus::failed;

@@ -6,7 +6,8 @@
 // No exception leaves a worker: a job whose writes fail ends failed (for lack of space with an error that
 // says so); where even that cannot be recorded, the worker keeps the outcome and records it later, and
 // claims nothing meanwhile. While the data directory's filesystem has less than min_free_mb MiB free, no
-// queued job is started.
+// queued job is started. A job of numerics.ranks > 1 runs as `mpirun -np R grainflow run …`
+// (jobs/rank_job.hpp), its progress read from the run's JSON lines, cancelled by SIGTERM.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -21,6 +22,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "grainflow/api/job_spec.hpp"
+#include "grainflow/solver/run/job_runner.hpp"
 #include "jobs/data_layout.hpp"
 #include "jobs/executor.hpp"
 #include "store/job_store.hpp"
@@ -56,6 +59,10 @@ class WorkerPool final : public Executor {
   };
   void work();
   void run_one(const JobRecord& job);
+  // A job of numerics.ranks > 1: its run through mpirun (jobs/rank_job.hpp); throws when it failed.
+  std::pair<JobStatus, nlohmann::json> run_on_ranks(const JobRecord& job, const api::JobSpec& spec,
+                                                    const run::RunOptions& options,
+                                                    const std::function<bool()>& stop);
   bool record(const Outcome& outcome);  // finish(); false (logged) when the index cannot be written
   bool record_pending();                // retries the outcomes not recorded yet; true when none is left
   bool space_for_new_jobs();            // the --min-free-mb check, logged once a minute
@@ -74,6 +81,7 @@ class WorkerPool final : public Executor {
   bool stopping_ = false;
   std::map<std::string, std::shared_ptr<std::atomic<bool>>> cancel_flags_;
   std::atomic<bool> shutdown_{false};
+  std::string grainflow_;  // the CLI that runs the jobs on ranks (default_grainflow())
 };
 
 }  // namespace grainflow::server

@@ -15,6 +15,7 @@
 #include "grainflow/solver/collapse/diagnostics.hpp"
 #include "grainflow/solver/dem/engine_state.hpp"
 #include "grainflow/solver/mapping/solid_fraction_field.hpp"
+#include "grainflow/solver/run/collapse_dem.hpp"
 #include "packing_cache.hpp"
 #include "packing_progress.hpp"
 #include "run_loop.hpp"
@@ -142,15 +143,15 @@ std::optional<dem::ParticleStore> packed_grains(const ScenarioSetup& setup, cons
 
 class CollapseScenario final : public Scenario {
  public:
-  CollapseScenario(const ScenarioSetup& setup, const dem::PackingConfig& packing, dem::ParticleStore grains,
-                   const dem::EngineState* resumed, RunSummary& summary);
+  CollapseScenario(const ScenarioSetup& setup, dem::ParticleStore grains, const dem::EngineState* resumed,
+                   RunSummary& summary);
 
   const char* phase() const override { return "collapse"; }
-  double time() const override { return engine_.time(); }
+  double time() const override { return dem_->time(); }
   double time_scale() const override { return time_scale_; }
   double end_time() const override { return end_time_; }
   double time_tolerance() const override { return 0.5 * dt_; }
-  std::uint64_t particle_steps() const override { return engine_.stats().steps * n_; }
+  std::uint64_t particle_steps() const override { return dem_->steps() * n_; }
   SeriesColumns series_columns() const override;
   void configure(io::ResultWriter& writer) override;
   void replay(io::ResultWriter& writer, const RunState& state) override;
@@ -168,11 +169,13 @@ class CollapseScenario final : public Scenario {
   void update_rest(double t, RunState& state) const;
 
   const api::JobSpec& spec_;
-  dem::Engine engine_;
+  std::unique_ptr<CollapseDem> dem_;    // one process's engine, or the grains on MPI ranks
   std::optional<SubmergedTank> water_;  // still water over the tank (or only air, depth 0)
   const bool submerged_;
   const std::size_t n_;
-  const double h0_, l0_, time_scale_, end_time_, dt_, phi0_;
+  const double h0_, l0_, time_scale_, end_time_;
+  double dt_ = 0.0;
+  const double phi0_;
   double rest_energy_ = 0.0, rest_duration_ = 0.0, gate_clear_time_ = 0.0;
   collapse::ProfileSettings profile_settings_;
   const mapping::UniformGrid grid_;
@@ -185,37 +188,44 @@ class CollapseScenario final : public Scenario {
   double max_cfd_step_ = 0.0;
 };
 
-CollapseScenario::CollapseScenario(const ScenarioSetup& setup, const dem::PackingConfig& packing,
-                                   dem::ParticleStore grains, const dem::EngineState* resumed,
-                                   RunSummary& summary)
+CollapseScenario::CollapseScenario(const ScenarioSetup& setup, dem::ParticleStore grains,
+                                   const dem::EngineState* resumed, RunSummary& summary)
     : spec_(setup.spec),
-      engine_(collapse_config(spec_, packing, setup.threads), dem::packing_materials(packing, false),
-              std::move(grains)),
       submerged_(spec_.fluid.depth > 0.0),
-      n_(engine_.particles().size()),
+      n_(resumed ? resumed->particles.size() : grains.size()),
       h0_(spec_.column.h0),
       l0_(spec_.column.l0),
       time_scale_(std::sqrt(h0_ / gravity)),
       end_time_(spec_.numerics.end_time ? *spec_.numerics.end_time : spec_.numerics.end_T * time_scale_),
-      dt_(engine_.config().dt),
       phi0_(summary.phi0_achieved),
       grid_(tank_grid(spec_)) {
-  if (resumed) {
-    restore_or_mismatch([&] { engine_.restore_state(*resumed); });
-  } else {
-    engine_.set_time(0.0);
-    for (const auto& w : engine_.warnings()) summary.warnings.push_back(w);
-  }
+  // The grains' mass: summed in the one-process engine's order (its slots, after its first reorder) where
+  // there is one, else in the order they came in.
+  const auto mass_of = [](const dem::ParticleStore& p) {
+    double sum = 0.0;
+    for (double m : p.mass) sum += m;
+    return sum;
+  };
+  double total_mass = mass_of(resumed ? resumed->particles : grains);
+  const CollapseDemSetup dem_setup = collapse_dem_setup(spec_, setup.threads);
+  const MakeCollapseDem& make = setup.options.collapse_dem ? setup.options.collapse_dem : one_process_dem;
+  dem_ = make(dem_setup.config, dem_setup.materials, std::move(grains), resumed);
+  dt_ = dem_->dt();
+  if (!resumed)
+    for (const auto& w : dem_->warnings()) summary.warnings.push_back(w);
   // Water, or air over a dry collapse (fluid.air_in_dry_runs): the CFD-DEM coupling of coupled_case.hpp.
   if (submerged_ || spec_.fluid.air_in_dry_runs) {
-    water_.emplace(spec_, engine_);
+    if (!dem_->engine())
+      throw std::invalid_argument(
+          "a collapse with water or air (fluid.depth > 0 or fluid.air_in_dry_runs) "
+          "runs on one process only in this build: numerics.ranks must be 1");
+    water_.emplace(spec_, *dem_->engine());
     if (resumed)
       restore_water(setup, *resumed);
     else
       for (const auto& w : water_->warnings()) summary.warnings.push_back(w);
   }
-  double total_mass = 0.0;
-  for (double m : engine_.particles().mass) total_mass += m;
+  if (dem_->engine()) total_mass = mass_of(dem_->engine()->particles());
   rest_energy_ = spec_.numerics.rest_kinetic_energy * total_mass * gravity * h0_;
   rest_duration_ = spec_.numerics.rest_duration_T * time_scale_;
   gate_clear_time_ = spec_.gate.release == api::gate_release::instantaneous ? 0.0 : h0_ / spec_.gate.speed;
@@ -233,7 +243,7 @@ CollapseScenario::CollapseScenario(const ScenarioSetup& setup, const dem::Packin
 // back as it was checkpointed, then the water and the coupling.
 void CollapseScenario::restore_water(const ScenarioSetup& setup, const dem::EngineState& resumed) {
   restore_or_mismatch([&] {
-    engine_.restore_state(resumed);
+    dem_->engine()->restore_state(resumed);
     water_->restore_sections(*setup.resume->section("fluid"), *setup.resume->section("coupling"), setup.what);
   });
 }
@@ -265,8 +275,8 @@ void CollapseScenario::replay(io::ResultWriter& writer, const RunState& state) {
 }
 
 SeriesRow CollapseScenario::measure(io::ResultWriter& writer, RunState& state, bool keep_rows) {
-  const double t = engine_.time(), T = t / time_scale_;
-  const auto grains = grain_state(engine_.particles());
+  const double t = dem_->time(), T = t / time_scale_;
+  const auto grains = grain_state(dem_->particles());
   const auto profile = collapse::surface_profile(grains, profile_settings_);
   const collapse::CollapseMeasures& last = state.last =
       collapse::measure_collapse(grains, profile_settings_, profile);
@@ -328,8 +338,8 @@ void CollapseScenario::update_rest(double t, RunState& state) const {
 }
 
 SnapshotRecord CollapseScenario::snapshot() {
-  const double t = engine_.time();
-  return snapshot_record(t, t / time_scale_, engine_.particles(),
+  const double t = dem_->time();
+  return snapshot_record(t, t / time_scale_, dem_->particles(),
                          water_ ? water_->snapshot_fields() : std::vector<io::SnapshotField>{});
 }
 
@@ -359,17 +369,17 @@ void CollapseScenario::write_snapshot(io::ResultWriter& writer, std::size_t k, c
 }
 
 void CollapseScenario::advance(double next_output, const std::function<bool()>& keep_going) {
-  const double t = engine_.time();
+  const double t = dem_->time();
   const auto steps_to_event =
       static_cast<std::uint64_t>(std::max(1.0, std::ceil((next_output - t) / dt_ - 1e-9)));
   if (water_)  // whole CFD steps, each with its DEM sub-steps, landing on the next output time
     water_->advance_to(t + static_cast<double>(steps_to_event) * dt_, max_cfd_step_, keep_going);
   else
-    engine_.run(std::min(steps_to_event, max_chunk_));
+    dem_->run(std::min(steps_to_event, max_chunk_));
 }
 
 void CollapseScenario::save(Checkpoint& checkpoint) const {
-  checkpoint.set_section("dem", dem::encode_engine_state(engine_.capture_state()));
+  checkpoint.set_section("dem", dem::encode_engine_state(dem_->capture_state()));
   if (water_) {
     checkpoint.set_section("fluid", water_->fluid_section());
     checkpoint.set_section("coupling", water_->coupling_section());
@@ -383,15 +393,20 @@ void CollapseScenario::finish(RunSummary& summary, const RunState& state) {
   summary.final_max_height = state.last.max_height;
   if (state.rest_since >= 0.0) summary.T_at_rest = state.rest_since / time_scale_;
   deposit_->fill(summary);
-  if (engine_.stats().max_overlap_ratio > 0.01)
-    summary.warnings.push_back("the largest overlap reached " +
-                               std::to_string(100.0 * engine_.stats().max_overlap_ratio) +
+  summary.ranks = dem_->layout();
+  const double max_overlap_ratio = dem_->max_overlap_ratio();
+  if (max_overlap_ratio > 0.01)
+    summary.warnings.push_back("the largest overlap reached " + std::to_string(100.0 * max_overlap_ratio) +
                                "% of d (more than 1%): stiffen the grains or shorten the time step");
 }
 
 void CollapseScenario::write_attributes(io::ResultWriter& writer, const RunState&) const {
   writer.set_attribute("gate", std::string("DEM side only (as in the paper)"));
   writer.set_attribute("rest_criterion", deposit_->criterion());
+  const CollapseDem::Layout ranks = dem_->layout();
+  writer.set_attribute("ranks", static_cast<std::int64_t>(ranks.ranks));
+  writer.set_attribute("rank_grid", std::to_string(ranks.px) + " x " + std::to_string(ranks.py));
+  writer.set_attribute("worst_imbalance", ranks.worst_imbalance);
   if (water_) water_->write_attributes(writer);
 }
 
@@ -414,7 +429,6 @@ std::unique_ptr<Scenario> make_collapse(const ScenarioSetup& setup, RunState&, R
       throw CheckpointMismatch(setup.what +
                                " holds the fluid of a run with water or air, but this run is DEM only");
     resumed = dem::decode_engine_state(required_section(c, "dem", setup.what, "a collapse"), setup.what);
-    grains = resumed->particles;
   } else {
     auto packed = packed_grains(setup, packing, summary);
     if (!packed) {  // nothing to keep: no packing is cached and no result is written
@@ -426,9 +440,8 @@ std::unique_ptr<Scenario> make_collapse(const ScenarioSetup& setup, RunState&, R
     }
     grains = std::move(*packed);
   }
-  summary.grains = static_cast<std::int64_t>(grains.size());
-  return std::make_unique<CollapseScenario>(setup, packing, std::move(grains), resumed ? &*resumed : nullptr,
-                                            summary);
+  summary.grains = static_cast<std::int64_t>(resumed ? resumed->particles.size() : grains.size());
+  return std::make_unique<CollapseScenario>(setup, std::move(grains), resumed ? &*resumed : nullptr, summary);
 }
 
 }  // namespace grainflow::run

@@ -52,6 +52,11 @@ nlohmann::json RunSummary::to_json() const {
           {"packing_from_cache", packing_from_cache},
           {"resumed_from_T", resumed_from_T < 0.0 ? nlohmann::json() : nlohmann::json(resumed_from_T)},
           {"checkpoints_written", checkpoints_written},
+          {"ranks", ranks.ranks},
+          {"rank_grid", {ranks.px, ranks.py}},
+          {"migrations", ranks.migrations},
+          {"worst_imbalance", ranks.worst_imbalance},
+          {"worst_imbalance_T", ranks.worst_imbalance_T},
           {"warnings", warnings}};
 }
 

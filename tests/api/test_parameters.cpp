@@ -106,7 +106,8 @@ TEST(Parameters, AllowedTextShowsBracketsAndUnits) {
 TEST(Parameters, OnlyExecutionAndOutputSettingsAreNonPhysics) {
   for (const auto& p : parameters()) {
     const bool execution = p.group == "output" || p.path == "numerics.threads" ||
-                           p.path == "scenario.preset" || p.path == "scenario.resolution";
+                           p.path == "numerics.ranks" || p.path == "scenario.preset" ||
+                           p.path == "scenario.resolution";
     EXPECT_EQ(p.physics, !execution) << p.path;
   }
 }

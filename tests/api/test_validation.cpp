@@ -156,6 +156,32 @@ TEST(Validation, CouplingIntervalNotShorterThanTheDemStep) {
   expect_error(s, "numerics.coupling_interval", "shorter than the DEM step");
 }
 
+// numerics.ranks: the server's limit, the scenarios that run on ranks, a rank grid whose boxes are each at
+// least one ghost width (d_max + skin = 1 mm for the paper's 0.8 mm beads and 0.25 d skin) wide.
+TEST(Validation, RanksWithinTheLimitForADryCollapseThatTheTankCanCut) {
+  auto s = preset("D1");  // the paper's slab: 0.3 m long (300 ghost widths), 4 mm wide (4)
+  s.numerics.ranks = 64;
+  EXPECT_TRUE(validate(s).ok()) << validate(s).to_json().dump(2);
+  ValidationLimits one;
+  one.max_ranks = 1;
+  expect_error(s, "numerics.ranks", "above this server's limit of 1 rank per job", one);
+  s.numerics.ranks = 1201;  // prime, above the 300 boxes that fit along x
+  expect_error(s, "numerics.ranks", "at most 300 along x and 4 along y");
+  s.numerics.ranks = 1200;  // 300 x 4
+  EXPECT_TRUE(validate(s).ok());
+  auto submerged = preset("S1");
+  submerged.numerics.ranks = 2;
+  expect_error(submerged, "numerics.ranks", "only the dry collapse runs on several ranks");
+  auto air = preset("D1");
+  air.fluid.air_in_dry_runs = true;
+  air.numerics.ranks = 2;
+  expect_error(air, "numerics.ranks", "only the dry collapse runs on several ranks");
+  // Fewer than 1000 grains a rank: allowed, with a warning.
+  JobSpec tiny;
+  ASSERT_TRUE(build_spec(SpecRequest{"D1", "tiny", nullptr, {"numerics.ranks=2"}, nullptr}, tiny).ok());
+  expect_warning(tiny, "numerics.ranks");
+}
+
 TEST(Validation, LimitsOnGrainsCellsTimeAndMemory) {
   ValidationLimits limits;
   limits.max_grains = 10000;

@@ -44,6 +44,18 @@ TEST(SlurmExecutor, BatchScriptExecsTheQuotedCommand) {
       << script;
 }
 
+// A job on ranks: one Slurm task per rank, started by srun through PMIx inside the allocation.
+TEST(SlurmExecutor, AJobOnRanksAsksForOneTaskPerRankAndStartsThemWithSrun) {
+  const auto argv = sbatch_argv(SlurmSettings{}, "j000007-00ff00ff", "/d", 2, 4);
+  EXPECT_NE(std::find(argv.begin(), argv.end(), "--ntasks=4"), argv.end());
+  EXPECT_NE(std::find(argv.begin(), argv.end(), "--cpus-per-task=2"), argv.end());
+  const std::string script = batch_script("j000007-00ff00ff", {"/opt/grainflow", "run"}, 4, 2);
+  EXPECT_NE(script.find("\nexec srun --mpi=pmix --ntasks=4 --cpus-per-task=2 '/opt/grainflow' 'run'\n"),
+            std::string::npos)
+      << script;
+  EXPECT_EQ(batch_script("j000007-00ff00ff", {"/opt/grainflow", "run"}, 1).find("srun"), std::string::npos);
+}
+
 TEST(SlurmExecutor, SbatchArgvTakesOptionsFromTheSettingsOnly) {
   SlurmSettings s;
   s.partition = "compute";

@@ -141,6 +141,26 @@ TEST_F(SlurmLocalhost, ThreeRatioSweepSucceedsThroughSbatchAcrossADaemonRestart)
   fs::remove_all(data);
 }
 
+// numerics.ranks = 2: sbatch --ntasks=2, the batch script's srun starting two tasks that join as MPI ranks
+// through PMIx (the summary's ranks come from the ranks' communicator, so 2 means they did).
+TEST_F(SlurmLocalhost, AJobOnTwoRanksRunsAsATwoTaskSlurmJob) {
+  std::vector<std::string> args = daemon_args();
+  args.insert(args.end(), {"--max-ranks", "2"});
+  Daemon daemon(args);
+  ASSERT_NE(daemon.port(), 0) << daemon.output();
+  const Reply r = request_once(daemon.port(), http::verb::post, "/api/v1/jobs?force=1",
+                               R"({"preset": "D1", "resolution": "tiny", "set": {"numerics.ranks": 2}})");
+  ASSERT_EQ(r.status, 201u) << r.body;
+  const std::string id = json::parse(r.body)["id"];
+  const json job = wait_for(
+      daemon.port(), "/api/v1/jobs/" + id,
+      [](const json& j) { return j["status"] != "running" && j["status"] != "queued"; }, 300);
+  ASSERT_EQ(job["status"], "succeeded") << job.dump();
+  EXPECT_EQ(job["summary"]["ranks"], 2);
+  EXPECT_EQ(job["summary"]["rank_grid"], json::array({2, 1}));
+  daemon.stop(SIGTERM);
+}
+
 TEST_F(SlurmLocalhost, CancelSendsScancelAndTheJobEndsCancelled) {
   Daemon daemon(daemon_args());
   ASSERT_NE(daemon.port(), 0) << daemon.output();

@@ -29,3 +29,12 @@ grainflow_add_gtest(NAME test_daemon_faults LABEL integration SERVICE TIMEOUT 90
 target_compile_definitions(test_daemon_faults PRIVATE GRAINFLOWD="$<TARGET_FILE:grainflowd>"
                            GRAINFLOW_TEST_CACHE="${CMAKE_BINARY_DIR}/test-packing-cache")
 add_dependencies(test_daemon_faults grainflowd)
+# A job on two MPI ranks through the local executor (mpirun) and the --max-ranks limit (release only, label
+# mpi: tests/server/test_daemon_ranks.cpp says why).
+if(GRAINFLOW_MPI)
+  grainflow_add_gtest(NAME test_daemon_ranks LABEL mpi TIMEOUT 600 SOURCES test_daemon_ranks.cpp
+                      LIBS grainflow_server)
+  target_compile_definitions(test_daemon_ranks PRIVATE GRAINFLOWD="$<TARGET_FILE:grainflowd>"
+                             GRAINFLOW_TEST_CACHE="${CMAKE_BINARY_DIR}/test-packing-cache")
+  add_dependencies(test_daemon_ranks grainflowd grainflow)
+endif()

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -180,6 +181,31 @@ inline Reply request_once(unsigned short port, http::verb method, const std::str
   beast::tcp_stream stream(io);
   stream.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
   return request(stream, method, target, body, token);
+}
+
+// GET /api/v1/jobs/{id}.
+inline nlohmann::json get_job(unsigned short port, const std::string& id) {
+  return nlohmann::json::parse(request_once(port, http::verb::get, "/api/v1/jobs/" + id).body);
+}
+
+// Polls the job every poll_ms until its record satisfies `done`, or the timeout passes (a test failure).
+inline nlohmann::json wait_for(unsigned short port, const std::string& id,
+                               const std::function<bool(const nlohmann::json&)>& done, double timeout_s = 600,
+                               int poll_ms = 200) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  nlohmann::json job;
+  while (std::chrono::steady_clock::now() < deadline) {
+    job = get_job(port, id);
+    if (done(job)) return job;
+    std::this_thread::sleep_for(std::chrono::milliseconds(poll_ms));
+  }
+  ADD_FAILURE() << "timed out waiting for job " << id << ": " << job.dump();
+  return job;
+}
+
+inline bool finished(const nlohmann::json& job) {
+  const auto s = job["status"].get<std::string>();
+  return s == "succeeded" || s == "failed" || s == "cancelled";
 }
 
 }  // namespace grainflow_test

@@ -23,29 +23,6 @@ std::string submit(unsigned short port, const std::string& body, unsigned expect
   return json::parse(r.body).value("id", "");
 }
 
-json get_job(unsigned short port, const std::string& id) {
-  return json::parse(request_once(port, http::verb::get, "/api/v1/jobs/" + id).body);
-}
-
-// Polls until the job's status satisfies `done`, or the timeout passes.
-json wait_for(unsigned short port, const std::string& id, const std::function<bool(const json&)>& done,
-              double timeout_s = 600) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  json job;
-  while (std::chrono::steady_clock::now() < deadline) {
-    job = get_job(port, id);
-    if (done(job)) return job;
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  }
-  ADD_FAILURE() << "timed out waiting for job " << id << ": " << job.dump();
-  return job;
-}
-
-bool finished(const json& job) {
-  const auto s = job["status"].get<std::string>();
-  return s == "succeeded" || s == "failed" || s == "cancelled";
-}
-
 // The same spec run locally by the library, as `grainflow run` does, with the daemon's thread count.
 std::map<std::string, std::vector<double>> local_series(const json& spec_json, const std::string& name) {
   grainflow::api::JobSpec spec;

@@ -23,6 +23,8 @@ struct ValidationLimits {
   std::int64_t max_snapshots = 10'000;
   std::int64_t max_series_rows = 10'000'000;
   double max_output_bytes = 1e12;
+  // numerics.ranks at most (the daemon's --max-ranks; the parameter's own range elsewhere).
+  std::int64_t max_ranks = 4096;
 };
 
 SpecReport validate(const JobSpec& spec, const ValidationLimits& limits = {});

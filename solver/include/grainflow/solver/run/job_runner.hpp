@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "grainflow/api/job_spec.hpp"
+#include "grainflow/solver/run/collapse_dem.hpp"
 
 namespace grainflow::run {
 
@@ -50,6 +51,10 @@ struct RunOptions {
   // say so through on_notice). A checkpoint of another spec, build or thread count is refused.
   bool resume = false;
   std::function<void(const std::string&)> on_notice;  // resume decisions, skipped damaged checkpoints
+
+  // The DEM of a collapse (collapse_dem.hpp); empty: one process's engine. run_on_ranks() sets the grains on
+  // MPI ranks.
+  MakeCollapseDem collapse_dem;
 };
 
 struct RunSummary {
@@ -77,6 +82,9 @@ struct RunSummary {
   bool packing_from_cache = false;
   double resumed_from_T = -1.0;  // T of the checkpoint this run continued from; -1 when it started fresh
   std::uint64_t checkpoints_written = 0;
+  // The grains' MPI ranks and rank grid (1, 1 x 1 for one process), their migrations and the worst imbalance
+  // (max / mean work of the ranks, 1 on one process) with its T.
+  CollapseDem::Layout ranks;
   std::vector<std::string> warnings;
   nlohmann::json to_json() const;
 };

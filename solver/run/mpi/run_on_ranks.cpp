@@ -1,0 +1,289 @@
+#include "grainflow/solver/run/run_on_ranks.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include "grainflow/api/physical_constants.hpp"
+#include "grainflow/solver/parallel/distributed_dem.hpp"
+#include "grainflow/solver/run/collapse_dem.hpp"
+
+namespace grainflow::run {
+namespace {
+
+// What rank 0 asks of the other ranks, broadcast on a communicator of its own before each collective step of
+// the DEM on ranks. The others do the same collective call, so every rank takes part in the same sequence.
+enum Op : std::int64_t {
+  kCreate = 1,   // arg 1: from a checkpointed state; 0: from the packed grains
+  kRun = 2,      // arg: steps
+  kGrains = 3,   // gather_grains()
+  kState = 4,    // gather_state() and the largest overlap
+  kOverlap = 5,  // the largest overlap
+  kDestroy = 6,  // the DEM goes (its communicator freed on every rank at the same point)
+  kStop = 7,     // the run is over
+};
+using Command = std::array<std::int64_t, 2>;
+
+// A nonblocking broadcast on both sides: MPI matches a nonblocking collective only with nonblocking ones.
+void send(MPI_Comm control, Op op, std::int64_t arg = 0) {
+  Command c{op, arg};
+  MPI_Request request;
+  MPI_Ibcast(c.data(), 2, MPI_INT64_T, 0, control, &request);
+  MPI_Wait(&request, MPI_STATUS_IGNORE);
+}
+
+// Waits for rank 0's next command without spinning a core: rank 0 may pack the column or write the result for
+// minutes, on cores this rank shares. Answers within a millisecond (a few per engine chunk of ~0.1 s or
+// more).
+Command receive(MPI_Comm control) {
+  Command c{0, 0};
+  MPI_Request request;
+  MPI_Ibcast(c.data(), 2, MPI_INT64_T, 0, control, &request);
+  int done = 0;
+  const auto start = std::chrono::steady_clock::now();
+  for (;;) {
+    MPI_Test(&request, &done, MPI_STATUS_IGNORE);
+    if (done) return c;
+    if (std::chrono::steady_clock::now() - start > std::chrono::milliseconds(2))
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+}
+
+double largest_overlap(MPI_Comm control, const parallel::DistributedDem& dem, double resumed) {
+  double mine = std::max(resumed, dem.local_engine() ? dem.local_engine()->stats().max_overlap_ratio : 0.0);
+  double all = 0.0;
+  MPI_Allreduce(&mine, &all, 1, MPI_DOUBLE, MPI_MAX, control);
+  return all;
+}
+
+[[noreturn]] void abort_run(MPI_Comm comm, const char* who, const char* what) {
+  std::fprintf(stderr, "grainflow: %s failed inside a collective call of the DEM on ranks: %s\n", who, what);
+  MPI_Abort(comm, 2);
+  std::abort();  // MPI_Abort does not return
+}
+
+// A call of rank 0 into the DEM's collectives. A failure there that the other ranks do not share leaves them
+// waiting inside the call: the run cannot go on, so it ends on every rank (MPI_Abort). A lost grain in a run
+// and the DEM's refusals of its set-up (broadcast from rank 0) are thrown on every rank at once: they go to
+// the caller, and rank 0 reports them.
+template <class F>
+auto collective(MPI_Comm comm, F&& call) {
+  try {
+    return call();
+  } catch (const dem::ParticleLostError&) {
+    throw;
+  } catch (const std::invalid_argument&) {
+    throw;
+  } catch (const std::exception& e) {
+    abort_run(comm, "rank 0", e.what());
+  } catch (...) {
+    abort_run(comm, "rank 0", "unknown exception");
+  }
+}
+
+// Rank 0's side: the collapse's DEM on ranks, each collective call announced to the other ranks first.
+class RankDem final : public CollapseDem {
+ public:
+  RankDem(MPI_Comm control, double time_scale, const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
+          const dem::ParticleStore& grains, const dem::EngineState* resumed)
+      : control_(control), time_scale_(time_scale) {
+    send(control_, kCreate, resumed ? 1 : 0);
+    dem_ = collective(control_, [&] {
+      return resumed ? std::make_unique<parallel::DistributedDem>(control_, cfg, mats, *resumed)
+                     : std::make_unique<parallel::DistributedDem>(control_, cfg, mats, grains);
+    });
+    if (resumed) {
+      steps0_ = resumed->stats.steps;
+      overlap0_ = resumed->stats.max_overlap_ratio;
+    } else {
+      warnings_ = dem::preflight(cfg, mats, grains).warnings;
+    }
+  }
+  ~RankDem() override {
+    send(control_, kDestroy);
+    dem_.reset();
+  }
+  RankDem(const RankDem&) = delete;
+  RankDem& operator=(const RankDem&) = delete;
+
+  double time() const override { return dem_->time(); }
+  double dt() const override { return dem_->dt(); }
+  std::uint64_t steps() const override { return steps0_ + dem_->stats().steps; }
+  void run(std::uint64_t steps) override {
+    send(control_, kRun, static_cast<std::int64_t>(steps));
+    gathered_ = false;
+    collective(control_, [&] {
+      dem_->run(steps);
+      return 0;
+    });
+  }
+  const dem::ParticleStore& particles() override {
+    if (!gathered_) {
+      send(control_, kGrains);
+      grains_ = collective(control_, [&] { return dem_->gather_grains(); });
+      gathered_ = true;
+    }
+    return grains_;
+  }
+  dem::EngineState capture_state() override {
+    send(control_, kState);
+    return collective(control_, [&] {
+      dem::EngineState s = dem_->gather_state();
+      s.stats.steps = steps();
+      s.stats.max_overlap_ratio = largest_overlap(control_, *dem_, overlap0_);
+      return s;
+    });
+  }
+  double max_overlap_ratio() override {
+    send(control_, kOverlap);
+    return collective(control_, [&] { return largest_overlap(control_, *dem_, overlap0_); });
+  }
+  std::vector<std::string> warnings() const override { return warnings_; }
+  dem::Engine* engine() override { return nullptr; }
+  Layout layout() const override {
+    const parallel::DistributedDemStats& s = dem_->stats();
+    return {dem_->ranks(), dem_->px(),        dem_->py(),
+            s.migrations,  s.worst_imbalance, s.worst_imbalance_time / time_scale_};
+  }
+
+ private:
+  MPI_Comm control_;
+  double time_scale_;
+  std::unique_ptr<parallel::DistributedDem> dem_;
+  std::uint64_t steps0_ = 0;
+  double overlap0_ = 0.0;
+  std::vector<std::string> warnings_;
+  dem::ParticleStore grains_;
+  bool gathered_ = false;
+};
+
+// The other ranks: rank 0's commands, until it stops. What every rank sees at once (a lost grain in a run;
+// a rank grid, settings or state the DEM's set-up refuses, broadcast from rank 0) is rank 0's to report; any
+// other failure ends the whole run.
+void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
+  std::unique_ptr<parallel::DistributedDem> dem;
+  for (;;) {
+    const Command c = receive(control);
+    try {
+      switch (c[0]) {
+        case kCreate: {
+          dem.reset();
+          const CollapseDemSetup setup = collapse_dem_setup(spec, threads);
+          dem = c[1] ? std::make_unique<parallel::DistributedDem>(control, setup.config, setup.materials,
+                                                                  dem::EngineState{})
+                     : std::make_unique<parallel::DistributedDem>(control, setup.config, setup.materials,
+                                                                  dem::ParticleStore{});
+          break;
+        }
+        case kRun:
+          dem->run(static_cast<std::uint64_t>(c[1]));
+          break;
+        case kGrains:
+          dem->gather_grains();
+          break;
+        case kState:
+          dem->gather_state();
+          largest_overlap(control, *dem, 0.0);
+          break;
+        case kOverlap:
+          largest_overlap(control, *dem, 0.0);
+          break;
+        case kDestroy:
+          dem.reset();
+          break;
+        case kStop:
+          return;
+        default:
+          throw std::logic_error("unknown command " + std::to_string(c[0]) + " from rank 0");
+      }
+    } catch (const dem::ParticleLostError& e) {
+      if (c[0] != kRun) abort_run(control, "a rank", e.what());
+    } catch (const std::invalid_argument& e) {
+      if (c[0] != kCreate) abort_run(control, "a rank", e.what());
+    } catch (const std::exception& e) {
+      abort_run(control, "a rank", e.what());
+    }
+  }
+}
+
+// The scenarios that run on several ranks: the dry collapse (its DEM on ranks). The fluid of a run with water
+// or air, the settling grain and the dam break run on one process.
+void check_runs_on_ranks(const api::JobSpec& spec, int ranks) {
+  std::string why;
+  if (spec.scenario.kind != api::scenario_kind::collapse)
+    why = "scenario.kind = " + std::string(api::enum_name(spec.scenario.kind)) + " runs on one process";
+  else if (spec.fluid.depth > 0.0)
+    why = "fluid.depth > 0: the water's CFD runs on one process";
+  else if (spec.fluid.air_in_dry_runs)
+    why = "fluid.air_in_dry_runs: the air's CFD runs on one process";
+  if (!why.empty())
+    throw std::invalid_argument("cannot run on " + std::to_string(ranks) +
+                                " MPI ranks: only the dry collapse runs on several ranks in this build (" +
+                                why + "); start it as one process");
+}
+
+// Threads per rank: the options', the spec's, or the node's cores shared by the ranks on it.
+int threads_per_rank(MPI_Comm comm, const api::JobSpec& spec, const RunOptions& options) {
+  if (options.threads > 0) return options.threads;
+  if (spec.numerics.threads > 0) return static_cast<int>(spec.numerics.threads);
+  MPI_Comm node;
+  MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+  int on_node = 1;
+  MPI_Comm_size(node, &on_node);
+  MPI_Comm_free(&node);
+  return std::max(1, omp_get_num_procs() / std::max(1, on_node));
+}
+
+}  // namespace
+
+bool launched_by_mpi() {
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"})
+    if (const char* v = std::getenv(name); v && *v) return true;
+  return false;
+}
+
+std::optional<RunSummary> run_job_on_ranks(MPI_Comm comm, const api::JobSpec& spec,
+                                           const RunOptions& options) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  if (size == 1) return run_job(spec, options);
+  check_runs_on_ranks(spec, size);
+  RunOptions ranked = options;
+  ranked.threads = threads_per_rank(comm, spec, options);
+  MPI_Comm control;
+  MPI_Comm_dup(comm, &control);
+  if (rank != 0) {
+    serve(control, spec, ranked.threads);
+    MPI_Comm_free(&control);
+    return std::nullopt;
+  }
+  const double time_scale = std::sqrt(spec.column.h0 / physical_constants::gravity);
+  ranked.collapse_dem = [control, time_scale](const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
+                                              dem::ParticleStore grains, const dem::EngineState* resumed) {
+    return std::make_unique<RankDem>(control, time_scale, cfg, mats, grains, resumed);
+  };
+  std::optional<RunSummary> summary;
+  try {
+    summary = run_job(spec, ranked);
+  } catch (...) {
+    send(control, kStop);
+    MPI_Comm_free(&control);
+    throw;
+  }
+  send(control, kStop);
+  MPI_Comm_free(&control);
+  return summary;
+}
+
+}  // namespace grainflow::run

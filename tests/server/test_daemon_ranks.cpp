@@ -1,0 +1,87 @@
+// grainflowd running a job on two MPI ranks (numerics.ranks = 2): the local executor starts it through
+// mpirun, follows its progress, cancels it, and refuses more ranks than --max-ranks or a job that cannot run
+// on ranks with a field error. Release build only (label mpi): LeakSanitizer reports Open MPI's own
+// allocations in any MPI program, and the sanitizer builds do not build the `grainflow` CLI the ranks run.
+#include "daemon_process.hpp"
+
+namespace {
+
+using namespace grainflow_test;
+using nlohmann::json;
+namespace http = boost::beast::http;
+
+std::vector<std::string> daemon_args(int max_ranks) {
+  return {"--workers",          "1",           "--threads-per-job",      "2", "--packing-cache",
+          GRAINFLOW_TEST_CACHE, "--max-ranks", std::to_string(max_ranks)};
+}
+
+std::string submit(unsigned short port, const std::string& body) {
+  const Reply r = request_once(port, http::verb::post, "/api/v1/jobs", body);
+  EXPECT_EQ(r.status, 201u) << r.body;
+  return json::parse(r.body).value("id", "");
+}
+
+TEST(DaemonRanks, AJobOnTwoRanksRunsThroughMpirunWithItsProgress) {
+  Daemon d(daemon_args(2));
+  ASSERT_NE(d.port(), 0) << d.output();
+  const std::string id = submit(
+      d.port(),
+      R"({"preset": "D1", "resolution": "tiny", "set": {"numerics.end_T": 3.0, "numerics.ranks": 2}})");
+  // Progress of the collapse phase, read from the ranks' run while it runs.
+  const json running = wait_for(d.port(), id, [](const json& j) {
+    return finished(j) || (j["progress"].is_object() && j["progress"].value("phase", "") == "collapse");
+  });
+  EXPECT_EQ(running["progress"].value("phase", ""), "collapse") << running.dump();
+  const json job = wait_for(d.port(), id, finished);
+  ASSERT_EQ(job["status"], "succeeded") << job.dump() << d.output();
+  EXPECT_EQ(job["summary"]["ranks"], 2);
+  EXPECT_EQ(job["summary"]["rank_grid"], json::array({2, 1}));
+  EXPECT_GT(job["summary"]["migrations"].get<int>(), 1);  // grains changed ranks after the first distribution
+  // The issue's load-balance goal (max / mean work of the ranks), here on 2 ranks through T = 3.
+  EXPECT_LE(job["summary"]["worst_imbalance"].get<double>(), 1.15);
+  EXPECT_GT(job["summary"]["grains"].get<int>(), 1000);
+  const Reply series = request_once(d.port(), http::verb::get, "/api/v1/jobs/" + id + "/series");
+  ASSERT_EQ(series.status, 200u) << series.body;
+  EXPECT_EQ(json::parse(series.body)["series"]["T"].size(), 31U);  // T = 0, 0.1, ..., 3
+}
+
+TEST(DaemonRanks, CancelStopsAJobOnRanksAndKeepsItsPartialResult) {
+  Daemon d(daemon_args(2));
+  ASSERT_NE(d.port(), 0) << d.output();
+  const std::string id = submit(
+      d.port(),
+      R"({"preset": "D2", "resolution": "tiny", "set": {"numerics.end_T": 4.0, "numerics.ranks": 2}})");
+  wait_for(d.port(), id, [](const json& j) {
+    return finished(j) || (j["progress"].is_object() && j["progress"].value("phase", "") == "collapse");
+  });
+  const auto asked = std::chrono::steady_clock::now();
+  EXPECT_EQ(request_once(d.port(), http::verb::post, "/api/v1/jobs/" + id + "/cancel").status, 202u);
+  const json job = wait_for(d.port(), id, finished, 60);
+  const double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - asked).count();
+  EXPECT_EQ(job["status"], "cancelled") << job.dump() << d.output();
+  // SIGTERM through mpirun to both ranks, rank 0's stop checkpoint and result file: a few seconds at most.
+  EXPECT_LT(latency, 10.0);
+  EXPECT_LT(job["summary"].value("final_T", 4.0), 4.0);
+  EXPECT_EQ(request_once(d.port(), http::verb::get, "/api/v1/jobs/" + id + "/series").status, 200u);
+}
+
+TEST(DaemonRanks, RanksAboveTheLimitOrForAScenarioThatCannotUseThemAreFieldErrors) {
+  Daemon one(daemon_args(1));
+  ASSERT_NE(one.port(), 0) << one.output();
+  const Reply above = request_once(one.port(), http::verb::post, "/api/v1/jobs",
+                                   R"({"preset": "D1", "resolution": "tiny", "set": {"numerics.ranks": 2}})");
+  EXPECT_EQ(above.status, 400u) << above.body;
+  EXPECT_NE(above.body.find("numerics.ranks"), std::string::npos) << above.body;
+  EXPECT_NE(above.body.find("limit of 1 rank per job"), std::string::npos) << above.body;
+
+  Daemon two(daemon_args(2));
+  ASSERT_NE(two.port(), 0) << two.output();
+  const Reply submerged =
+      request_once(two.port(), http::verb::post, "/api/v1/jobs",
+                   R"({"preset": "S1", "resolution": "tiny", "set": {"numerics.ranks": 2}})");
+  EXPECT_EQ(submerged.status, 400u) << submerged.body;
+  EXPECT_NE(submerged.body.find("only the dry collapse runs on several ranks"), std::string::npos)
+      << submerged.body;
+}
+
+}  // namespace

@@ -1,0 +1,302 @@
+// A job run on MPI ranks (run_on_ranks.hpp) against the same job run as one process: the tiny dry D1
+// collapse with the periodic slab and with side walls, a checkpoint written on 2 ranks resumed on every rank
+// of the run and on one process, and the refusal of what does not run on ranks. Run by mpirun on 1–4 ranks.
+//
+// Across rank counts the runs are not bitwise (docs/parallel.md "Determinism": the force on a grain sums the
+// same contact terms in its rank's slot order), so the equivalence asserted is the issue's: the runout series
+// on R ranks stays within the spread of the packing seeds of the one-process run, and so does the kinetic
+// energy. One rank runs the one-process code itself (bitwise).
+#include <mpi.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "grainflow/api/presets.hpp"
+#include "grainflow/api/spec_io.hpp"
+#include "grainflow/solver/io/result_file.hpp"
+#include "grainflow/solver/run/run_on_ranks.hpp"
+
+namespace grainflow::run {
+namespace {
+
+int world_rank() {
+  int r = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &r);
+  return r;
+}
+int world_size() {
+  int s = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &s);
+  return s;
+}
+
+// A directory of this test process group (rank 0's pid, shared with the other ranks).
+std::filesystem::path work_dir() {
+  static const std::filesystem::path dir = [] {
+    long pid = world_rank() == 0 ? static_cast<long>(::getpid()) : 0L;
+    MPI_Bcast(&pid, 1, MPI_LONG, 0, MPI_COMM_WORLD);
+    auto d = std::filesystem::temp_directory_path() /
+             ("grainflow-ranks-" + std::to_string(pid) + "-np" + std::to_string(world_size()));
+    if (world_rank() == 0) std::filesystem::create_directories(d);
+    MPI_Barrier(MPI_COMM_WORLD);
+    return d;
+  }();
+  return dir;
+}
+
+// fn on rank 0 while the others wait without spinning a core (they share this machine's two).
+template <class F>
+void on_root(F&& fn) {
+  if (world_rank() == 0) fn();
+  MPI_Request request;
+  MPI_Ibarrier(MPI_COMM_WORLD, &request);
+  for (int done = 0; !done;) {
+    MPI_Test(&request, &done, MPI_STATUS_IGNORE);
+    if (!done) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
+api::JobSpec tiny_d1(bool walls, int seed, double end_T) {
+  std::vector<std::string> sets = {"numerics.end_T=" + std::to_string(end_T),
+                                   "numerics.seed=" + std::to_string(seed), "numerics.threads=1"};
+  if (walls) sets.push_back("tank.sides=walls");
+  api::SpecRequest request{"D1", "tiny", nullptr, sets, nullptr};
+  api::JobSpec spec;
+  EXPECT_TRUE(api::build_spec(request, spec).ok());
+  spec.output.snapshot_interval_T = 1.0;
+  return spec;
+}
+
+RunOptions options_for(const std::string& name) {
+  RunOptions o;
+  o.output = work_dir() / (name + ".h5");
+  o.threads = 1;
+  o.packing_cache_dir = GRAINFLOW_TEST_CACHE;
+  return o;
+}
+
+struct Series {
+  std::vector<double> T, front, energy;
+};
+Series read_series(const std::filesystem::path& path) {
+  io::ResultReader r(path);
+  return {r.series("T"), r.series("front_x"), r.series("kinetic_energy")};
+}
+
+double max_difference(const std::vector<double>& a, const std::vector<double>& b) {
+  EXPECT_EQ(a.size(), b.size());
+  double d = 0.0;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) d = std::max(d, std::abs(a[i] - b[i]));
+  return d;
+}
+
+// Removes this process group's directory when the tests are done.
+class RemoveWorkDir : public testing::Environment {
+ public:
+  void TearDown() override {
+    const auto dir = work_dir();
+    MPI_Barrier(MPI_COMM_WORLD);
+    if (world_rank() == 0) std::filesystem::remove_all(dir);
+  }
+};
+[[maybe_unused]] const auto* const remove_work_dir = testing::AddGlobalTestEnvironment(new RemoveWorkDir);
+
+constexpr double end_T = 2.0;
+
+// The one-process run of seeds 1, 2 and 3 (rank 0 only; empty elsewhere), made once per tank for all tests.
+const std::vector<Series>& one_process_seeds(bool walls) {
+  static std::map<bool, std::vector<Series>> made;
+  auto& seeds = made[walls];
+  on_root([&] {
+    for (int seed = static_cast<int>(seeds.size()) + 1; seed <= 3; ++seed) {
+      const std::string name = std::string(walls ? "walls" : "slab") + "-seed" + std::to_string(seed);
+      ASSERT_EQ(run_job(tiny_d1(walls, seed, end_T), options_for(name)).status, "succeeded");
+      seeds.push_back(read_series(work_dir() / (name + ".h5")));
+    }
+  });
+  return seeds;
+}
+
+class RunOnRanksCollapse : public testing::TestWithParam<bool> {};
+
+// The spread of the one-process run over packing seeds: the largest difference between any two of the runs.
+double seed_spread(const std::vector<Series>& runs, std::vector<double> Series::*field) {
+  double spread = 0.0;
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    for (std::size_t j = i + 1; j < runs.size(); ++j)
+      spread = std::max(spread, max_difference(runs[i].*field, runs[j].*field));
+  return spread;
+}
+
+double time_mean(const std::vector<double>& v) {
+  double sum = 0.0;
+  for (double x : v) sum += x;
+  return v.empty() ? 0.0 : sum / static_cast<double>(v.size());
+}
+
+// The equivalence with one process, measured against the spread of three packing seeds of the one-process
+// run (the largest difference between two of them: the variation a user already accepts between runs):
+// - the front (the runout series, the criterion): the largest difference from the one-process run
+//   over the series within the seeds' largest difference;
+// - the kinetic energy history: its mean over the series within the seeds' spread of that mean.
+// Once rounding differences have grown through the flow (here after T ~ 1: the rows agree to 6 digits
+// before) a run on ranks is one more realisation of the same collapse. The kinetic energy row by row is not
+// asserted: at T = 2 it is still rising and set by a few fast grains, and the walled tank on 3 ranks ends
+// 6 % outside the seeds' largest row difference while its time mean is within half their spread.
+
+TEST_P(RunOnRanksCollapse, AgreesWithOneProcessWithinTheSpreadOfThreeSeeds) {
+  const bool walls = GetParam();
+  const std::string tag = walls ? "walls" : "slab";
+  const api::JobSpec spec = tiny_d1(walls, 1, end_T);
+  const std::vector<Series>& seeds = one_process_seeds(walls);
+  const auto summary = run_job_on_ranks(MPI_COMM_WORLD, spec, options_for(tag + "-ranks"));
+  ASSERT_EQ(summary.has_value(), world_rank() == 0);
+  if (world_rank() != 0) return;
+  ASSERT_EQ(seeds.size(), 3U);
+  const Series* one = &seeds[0];
+  EXPECT_EQ(summary->status, "succeeded");
+  EXPECT_EQ(summary->ranks.ranks, world_size());
+  EXPECT_EQ(summary->ranks.px * summary->ranks.py, world_size());
+  const Series ranks = read_series(work_dir() / (tag + "-ranks.h5"));
+  ASSERT_EQ(ranks.T, one->T);  // the same output times
+  const double front_spread = seed_spread(seeds, &Series::front);
+  double energy_spread = 0.0;
+  for (const Series& x : seeds)
+    for (const Series& y : seeds)
+      energy_spread = std::max(energy_spread, time_mean(x.energy) - time_mean(y.energy));
+  const double front_diff = max_difference(ranks.front, one->front);
+  const double energy_diff = std::abs(time_mean(ranks.energy) - time_mean(one->energy));
+  std::printf(
+      "[ %s on %d ranks (%d x %d), %llu migrations, worst imbalance %.3f ] front: max |ranks - one| "
+      "%.3e m, spread of 3 seeds %.3e m; mean kinetic energy: |ranks - one| %.3e J, spread of 3 seeds %.3e "
+      "J\n",
+      tag.c_str(), world_size(), summary->ranks.px, summary->ranks.py,
+      static_cast<unsigned long long>(summary->ranks.migrations), summary->ranks.worst_imbalance, front_diff,
+      front_spread, energy_diff, energy_spread);
+  EXPECT_GT(front_spread, 0.0);  // the seeds do differ (else the criterion would be bitwise identity)
+  EXPECT_LE(front_diff, front_spread);
+  EXPECT_LE(energy_diff, energy_spread);
+  // Before the rounding differences have grown (T <= 0.5, ~3500 steps: the gate still lifting, the column
+  // barely moving) the run on ranks is the one-process run to rounding. Measured on 2-4 ranks: the front
+  // within 4e-16 m of the one-process run's (1e-13 d), the kinetic energy within 1e-10 of its
+  // largest value there. Asserted: the front within 1e-6 d and the kinetic energy within 1e-8 (100 times the
+  // largest measured, for other builds). Catches a systematic error (a ghost force lost or doubled, a
+  // history dropped at a migration) that the seed spread would hide.
+  double early_front_diff = 0.0, early_energy_diff = 0.0, early_energy_max = 0.0;
+  for (std::size_t i = 0; i < std::min(ranks.T.size(), one->T.size()) && one->T[i] <= 0.5 + 1e-9; ++i) {
+    early_front_diff = std::max(early_front_diff, std::abs(ranks.front[i] - one->front[i]));
+    early_energy_diff = std::max(early_energy_diff, std::abs(ranks.energy[i] - one->energy[i]));
+    early_energy_max = std::max(early_energy_max, one->energy[i]);
+  }
+  std::printf(
+      "[ %s on %d ranks ] T <= 0.5: front max |ranks - one| %.3e m, kinetic energy max |ranks - one| / "
+      "max %.3e\n",
+      tag.c_str(), world_size(), early_front_diff, early_energy_diff / early_energy_max);
+  EXPECT_LE(early_front_diff, 1e-6 * spec.grains.diameter);
+  EXPECT_LE(early_energy_diff, 1e-8 * early_energy_max);
+  io::ResultReader r(work_dir() / (tag + "-ranks.h5"));
+  EXPECT_EQ(r.number_attribute("ranks"), world_size());
+  // Every grain in the snapshots, each once (the gathered grains of every rank).
+  const std::vector<double> ids = r.dataset("snapshots/2/particles/id");
+  std::vector<double> sorted = ids;
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_EQ(static_cast<std::int64_t>(sorted.size()), summary->grains);
+  EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end());
+}
+
+INSTANTIATE_TEST_SUITE_P(SlabAndWalls, RunOnRanksCollapse, testing::Values(false, true),
+                         [](const auto& info) { return info.param ? "SideWalls" : "PeriodicSlab"; });
+
+// A checkpoint written by the first two ranks (the run cancelled at T >= 1: the stop checkpoint, the state
+// gathered from both) resumed on every rank of the run and on one process: both finish, both keep the rows
+// written before the stop bitwise, and both stay within the spread of three seeds of the uninterrupted
+// one-process run.
+TEST(RunOnRanks, ACheckpointOfTwoRanksResumesOnEveryRankAndOnOneProcess) {
+  if (world_size() < 3) GTEST_SKIP() << "needs 3 or more ranks (written on 2, resumed on all)";
+  const api::JobSpec spec = tiny_d1(false, 1, end_T);
+  MPI_Comm pair;
+  MPI_Comm_split(MPI_COMM_WORLD, world_rank() < 2 ? 0 : MPI_UNDEFINED, world_rank(), &pair);
+  const auto checkpoints = work_dir() / "checkpoints";
+  std::atomic<bool> cancel{false};
+  std::optional<RunSummary> first;
+  // The pair runs while the other ranks wait (on_root's sleeping barrier, entered by the pair afterwards).
+  if (pair != MPI_COMM_NULL) {
+    RunOptions o = options_for("first");
+    o.checkpoint_dir = checkpoints;
+    o.progress_interval_s = 0.0;
+    o.cancel = &cancel;
+    o.on_progress = [&](const Progress& p) {
+      if (p.T >= 1.0) cancel.store(true);
+    };
+    first = run_job_on_ranks(pair, spec, o);
+    MPI_Comm_free(&pair);
+  }
+  on_root([] {});
+  std::filesystem::path copy = work_dir() / "checkpoints-copy";
+  on_root([&] {
+    ASSERT_TRUE(first);
+    EXPECT_EQ(first->status, "cancelled");
+    EXPECT_EQ(first->ranks.ranks, 2);
+    std::filesystem::copy(checkpoints, copy);  // the one-process resume below continues from the same one
+  });
+  RunOptions resumed = options_for("resumed");
+  resumed.checkpoint_dir = checkpoints;
+  resumed.resume = true;
+  const auto on_all = run_job_on_ranks(MPI_COMM_WORLD, spec, resumed);
+  const std::vector<Series>& seeds = one_process_seeds(false);
+  on_root([&] {
+    RunOptions o = options_for("resumed-one");
+    o.checkpoint_dir = copy;
+    o.resume = true;
+    const RunSummary one_process = run_job(spec, o);
+    ASSERT_TRUE(on_all);
+    for (const RunSummary* s : {&*on_all, &one_process}) {
+      EXPECT_EQ(s->status, "succeeded");
+      EXPECT_GE(s->resumed_from_T, 1.0);
+      EXPECT_LT(s->resumed_from_T, 1.2);
+    }
+    EXPECT_EQ(on_all->ranks.ranks, world_size());
+    EXPECT_EQ(one_process.ranks.ranks, 1);
+    const Series stopped = read_series(work_dir() / "first.h5");
+    const Series& whole = seeds[0];
+    const double spread = seed_spread(seeds, &Series::front);
+    for (const char* name : {"resumed", "resumed-one"}) {
+      const Series s = read_series(work_dir() / (std::string(name) + ".h5"));
+      ASSERT_EQ(s.T, whole.T) << name;
+      ASSERT_LE(stopped.front.size(), s.front.size());
+      for (std::size_t i = 0; i < stopped.front.size(); ++i) EXPECT_EQ(s.front[i], stopped.front[i]) << name;
+      EXPECT_LE(max_difference(s.front, whole.front), spread) << name;
+    }
+  });
+}
+
+// What runs on one process only is refused on every rank, before any rank starts (so none waits for another).
+TEST(RunOnRanks, ScenariosOtherThanTheDryCollapseAreRefusedOnEveryRank) {
+  if (world_size() < 2) GTEST_SKIP() << "one rank runs every scenario";
+  for (const char* preset : {"settling", "dam_break", "S1"}) {
+    api::SpecRequest request{preset, "tiny", nullptr, {}, nullptr};
+    api::JobSpec spec;
+    ASSERT_TRUE(api::build_spec(request, spec).ok());
+    try {
+      run_job_on_ranks(MPI_COMM_WORLD, spec, options_for(std::string("refused-") + preset));
+      ADD_FAILURE() << preset << " ran on " << world_size() << " ranks";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("only the dry collapse runs on several ranks"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace grainflow::run
