@@ -37,7 +37,8 @@ TEST(DaemonRanks, AJobOnTwoRanksRunsThroughMpirunWithItsProgress) {
   EXPECT_EQ(job["summary"]["ranks"], 2);
   EXPECT_EQ(job["summary"]["rank_grid"], json::array({2, 1}));
   EXPECT_GT(job["summary"]["migrations"].get<int>(), 1);  // grains changed ranks after the first distribution
-  // The load-balance goal (max / mean work of the ranks), here on 2 ranks through T = 3.
+  // The load-balance goal of docs/parallel.md (max / mean work of the ranks at most 1.15), here on 2 ranks
+  // through T = 3.
   EXPECT_LE(job["summary"]["worst_imbalance"].get<double>(), 1.15);
   EXPECT_GT(job["summary"]["grains"].get<int>(), 1000);
   const Reply series = request_once(d.port(), http::verb::get, "/api/v1/jobs/" + id + "/series");

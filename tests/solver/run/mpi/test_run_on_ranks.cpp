@@ -3,7 +3,7 @@
 // of the run and on one process, and the refusal of what does not run on ranks. Run by mpirun on 1–4 ranks.
 //
 // Across rank counts the runs are not bitwise (docs/parallel.md "Determinism": the force on a grain sums the
-// same contact terms in its rank's slot order), so the equivalence asserted is the issue's: the runout series
+// same contact terms in its rank's slot order), so the equivalence asserted is statistical: the runout series
 // on R ranks stays within the spread of the packing seeds of the one-process run, and so does the kinetic
 // energy. One rank runs the one-process code itself (bitwise).
 #include <mpi.h>
@@ -147,7 +147,7 @@ double time_mean(const std::vector<double>& v) {
 
 // The equivalence with one process, measured against the spread of three packing seeds of the one-process
 // run (the largest difference between two of them: the variation a user already accepts between runs):
-// - the front (the runout series, the criterion): the largest difference from the one-process run
+// - the front (the runout series): the largest difference from the one-process run
 //   over the series within the seeds' largest difference;
 // - the kinetic energy history: its mean over the series within the seeds' spread of that mean.
 // Once rounding differences have grown through the flow (here after T ~ 1: the rows agree to 6 digits
