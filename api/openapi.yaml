@@ -690,6 +690,12 @@ components:
           type: number
           minimum: 0
           description: 'memory of a rank other than 0 (rank 0 needs memory_bytes: it packs and gathers all grains)'
+        particle_steps: {type: number, minimum: 0, description: 'grains x dem_steps'}
+        projected_cores: {type: integer, minimum: 1, description: 'numerics.ranks x numerics.threads (threads 0 counts as 1)'}
+        projected_wall_s:
+          type: [number, "null"]
+          minimum: 0
+          description: 'the collapse to end_time on projected_cores, from the measured rates of docs/scaling.md (an upper bound when the run stops at rest); null for the settling grain and the dam break'
     Progress:
       type: [object, "null"]
       properties:
@@ -710,6 +716,15 @@ components:
             kinetic_ratio: {type: number, description: 'settling kinetic energy KE / (N m g d)'}
             kinetic_tolerance: {type: number, description: 'the stage ends below this'}
             steps_left: {type: [integer, "null"], description: 'extrapolated from the decay of ln KE; null when unknown'}
+        ranks:
+          type: [object, "null"]
+          description: a run on MPI ranks only (numerics.ranks > 1)
+          properties:
+            ranks: {type: integer, minimum: 2}
+            rank_grid: {type: array, items: {type: integer, minimum: 1}, minItems: 2, maxItems: 2, description: '[boxes along x, boxes along y]'}
+            migrations: {type: integer, minimum: 0}
+            imbalance: {type: number, minimum: 1, description: 'max / mean work of the ranks over the period ending at the last migration'}
+            worst_imbalance: {type: number, minimum: 1, description: 'the largest imbalance so far'}
     JobFields:
       description: The fields of a job in every form
       type: object

@@ -1,5 +1,6 @@
 #include "spec_commands.hpp"
 
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -60,6 +61,17 @@ int run_spec(const SpecOptions& o) {
     if (report.ok()) {
       std::cout << api::to_json(spec).dump(2) << "\n";
       std::cerr << "spec_hash: " << api::spec_hash(spec) << "\n";
+      const api::SpecEstimate e = api::estimate(spec);
+      std::cerr << "estimate: " << e.grains << " grains, " << e.dem_steps << " DEM steps, memory "
+                << std::lround(e.memory_bytes / 1e6) << " MB";
+      if (e.ranks > 1)
+        std::cerr << " on rank 0, " << std::lround(e.memory_per_rank_bytes / 1e6) << " MB on "
+                  << (e.ranks == 2 ? std::string("rank 1")
+                                   : "each of ranks 1-" + std::to_string(e.ranks - 1));
+      if (e.projected_wall_s > 0.0)
+        std::cerr << "; projected " << std::lround(e.projected_wall_s) << " s on " << e.projected_cores
+                  << (e.projected_cores == 1 ? " core" : " cores") << " (docs/scaling.md)";
+      std::cerr << "\n";
     }
   }
   return report.ok() ? exit_ok : exit_invalid_spec;

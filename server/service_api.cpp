@@ -48,11 +48,25 @@ ServiceApi::ServiceApi(const ServerConfig& config, std::optional<JobServices> jo
       running.status = JobStatus::running;
       running.limit = 500;
       double throughput = 0.0;
-      for (const auto& j : jobs->store.list(running).jobs)
-        if (j.progress.is_object()) throughput += j.progress.value("particle_steps_per_s", 0.0);
+      std::int64_t ranks_busy = 0;
+      std::ostringstream imbalance;  // one line per running job on MPI ranks (its progress's `ranks`)
+      for (const auto& j : jobs->store.list(running).jobs) {
+        if (!j.progress.is_object()) continue;
+        throughput += j.progress.value("particle_steps_per_s", 0.0);
+        const auto r = j.progress.find("ranks");
+        if (r == j.progress.end() || !r->is_object()) continue;
+        ranks_busy += r->value("ranks", std::int64_t{0});
+        imbalance << "grainflow_job_rank_imbalance{job=\"" << j.id << "\"} " << r->value("imbalance", 1.0)
+                  << "\n";
+      }
       out << "# HELP grainflow_particle_steps_per_second Sum over running jobs.\n"
           << "# TYPE grainflow_particle_steps_per_second gauge\ngrainflow_particle_steps_per_second "
           << throughput << "\n";
+      out << "# HELP grainflow_ranks_busy MPI ranks of the running jobs on ranks.\n"
+          << "# TYPE grainflow_ranks_busy gauge\ngrainflow_ranks_busy " << ranks_busy << "\n"
+          << "# HELP grainflow_job_rank_imbalance Max over mean work of a running job's ranks, at its last "
+             "migration.\n# TYPE grainflow_job_rank_imbalance gauge\n"
+          << imbalance.str();
       out << "# HELP grainflow_workers_busy Workers running a job.\n# TYPE grainflow_workers_busy gauge\n"
           << "grainflow_workers_busy " << (jobs->pool ? jobs->pool->running() : 0) << "\n";
       out << "# HELP grainflow_disk_used_bytes Bytes of the result files under the data directory.\n"

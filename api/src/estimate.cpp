@@ -21,8 +21,32 @@ constexpr double snapshot_bytes_per_grain = 8.0 * 8.0;
 constexpr double snapshot_bytes_per_cell = 8.0 * 8.0;
 constexpr double bytes_per_series_row = 16.0 * 8.0;
 
+// Projected wall time (docs/scaling.md, "The projected time"). Rates of this project's 2-core development
+// machine: the whole D1 paper-resolution run on 2 threads, list rebuilds, walls, gate and outputs included,
+// 9.47e6 particle-steps/s, so 4.735e6 per core (docs/validation.md, "Time to solution"); the coupling adds
+// 3 % at paper resolution (S1: void fraction, forces and fluid 128 s beside 3771 s of DEM). On ranks each
+// rank computes its share of the grains and its ghosts (rank_share below) and pays the migrations: 4.8 us
+// per grain it holds, one migration every 122 steps (docs/scaling.md, "A scaling model").
+constexpr double particle_steps_per_core_s = 9.47e6 / 2.0;
+constexpr double coupling_overhead = 1.03;
+constexpr double migration_s_per_grain_step = 4.8e-6 / 122.0;
+
 double cells_along(double length, double cell) {
   return std::max(1.0, std::round(length / cell));
+}
+
+// The grains a rank computes, as a share of all: its own and its ghosts. The rank grid px x py = ranks with
+// the least cut length over the column (l0 x width), as DistributedDem chooses it; the ghosts of a cut are
+// the grains within the ghost width G on either side, 2 G x cut length x h0 at phi0, shared by the ranks.
+double compute_share(const JobSpec& s, const SpecEstimate& e) {
+  const auto ranks = static_cast<double>(e.ranks);
+  if (e.ranks <= 1) return 1.0;
+  const double l = s.column.l0, w = s.tank.width;
+  double cut = (ranks - 1.0) * w;  // px = ranks, py = 1
+  for (std::int64_t px = 1; px <= e.ranks; ++px)
+    if (e.ranks % px == 0)
+      cut = std::min(cut, static_cast<double>(px - 1) * w + static_cast<double>(e.ranks / px - 1) * l);
+  return std::min(1.0, 1.0 / ranks + 2.0 * e.ghost_width * cut / (ranks * l * w));
 }
 
 }  // namespace
@@ -97,6 +121,16 @@ SpecEstimate estimate(const JobSpec& s) {
       1.0, 1.0 / static_cast<double>(e.ranks) + (e.ranks > 1 ? 2.0 * e.ghost_width / s.column.l0 : 0.0));
   e.memory_per_rank_bytes =
       e.ranks > 1 ? bytes_per_grain * static_cast<double>(e.grains) * rank_share : e.memory_bytes;
+  e.particle_steps = static_cast<double>(e.grains) * static_cast<double>(e.dem_steps);
+  e.projected_cores = e.ranks * std::max<std::int64_t>(1, s.numerics.threads);
+  if (e.grains > 0 && kind == scenario_kind::collapse) {
+    const auto threads = static_cast<double>(std::max<std::int64_t>(1, s.numerics.threads));
+    const double grains_per_rank = static_cast<double>(e.grains) * compute_share(s, e);
+    const double step_s =
+        grains_per_rank / (particle_steps_per_core_s * threads) * (e.solves_fluid ? coupling_overhead : 1.0) +
+        (e.ranks > 1 ? grains_per_rank * migration_s_per_grain_step : 0.0);
+    e.projected_wall_s = step_s * static_cast<double>(e.dem_steps);
+  }
   const double end_T = e.end_time / e.time_scale;
   e.snapshots = saturating_count(std::floor(end_T / s.output.snapshot_interval_T) + 1.0);
   e.series_rows = saturating_count(std::floor(end_T / s.output.series_interval_T) + 1.0);
@@ -108,30 +142,34 @@ SpecEstimate estimate(const JobSpec& s) {
 }
 
 nlohmann::json to_json(const SpecEstimate& e) {
-  return {{"aspect_ratio", e.aspect_ratio},
-          {"reference_height_m", e.reference_height},
-          {"time_scale_s", e.time_scale},
-          {"end_time_s", e.end_time},
-          {"grains", e.grains},
-          {"d_min_m", e.d_min},
-          {"d_max_m", e.d_max},
-          {"rayleigh_time_s", e.rayleigh_time},
-          {"dem_dt_s", e.dem_dt},
-          {"dem_dt_over_rayleigh", e.dem_dt_over_rayleigh},
-          {"dem_steps", e.dem_steps},
-          {"cells", e.cells},
-          {"cell_count", e.cell_count},
-          {"solves_fluid", e.solves_fluid},
-          {"cell_over_d", e.cell_over_d},
-          {"particle_relaxation_time_s", e.particle_relaxation_time},
-          {"memory_bytes", e.memory_bytes},
-          {"cfd_steps", e.cfd_steps},
-          {"snapshots", e.snapshots},
-          {"series_rows", e.series_rows},
-          {"output_bytes", e.output_bytes},
-          {"ranks", e.ranks},
-          {"ghost_width_m", e.ghost_width},
-          {"memory_per_rank_bytes", e.memory_per_rank_bytes}};
+  return {
+      {"aspect_ratio", e.aspect_ratio},
+      {"reference_height_m", e.reference_height},
+      {"time_scale_s", e.time_scale},
+      {"end_time_s", e.end_time},
+      {"grains", e.grains},
+      {"d_min_m", e.d_min},
+      {"d_max_m", e.d_max},
+      {"rayleigh_time_s", e.rayleigh_time},
+      {"dem_dt_s", e.dem_dt},
+      {"dem_dt_over_rayleigh", e.dem_dt_over_rayleigh},
+      {"dem_steps", e.dem_steps},
+      {"cells", e.cells},
+      {"cell_count", e.cell_count},
+      {"solves_fluid", e.solves_fluid},
+      {"cell_over_d", e.cell_over_d},
+      {"particle_relaxation_time_s", e.particle_relaxation_time},
+      {"memory_bytes", e.memory_bytes},
+      {"cfd_steps", e.cfd_steps},
+      {"snapshots", e.snapshots},
+      {"series_rows", e.series_rows},
+      {"output_bytes", e.output_bytes},
+      {"ranks", e.ranks},
+      {"ghost_width_m", e.ghost_width},
+      {"memory_per_rank_bytes", e.memory_per_rank_bytes},
+      {"particle_steps", e.particle_steps},
+      {"projected_cores", e.projected_cores},
+      {"projected_wall_s", e.projected_wall_s > 0.0 ? nlohmann::json(e.projected_wall_s) : nlohmann::json()}};
 }
 
 }  // namespace grainflow::api

@@ -1,13 +1,15 @@
 // grainflow-bench-parallel-dem: the DEM on MPI ranks (parallel::DistributedDem) on the reference case, for
 // comparing R ranks × 1 thread with 1 rank × T threads. Prints CSV rows (header first) on rank 0:
 //   case,runner,grains,ranks,threads,grid,steps,rate,migrations,ghosts_mean,ghost_values_per_step,imbalance,
-//   migration_s,exchange_s
+//   migration_s,exchange_s,gather_grains_s,gather_state_s
 // rate: particle-steps per second over --steps steps after 10 untimed ones (the slowest rank's wall time);
 // runner: `engine` (dem::Engine::run on one process, printed with -np 1 only: today's one-process run) or
 // `ranks` (DistributedDem); ghosts_mean: ghost grains per rank at the end; ghost_values_per_step: doubles
 // sent by all ranks per step in the ghost updates (15 per ghost); imbalance: the worst max/mean work;
 // migration_s, exchange_s: the slowest rank's wall time in the timed steps' migrations and in the per-step
-// ghost updates with their reduction (a rank waiting for a slower one counts there).
+// ghost updates with their reduction (a rank waiting for a slower one counts there); gather_grains_s,
+// gather_state_s: the wall time of one gather of all grains (an output's) and of the whole state (a
+// checkpoint's) on rank 0 after the timed steps, the mean of 3, the slowest rank's (0 on the engine row).
 // Usage: mpirun -np R grainflow-bench-parallel-dem [--case reference|1M] [--threads T] [--steps N]
 //        [--grid PXxPY]
 // The packing is the one `grainflow-bench dem` caches (GRAINFLOW_BENCH_CACHE or next to that binary, passed
@@ -71,14 +73,14 @@ void run(const Options& o) {
   if (rank == 0)
     std::printf(
         "case,runner,grains,ranks,threads,grid,steps,rate,migrations,ghosts_mean,ghost_values_per_step,"
-        "imbalance,migration_s,exchange_s\n");
+        "imbalance,migration_s,exchange_s,gather_grains_s,gather_state_s\n");
   if (ranks == 1) {
     dem::Engine e(cfg, mats, grains);
     e.run(10);
     const auto t0 = Clock::now();
     e.run(steps);
     const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-    std::printf("%s,engine,%zu,1,%d,1x1,%llu,%.6g,%llu,0,0,1,0,0\n", o.which.c_str(), n, o.threads,
+    std::printf("%s,engine,%zu,1,%d,1x1,%llu,%.6g,%llu,0,0,1,0,0,0,0\n", o.which.c_str(), n, o.threads,
                 static_cast<unsigned long long>(steps),
                 static_cast<double>(n) * static_cast<double>(steps) / s,
                 static_cast<unsigned long long>(e.stats().rebuilds));
@@ -102,12 +104,24 @@ void run(const Options& o) {
   MPI_Allreduce(MPI_IN_PLACE, &sent, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
   const double migration_s = slowest(MPI_COMM_WORLD, d.stats().migration_s - migration0);
   const double exchange_s = slowest(MPI_COMM_WORLD, d.stats().exchange_s - exchange0);
+  constexpr int gathers = 3;
+  MPI_Barrier(MPI_COMM_WORLD);
+  auto g0 = Clock::now();
+  for (int k = 0; k < gathers; ++k) (void)d.gather_grains();
+  const double gather_grains_s =
+      slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - g0).count()) / gathers;
+  MPI_Barrier(MPI_COMM_WORLD);
+  g0 = Clock::now();
+  for (int k = 0; k < gathers; ++k) (void)d.gather_state();
+  const double gather_state_s =
+      slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - g0).count()) / gathers;
   if (rank == 0) {
-    std::printf("%s,ranks,%zu,%d,%d,%dx%d,%llu,%.6g,%llu,%.0f,%.0f,%.3f,%.3f,%.3f\n", o.which.c_str(), n,
-                ranks, o.threads, d.px(), d.py(), static_cast<unsigned long long>(steps),
+    std::printf("%s,ranks,%zu,%d,%d,%dx%d,%llu,%.6g,%llu,%.0f,%.0f,%.3f,%.3f,%.3f,%.4f,%.4f\n",
+                o.which.c_str(), n, ranks, o.threads, d.px(), d.py(), static_cast<unsigned long long>(steps),
                 static_cast<double>(n) * static_cast<double>(steps) / s,
                 static_cast<unsigned long long>(d.stats().migrations - migrations0), ghosts / ranks,
-                sent / static_cast<double>(steps), d.stats().worst_imbalance, migration_s, exchange_s);
+                sent / static_cast<double>(steps), d.stats().worst_imbalance, migration_s, exchange_s,
+                gather_grains_s, gather_state_s);
     std::fflush(stdout);
   }
 }

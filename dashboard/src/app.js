@@ -23,8 +23,10 @@ function progressCell(job) {
       ? ` ${esc(k.stage || '')}, ${esc(k.grains)} grains, KE ${k.kinetic_ratio.toExponential(1)} / ${Number(k.kinetic_tolerance).toExponential(0)}` +
         (p.eta_s > 0 ? `, ETA ${Math.round(p.eta_s)} s` : '')
       : (typeof p.T === 'number' ? ` T=${p.T.toFixed(2)}` : '');
+    const r = p.ranks;  // a run on MPI ranks: the ranks' work imbalance (max / mean) at the last migration
+    const ranks = r && typeof r.imbalance === 'number' ? `, ${esc(r.ranks)} ranks, imbalance ${r.imbalance.toFixed(2)}` : '';
     return `<progress max="1" value="${f}" aria-label="progress"></progress> ${Math.round(f * 100)}%` +
-      ` <span class="muted">${esc(p.phase || '')}${detail}</span>`;
+      ` <span class="muted">${esc(p.phase || '')}${detail}${ranks}</span>`;
   }
   if (job.status === 'succeeded') return '<progress max="1" value="1" aria-label="progress"></progress> 100%';
   return '';
@@ -335,6 +337,24 @@ async function renderSweep(id) {
 }
 
 // ---------------------------------------------------------------- Job
+// A run on MPI ranks: the rank grid, the migrations and the ranks' work imbalance (max / mean), live from the
+// progress while it runs, the worst one and its T from the summary once it has ended.
+function ranksRow(job) {
+  const s = job.summary || {};
+  const p = (job.status === 'running' && job.progress && job.progress.ranks) || null;
+  if (p && typeof p.imbalance === 'number') {
+    const g = Array.isArray(p.rank_grid) ? ` (${esc(p.rank_grid[0])} × ${esc(p.rank_grid[1])})` : '';
+    return `<dt>ranks</dt><dd id="job-ranks">${esc(p.ranks)}${g}, ${esc(p.migrations)} migrations, imbalance ${fmt(p.imbalance, 3)}
+      <span class="muted">(worst so far ${fmt(p.worst_imbalance, 3)})</span></dd>`;
+  }
+  if (typeof s.ranks === 'number' && s.ranks > 1) {
+    const g = Array.isArray(s.rank_grid) ? ` (${esc(s.rank_grid[0])} × ${esc(s.rank_grid[1])})` : '';
+    return `<dt>ranks</dt><dd id="job-ranks">${esc(s.ranks)}${g}, ${esc(s.migrations)} migrations, worst imbalance
+      ${fmt(s.worst_imbalance, 3)} <span class="muted">at T = ${fmt(s.worst_imbalance_T, 2)}</span></dd>`;
+  }
+  return '';
+}
+
 async function renderJob(id) {
   let job = await api(`/api/v1/jobs/${encodeURIComponent(id)}`);
   main.innerHTML = `<h1>Job ${esc(id)}</h1><div class="card" id="job-info"></div>`;
@@ -356,6 +376,7 @@ async function renderJob(id) {
         (x_f−l0)/h0 = ${fmt(s.final_runout_deposit_over_h0)}</dd>` : ''}
       ${s.rest_criterion ? `<dt>T_stop</dt><dd id="job-t-stop">${s.T_stop === null || s.T_stop === undefined ? 'not at rest' : fmt(s.T_stop, 2)}
         <span class="muted">(${esc(s.rest_criterion)})</span></dd>` : ''}
+      ${ranksRow(job)}
       ${typeof s.wall_time_s === 'number' ? `<dt>wall time</dt><dd>${fmt(s.wall_time_s, 1)} s</dd>` : ''}
       ${job.error ? `<dt>error</dt><dd class="error">${esc(job.error)}</dd>` : ''}
       </dl>

@@ -252,11 +252,16 @@ export async function renderNewSweep(main) {
     table.innerHTML = '<thead><tr><th>a</th><th>seed</th><th>l0 [m]</th><th>h0 [m]</th><th>grains</th>' +
       '<th class="hide-narrow">DEM steps</th><th class="hide-narrow">cells</th><th>memory</th><th>expected time</th></tr></thead>';
     const tb = el('tbody');
-    const rate = fastestRate > 0 ? fastestRate : 1.5e6;
+    // The fastest rate seen on this daemon when there is one; else the server's projection from the project's
+    // measured rates on the cores the spec names (estimate.projected_wall_s).
+    const rate = fastestRate;
     let total = 0;
+    let projected = 0;
     for (const j of plan.jobs) {
       const e = j.estimate;
-      const seconds = (e.grains * e.dem_steps) / rate;
+      const useProjection = !(rate > 0) && typeof e.projected_wall_s === 'number';
+      if (useProjection) projected += 1;
+      const seconds = useProjection ? e.projected_wall_s : (e.grains * e.dem_steps) / (rate > 0 ? rate : 1.5e6);
       total += seconds;
       const tr = el('tr');
       for (const [v, cls] of [[j.aspect_ratio.toFixed(3), 'num'], [j.seed, 'num'], [j.l0.toFixed(4), 'num'],
@@ -268,8 +273,10 @@ export async function renderNewSweep(main) {
     }
     table.append(tb);
     estimate.append(el('div', { class: 'table-wrap' }, table));
-    estimate.append(el('p', { class: 'muted', text: `Total ≈ ${formatSeconds(total)} of compute at ` +
-      `${(rate / 1e6).toFixed(2)} M particle-steps/s (${fastestRate > 0 ? 'the fastest job seen on this daemon' : 'assumed; no job seen yet'}).` }));
+    estimate.append(el('p', { class: 'muted', text: rate > 0
+      ? `Total ≈ ${formatSeconds(total)} of compute at ${(rate / 1e6).toFixed(2)} M particle-steps/s (the fastest job seen on this daemon).`
+      : `Total ≈ ${formatSeconds(total)} of compute, projected from the measured rates of docs/scaling.md on ` +
+        `numerics.ranks × numerics.threads cores${projected < plan.jobs.length ? ' (1.5 M particle-steps/s assumed where no projection is given)' : ''}.` }));
     for (const w of plan.warnings || []) estimate.append(el('p', { class: 'warning', text: w.message }));
   }
 

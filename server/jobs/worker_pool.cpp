@@ -218,6 +218,7 @@ std::pair<JobStatus, nlohmann::json> WorkerPool::run_on_ranks(const JobRecord& j
         p.eta_s = progress.value("eta_s", 0.0);
         p.particle_steps_per_s = progress.value("particle_steps_per_s", 0.0);
         if (progress.contains("packing")) p.packing = progress["packing"];
+        if (progress.contains("ranks")) p.ranks = progress["ranks"];
         options.on_progress(p);
       },
       stop);

@@ -80,8 +80,8 @@ std::optional<dem::ParticleStore> pack_fresh(const ScenarioSetup& setup, const d
     estimate.update(p, std::chrono::duration<double>(now - start).count());
     if (std::chrono::duration<double>(now - last_report).count() >= options.progress_interval_s) {
       last_report = now;
-      Progress report{"packing",      estimate.fraction(), 0.0, 0.0,
-                      setup.wall_s(), estimate.eta_s(),    0.0, nullptr};
+      Progress report{
+          "packing", estimate.fraction(), 0.0, 0.0, setup.wall_s(), estimate.eta_s(), 0.0, nullptr, nullptr};
       report.packing = estimate.to_json();
       setup.report(report);
     }
@@ -152,6 +152,7 @@ class CollapseScenario final : public Scenario {
   double end_time() const override { return end_time_; }
   double time_tolerance() const override { return 0.5 * dt_; }
   std::uint64_t particle_steps() const override { return dem_->steps() * n_; }
+  nlohmann::json ranks_progress() const override;
   SeriesColumns series_columns() const override;
   void configure(io::ResultWriter& writer) override;
   void replay(io::ResultWriter& writer, const RunState& state) override;
@@ -400,6 +401,16 @@ void CollapseScenario::finish(RunSummary& summary, const RunState& state) {
                                "% of d (more than 1%): stiffen the grains or shorten the time step");
 }
 
+nlohmann::json CollapseScenario::ranks_progress() const {
+  const CollapseDem::Layout ranks = dem_->layout();
+  if (ranks.ranks <= 1) return nullptr;
+  return {{"ranks", ranks.ranks},
+          {"rank_grid", {ranks.px, ranks.py}},
+          {"migrations", ranks.migrations},
+          {"imbalance", ranks.imbalance},
+          {"worst_imbalance", ranks.worst_imbalance}};
+}
+
 void CollapseScenario::write_attributes(io::ResultWriter& writer, const RunState&) const {
   writer.set_attribute("gate", std::string("DEM side only (as in the paper)"));
   writer.set_attribute("rest_criterion", deposit_->criterion());
@@ -413,7 +424,7 @@ void CollapseScenario::write_attributes(io::ResultWriter& writer, const RunState
 }  // namespace
 
 std::unique_ptr<Scenario> make_collapse(const ScenarioSetup& setup, RunState&, RunSummary& summary) {
-  setup.report(Progress{"packing", 0.0, 0.0, 0.0, setup.wall_s(), 0.0, 0.0, nullptr});
+  setup.report(Progress{"packing", 0.0, 0.0, 0.0, setup.wall_s(), 0.0, 0.0, nullptr, nullptr});
   const dem::PackingConfig packing = packing_config(setup.spec, setup.threads);
   const bool coupled = setup.spec.fluid.depth > 0.0 || setup.spec.fluid.air_in_dry_runs;
   std::optional<dem::EngineState> resumed;

@@ -20,7 +20,8 @@ nlohmann::json Progress::to_json() const {
           {"wall_s", wall_s},
           {"eta_s", eta_s},
           {"particle_steps_per_s", particle_steps_per_s},
-          {"packing", packing}};
+          {"packing", packing},
+          {"ranks", ranks}};
 }
 
 nlohmann::json RunSummary::to_json() const {

@@ -31,13 +31,12 @@ void PackingProgressEstimate::update(const dem::PackingProgress& p, double wall_
       known_ = true;
     }
   }
-  if (!known_) {
-    fraction_ = 0.0;
+  if (!known_) {  // the fraction stays where it was: a progress bar does not run backwards
     eta_s_ = 0.0;
     return;
   }
   const double done = static_cast<double>(p.steps), left = static_cast<double>(steps_left_);
-  fraction_ = done + left > 0.0 ? done / (done + left) : 0.0;
+  fraction_ = std::max(fraction_, done + left > 0.0 ? done / (done + left) : 0.0);
   eta_s_ = done > 0.0 ? wall_s / done * left : 0.0;
 }
 

@@ -14,7 +14,8 @@ namespace grainflow::run {
 class PackingProgressEstimate {
  public:
   void update(const dem::PackingProgress& p, double wall_s);
-  // Fraction of the packing's estimated steps done, 0..1 (0 while the decay rate is not known yet).
+  // Fraction of the packing's estimated steps done, 0..1: 0 until the decay rate is first known, then the
+  // largest estimate so far (it holds while the energy rises again, as when a new layer of grains lands).
   double fraction() const { return fraction_; }
   // Wall time left (s): 0 when unknown (the kinetic energy not decaying yet).
   double eta_s() const { return eta_s_; }

@@ -202,9 +202,17 @@ void RunLoop::report_progress() {
   const double wall = seconds_since(loop_start_), t = scenario_->time();
   const double fraction = std::min(1.0, t / scenario_->end_time());
   const auto particle_steps = static_cast<double>(scenario_->particle_steps() - particle_steps0_);
-  report(Progress{scenario_->phase(), fraction, t, t / scenario_->time_scale(), seconds_since(start_),
-                  fraction > 0.0 ? wall * (1.0 - fraction) / fraction : 0.0,
-                  wall > 0.0 ? particle_steps / wall : 0.0, nullptr});
+  Progress p{scenario_->phase(),
+             fraction,
+             t,
+             t / scenario_->time_scale(),
+             seconds_since(start_),
+             fraction > 0.0 ? wall * (1.0 - fraction) / fraction : 0.0,
+             wall > 0.0 ? particle_steps / wall : 0.0,
+             nullptr,
+             nullptr};
+  p.ranks = scenario_->ranks_progress();
+  report(p);
 }
 
 void RunLoop::checkpoint(bool events_done) {
@@ -235,8 +243,8 @@ RunSummary RunLoop::finish() {
   summary_.final_t = scenario_->time();
   summary_.final_T = summary_.final_t / scenario_->time_scale();
   scenario_->finish(summary_, state_);
-  report(
-      Progress{"writing", 1.0, summary_.final_t, summary_.final_T, seconds_since(start_), 0.0, 0.0, nullptr});
+  report(Progress{"writing", 1.0, summary_.final_t, summary_.final_T, seconds_since(start_), 0.0, 0.0,
+                  nullptr, nullptr});
   summary_.wall_time_s = prior_wall_s_ + seconds_since(start_);
   if (store_) summary_.checkpoints_written = store_->written();
   write_provenance(*writer_, spec_, summary_, threads_, started_at_);

@@ -36,6 +36,8 @@ class Scenario {
   // that lands on its output times in whole DEM steps, a rounding margin for one whose free steps pass them.
   virtual double time_tolerance() const = 0;
   virtual std::uint64_t particle_steps() const = 0;  // grain-steps taken by this process so far
+  // The Progress field `ranks` of a run on MPI ranks; null on one process.
+  virtual nlohmann::json ranks_progress() const { return nullptr; }
 
   // The /series/ columns, in order; the grid and what else the result file holds before the first output.
   virtual SeriesColumns series_columns() const = 0;

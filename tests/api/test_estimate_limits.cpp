@@ -81,3 +81,57 @@ TEST(EstimateLimits, ThePaperCasesPassTheDefaultLimits) {
 }
 
 }  // namespace
+
+namespace {
+
+// The projected time against the runs it comes from (docs/validation.md "Time to solution",
+// docs/validation.md "Side walls", docs/scaling.md "The DEM on MPI ranks").
+TEST(EstimateProjection, TheD1PaperRunOnTwoThreadsProjectsItsMeasuredTime) {
+  JobSpec s = preset("D1");
+  s.numerics.threads = 2;
+  s.numerics.end_T = 9.3;  // the measured run stopped at rest at T = 9.30 after 1515 s of collapse
+  const SpecEstimate e = estimate(s);
+  EXPECT_EQ(e.projected_cores, 2);
+  EXPECT_DOUBLE_EQ(e.particle_steps, static_cast<double>(e.grains) * static_cast<double>(e.dem_steps));
+  // Its rate is that run's mean, so the projection is its time up to the step count's rounding (0.5 %).
+  EXPECT_NEAR(e.projected_wall_s, 1515.0, 0.005 * 1515.0);
+  // One thread: twice the time. numerics.threads 0 (all cores, unknown here) counts as one.
+  s.numerics.threads = 1;
+  const double one_thread = estimate(s).projected_wall_s;
+  EXPECT_NEAR(one_thread, 2.0 * e.projected_wall_s, 1e-9 * one_thread);
+  s.numerics.threads = 0;
+  EXPECT_EQ(estimate(s).projected_wall_s, one_thread);
+  EXPECT_EQ(estimate(s).projected_cores, 1);
+}
+
+TEST(EstimateProjection, RanksPayTheirGhostsAndMigrations) {
+  JobSpec s = preset("D1");
+  s.numerics.threads = 2;
+  const double one_process = estimate(s).projected_wall_s;
+  s.numerics.threads = 1;
+  s.numerics.ranks = 2;
+  const SpecEstimate two = estimate(s);
+  EXPECT_EQ(two.projected_cores, 2);
+  // Measured on the 2 cores: 2 ranks x 1 thread take 1.11 (the walled coarse tank, whole run) to 1.19 (the
+  // 43k slab, DEM steps) times one process on 2 threads; the model's ghosts and migrations give 1.24 here.
+  // The band [1.05, 1.35] is those measurements with the model's margin.
+  EXPECT_GT(two.projected_wall_s / one_process, 1.05);
+  EXPECT_LT(two.projected_wall_s / one_process, 1.35);
+  // More ranks are faster, but less than in proportion (the ghosts of every cut and the migrations).
+  s.numerics.ranks = 8;
+  const double eight = estimate(s).projected_wall_s;
+  EXPECT_LT(eight, two.projected_wall_s);
+  EXPECT_GT(eight, two.projected_wall_s / 4.0);
+}
+
+TEST(EstimateProjection, CoupledRunsAddTheCouplingAndScenariosWithoutAColumnHaveNone) {
+  const double dry = estimate(preset("D1")).projected_wall_s;
+  JobSpec s1 = preset("S1");
+  s1.numerics.end_T = preset("D1").numerics.end_T;
+  EXPECT_NEAR(estimate(s1).projected_wall_s / dry, 1.03, 1e-9);  // S1 paper: coupling 3 % of the DEM
+  EXPECT_EQ(estimate(preset("dam_break")).projected_wall_s, 0.0);
+  EXPECT_EQ(estimate(preset("settling")).projected_wall_s, 0.0);
+  EXPECT_TRUE(to_json(estimate(preset("dam_break")))["projected_wall_s"].is_null());
+}
+
+}  // namespace

@@ -27,11 +27,30 @@ TEST(DaemonRanks, AJobOnTwoRanksRunsThroughMpirunWithItsProgress) {
   const std::string id = submit(
       d.port(),
       R"({"preset": "D1", "resolution": "tiny", "set": {"numerics.end_T": 3.0, "numerics.ranks": 2}})");
-  // Progress of the collapse phase, read from the ranks' run while it runs.
+  // Progress of the collapse phase, read from the ranks' run while it runs, with the ranks' layout and
+  // their work imbalance (max / mean, at least 1 by definition; at most the 1.15 goal below).
   const json running = wait_for(d.port(), id, [](const json& j) {
-    return finished(j) || (j["progress"].is_object() && j["progress"].value("phase", "") == "collapse");
+    return finished(j) || (j["progress"].is_object() && j["progress"].value("phase", "") == "collapse" &&
+                           j["progress"]["ranks"].is_object());
   });
-  EXPECT_EQ(running["progress"].value("phase", ""), "collapse") << running.dump();
+  ASSERT_EQ(running["progress"].value("phase", ""), "collapse") << running.dump();
+  const json& ranks = running["progress"]["ranks"];
+  EXPECT_EQ(ranks["ranks"], 2) << ranks.dump();
+  EXPECT_EQ(ranks["rank_grid"], json::array({2, 1})) << ranks.dump();
+  EXPECT_GE(ranks["imbalance"].get<double>(), 1.0) << ranks.dump();
+  EXPECT_LE(ranks["imbalance"].get<double>(), 1.15) << ranks.dump();
+  // /metrics while it runs: the ranks in use and the job's imbalance. Checked when the job was still running
+  // after the scrape (it runs for seconds past its first collapse report; a scrape that raced its end would
+  // rightly show neither).
+  const std::string metrics = request_once(d.port(), http::verb::get, "/metrics").body;
+  const json after = json::parse(request_once(d.port(), http::verb::get, "/api/v1/jobs/" + id).body);
+  if (after["status"] == "running") {
+    EXPECT_NE(metrics.find("grainflow_ranks_busy 2\n"), std::string::npos) << metrics;
+    EXPECT_NE(metrics.find("grainflow_job_rank_imbalance{job=\"" + id + "\"} "), std::string::npos)
+        << metrics;
+  } else {
+    std::cerr << "the job ended before /metrics was read; its rank lines were not checked\n";
+  }
   const json job = wait_for(d.port(), id, finished);
   ASSERT_EQ(job["status"], "succeeded") << job.dump() << d.output();
   EXPECT_EQ(job["summary"]["ranks"], 2);

@@ -393,6 +393,27 @@ TEST(ServiceApi, MetricsCountJobsAndRequests) {
   EXPECT_NE(text.find("grainflow_workers_busy 0\n"), std::string::npos) << text;
 }
 
+// A running job on MPI ranks: its ranks and their work imbalance (from its progress) are gauges.
+TEST(ServiceApi, MetricsShowTheRanksAndImbalanceOfRunningJobsOnRanks) {
+  Fixture f;
+  f.api.handle(post_json("/api/v1/jobs", R"({"preset": "D1", "resolution": "tiny"})"));
+  f.api.handle(post_json("/api/v1/jobs", R"({"preset": "D2", "resolution": "tiny"})"));
+  const auto on_ranks = f.store.claim_next();
+  const auto on_one_process = f.store.claim_next();
+  ASSERT_TRUE(on_ranks && on_one_process);
+  f.store.set_progress(on_ranks->id, {{"phase", "collapse"},
+                                      {"particle_steps_per_s", 1e6},
+                                      {"ranks", {{"ranks", 3}, {"rank_grid", {3, 1}}, {"imbalance", 1.25}}}});
+  f.store.set_progress(on_one_process->id,
+                       {{"phase", "collapse"}, {"particle_steps_per_s", 2e6}, {"ranks", nullptr}});
+  const std::string text = f.api.handle(Request{http::verb::get, "/metrics", 11}).body();
+  EXPECT_NE(text.find("grainflow_ranks_busy 3\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("grainflow_job_rank_imbalance{job=\"" + on_ranks->id + "\"} 1.25\n"), std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("grainflow_job_rank_imbalance{job=\"" + on_one_process->id), std::string::npos) << text;
+  EXPECT_NE(text.find("grainflow_particle_steps_per_second 3e+06\n"), std::string::npos) << text;
+}
+
 // Every field of a sweep is type-checked: a wrong type is a 400 naming the field and the expected type.
 TEST(ServiceApi, WronglyTypedSweepFieldsAre400NamingTheField) {
   Fixture f;

@@ -153,7 +153,8 @@ class RankDem final : public CollapseDem {
   Layout layout() const override {
     const parallel::DistributedDemStats& s = dem_->stats();
     return {dem_->ranks(), dem_->px(),        dem_->py(),
-            s.migrations,  s.worst_imbalance, s.worst_imbalance_time / time_scale_};
+            s.migrations,  s.worst_imbalance, s.worst_imbalance_time / time_scale_,
+            s.imbalance};
   }
 
  private:

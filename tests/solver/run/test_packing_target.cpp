@@ -88,12 +88,26 @@ TEST(PACKING_TARGET_SUITE, ProgressExtrapolatesTheDecayOfTheSettlingEnergy) {
   EXPECT_NEAR(e.to_json()["steps_left"].get<double>(), left, 1.0);
   EXPECT_NEAR(e.eta_s(), left / 1000.0, 2e-3);
   EXPECT_NEAR(e.fraction(), 5000.0 / (5000.0 + left), 1e-4);
-  // A rising energy (the grains still falling): unknown again.
+  // A rising energy (the grains still falling): the ETA unknown again, the fraction held where it was (a
+  // progress bar that jumps back to 0 % tells the user nothing).
+  const double before = e.fraction();
   p.steps = p.stage_steps = 6000;
-  p.kinetic_ratio = 1.0;
+  p.kinetic_ratio = 1e3;
   e.update(p, 6.0);
   EXPECT_EQ(e.eta_s(), 0.0);
-  EXPECT_EQ(e.fraction(), 0.0);
+  EXPECT_TRUE(e.to_json()["steps_left"].is_null());
+  EXPECT_EQ(e.fraction(), before);
+  // Decaying again from that energy at the same rate: ln(1e8) / 1e-4 - 5000 = 179207 steps left after
+  // s = 11000, a fraction of 0.058 below the 0.072 shown before the rise; the bar stays at 0.072.
+  for (std::uint64_t s = 7000; s <= 11000; s += 1000) {
+    p.steps = p.stage_steps = s;
+    p.kinetic_ratio = 1e3 * std::exp(-1e-4 * static_cast<double>(s - 6000));
+    e.update(p, static_cast<double>(s) / 1000.0);
+  }
+  const double left_again = std::log(1e8) / 1e-4 - 5000.0;
+  EXPECT_NEAR(e.to_json()["steps_left"].get<double>(), left_again, 1.0);
+  EXPECT_NEAR(e.eta_s(), left_again / 1000.0, 2e-3);
+  EXPECT_EQ(e.fraction(), before);
 }
 
 TEST(PACKING_TARGET_SUITE, TinyColumnsReachTheirTargetAndReportIt) {

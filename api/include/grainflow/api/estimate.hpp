@@ -46,6 +46,13 @@ struct SpecEstimate {
   std::int64_t ranks = 1;
   double ghost_width = 0.0;  // G, m
   double memory_per_rank_bytes = 0.0;
+  // The collapse's wall time to end_time (an upper bound when the run may stop at rest), projected from this
+  // project's measured rates (estimate.cpp, docs/scaling.md "The projected time") on projected_cores =
+  // ranks x numerics.threads cores (numerics.threads 0, all cores of the machine, counts as 1: the
+  // projection is for the cores the spec names). 0 for the settling grain and the dam break.
+  double particle_steps = 0.0;  // grains x dem_steps
+  std::int64_t projected_cores = 1;
+  double projected_wall_s = 0.0;
 };
 
 inline constexpr double count_cap = 1e18;

@@ -34,12 +34,14 @@ class CollapseDem {
   virtual std::vector<std::string> warnings() const = 0;
   // One process's engine (the coupling of a run with water or air needs it); null for grains on ranks.
   virtual dem::Engine* engine() = 0;
-  // How the grains are spread over ranks, for the summary and the result's attributes: ranks, rank grid,
-  // migrations and the worst imbalance (max / mean work of the ranks). One process: ranks 1.
+  // How the grains are spread over ranks, for the progress reports, the summary and the result's
+  // attributes: ranks, rank grid, migrations, the imbalance (max / mean work of the ranks) over the period
+  // ending at the last migration and the worst one so far with its T. One process: ranks 1.
   struct Layout {
     int ranks = 1, px = 1, py = 1;
     std::uint64_t migrations = 0;
     double worst_imbalance = 1.0, worst_imbalance_T = 0.0;
+    double imbalance = 1.0;
   };
   virtual Layout layout() const = 0;
 };

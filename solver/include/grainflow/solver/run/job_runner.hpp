@@ -29,6 +29,9 @@ struct Progress {
   // The packing phase only (else null): stage (fill, restore), grains placed, steps, settling kinetic energy
   // KE / (N m g d) against the threshold that ends the stage, and the steps left (null when unknown).
   nlohmann::json packing;
+  // A run on MPI ranks only (else null): ranks, rank_grid [px, py], migrations, imbalance (max / mean work
+  // of the ranks over the period ending at the last migration) and worst_imbalance so far.
+  nlohmann::json ranks;
   nlohmann::json to_json() const;
 };
 
