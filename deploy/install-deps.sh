@@ -32,6 +32,8 @@ packages=(
   paraview python3-paraview xvfb
   # service helpers used by the integration tests
   curl
+  # the two-host MPI test: network namespaces joined by a veth pair (tests/deploy/mpi_two_namespaces.sh)
+  iproute2
   # the Slurm executor's integration test: a single-node slurmctld + slurmd on localhost
   # (tests/deploy/slurm_localhost.sh); systemd-analyze for the unit-file test
   slurm-wlm munge systemd

@@ -19,3 +19,12 @@ add_dependencies(test_slurm_localhost grainflowd grainflow)
 # budget (the timing is in README.md, "Container").
 add_test(NAME deploy.container COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/container_test.sh)
 set_tests_properties(deploy.container PROPERTIES LABELS "container;slow" TIMEOUT 5400)
+# One run on two MPI hosts joined by a veth pair between two network namespaces (root only; skipped
+# otherwise), bit for bit against the same run on two local ranks (mpi_two_namespaces.sh says how).
+if(GRAINFLOW_MPI)
+  add_test(NAME deploy.mpi_two_namespaces
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_two_namespaces.sh $<TARGET_FILE:grainflow>
+                   ${CMAKE_BINARY_DIR}/test-packing-cache ${CMAKE_BINARY_DIR}/test-artifacts/mpi_two_namespaces)
+  set_tests_properties(deploy.mpi_two_namespaces PROPERTIES LABELS "mpi;integration" TIMEOUT 300
+                       SKIP_RETURN_CODE 77)
+endif()
