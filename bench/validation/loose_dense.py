@@ -41,18 +41,23 @@ def load(path):
 
 def name(r):
     sc = r["spec"]["scenario"]
-    return "%s %s" % (sc.get("preset") or "custom", sc.get("resolution") or "")
+    eta = r["spec"].get("fluid", {}).get("water_viscosity", 1e-3)
+    label = "%s %s" % ((sc.get("preset") or "custom").replace("_", "-"), sc.get("resolution") or "")
+    return label + (", η = %g mPa s" % (eta * 1e3) if abs(eta - 1e-3) > 1e-12 else ", water")
 
 
 def at(T, y, t):
-    """y at the first series row with T >= t (NaN past the end)."""
-    k = np.nonzero(T >= t - 1e-9)[0]
+    """y at the first series row with T >= t (NaN past the end; 0.01 T of slack, as in window)."""
+    k = np.nonzero(T >= t - 0.01)[0]
     return float(y[k[0]]) if len(k) else float("nan")
 
 
 def window(T, y, t0, t1):
-    """Mean, standard deviation and standard error of the mean of y over the rows with t0 < T <= t1."""
-    v = y[(T > t0 + 1e-9) & (T <= t1 + 1e-9)]
+    """Mean, standard deviation and standard error of the mean of y over the rows with t0 < T <= t1.
+
+    A row lands on a whole DEM step, up to 1e-4 T past its nominal time, so the bounds take 0.01 T of slack
+    (rows are 0.05-0.1 T apart): the row written for T = 1 counts in (0, 1]."""
+    v = y[(T > t0 + 0.01) & (T <= t1 + 0.01)]
     if len(v) == 0:
         return float("nan"), float("nan"), float("nan")
     sd = float(np.std(v, ddof=1)) if len(v) > 1 else float("nan")
@@ -75,7 +80,7 @@ def metrics(r):
         "T_end": float(T[-1]),
         "T_stop": sm.get("T_stop"),
         "T90": float(T[k90[0]]) if len(k90) else float("nan"),
-        "phi_max1": float(np.max(s["phi_mean_over_phi0"][T <= 1.0 + 1e-9])),
+        "phi_max1": float(np.max(s["phi_mean_over_phi0"][T <= 1.0 + 0.01])),
         "phi_min": float(np.min(s["phi_mean_over_phi0"])),
         "mobilised": window(T, s["moving_fraction"], 0.0, 2.0)[0] if "moving_fraction" in s else float("nan"),
         "p": [window(T, s["basal_excess_pore_pressure"], a, b) if "basal_excess_pore_pressure" in s
@@ -104,10 +109,11 @@ def plot(results, key, ylabel, out, smooth=1):
         s = r["series"]
         if key not in s:
             continue
-        y = s[key]
+        T, y = s["T"], s[key]
         if smooth > 1:  # a centred running mean over `smooth` rows, for the noisy pressure
-            y = np.convolve(y, np.ones(smooth) / smooth, mode="same")
-        ax.plot(s["T"], y, label=name(r))
+            y = np.convolve(y, np.ones(smooth) / smooth, mode="valid")
+            T = T[smooth // 2: smooth // 2 + len(y)]
+        ax.plot(T, y, label=name(r))
     ax.set_xlabel("T = t / sqrt(h0/g)")
     ax.set_ylabel(ylabel)
     if key.startswith("basal"):
@@ -129,7 +135,7 @@ def main():
         os.makedirs(a.out_dir, exist_ok=True)
         plot(results, "runout_deposit_over_l0", "(x_f − l0)/l0, connected deposit",
              os.path.join(a.out_dir, "runout_vs_T.png"))
-        plot(results, "basal_excess_pore_pressure", "basal excess pore pressure under the column (Pa), 5-row mean",
+        plot(results, "basal_excess_pore_pressure", "basal p′ under the column (Pa), 5-row mean",
              os.path.join(a.out_dir, "basal_pressure_vs_T.png"), smooth=5)
         plot(results, "phi_mean", "mean solid fraction φ̄", os.path.join(a.out_dir, "phi_mean_vs_T.png"))
 

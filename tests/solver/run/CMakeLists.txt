@@ -41,6 +41,12 @@ grainflow_add_gtest(NAME test_packing_target_slow LABEL slow TIMEOUT 600 SOURCES
                     LIBS grainflow_run)
 target_include_directories(test_packing_target_slow PRIVATE ${PROJECT_SOURCE_DIR}/solver/run)
 target_compile_definitions(test_packing_target_slow PRIVATE GRAINFLOW_PACKING_TARGET_SLOW=1)
+# Loose against dense submerged columns with the viscosity scaled to the grain size: the pore pressures' signs
+# and the loose column ahead (in CI).
+grainflow_add_gtest(NAME test_loose_dense_viscous LABEL integration TIMEOUT 600 SOURCES test_loose_dense_viscous.cpp
+                    LIBS grainflow_run)
+target_compile_definitions(test_loose_dense_viscous PRIVATE
+                           GRAINFLOW_TEST_CACHE="${CMAKE_BINARY_DIR}/test-packing-cache")
 # Loose against dense submerged columns (tiny S1-loose and S1-dense): dilation and mobilised fraction.
 grainflow_add_gtest(NAME test_loose_dense_run LABEL slow TIMEOUT 900 SOURCES test_loose_dense_run.cpp
                     LIBS grainflow_run)
