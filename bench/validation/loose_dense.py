@@ -41,8 +41,11 @@ def load(path):
 
 def name(r):
     sc = r["spec"]["scenario"]
-    eta = r["spec"].get("fluid", {}).get("water_viscosity", 1e-3)
+    fluid = r["spec"].get("fluid", {})
+    eta = fluid.get("water_viscosity", 1e-3)
     label = "%s %s" % ((sc.get("preset") or "custom").replace("_", "-"), sc.get("resolution") or "")
+    if fluid.get("depth", 0.0) <= 0.0:
+        return label + ", dry"
     return label + (", η = %g mPa s" % (eta * 1e3) if abs(eta - 1e-3) > 1e-12 else ", water")
 
 
@@ -96,7 +99,7 @@ def table(rows):
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for m in rows:
         end = "%.2f, T_stop %.2f" % (m["T_end"], m["T_stop"]) if m["T_stop"] is not None else "%.2f, not at rest" % m["T_end"]
-        ps = " | ".join("%+.1f ± %.1f (± %.1f)" % p for p in m["p"])
+        ps = " | ".join("%+.1f ± %.1f (± %.1f)" % p if np.isfinite(p[0]) else "–" for p in m["p"])
         lines.append("| %s | %d | %.4f | %.3f, %.3f | %.3f (%s) | %.2f | %s | %.3f, %.3f | %.2f |" % (
             m["case"], m["grains"], m["phi0"], m["run2"], m["run4"], m["final"], end, m["T90"], ps,
             m["phi_max1"], m["phi_min"], m["mobilised"]))

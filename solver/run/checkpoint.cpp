@@ -415,4 +415,10 @@ void CheckpointStore::remove_all() {
   std::filesystem::remove(dir_, ec);  // only succeeds when empty
 }
 
+double checkpoint_wait_s(double interval_s, double cost_s) {
+  constexpr double max_share = 0.05;  // checkpoints' share of the wall time, at most
+  if (interval_s <= 0.0) return interval_s;
+  return std::max(interval_s, cost_s * (1.0 - max_share) / max_share);
+}
+
 }  // namespace grainflow::run

@@ -148,4 +148,10 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view b
 // std::invalid_argument naming the variable when it is not such a number.
 double default_checkpoint_interval_s();
 
+// The wall time from one periodic checkpoint to the next: the interval asked for, but at least 19 times what
+// the last checkpoint took (`cost_s`), so checkpoints stay within 5 % of the run's wall time however large
+// the run (a whole state gathered from MPI ranks at 1M grains takes seconds). An interval of 0 (after every
+// engine chunk, as tests ask) is kept as it is.
+double checkpoint_wait_s(double interval_s, double cost_s);
+
 }  // namespace grainflow::run

@@ -62,6 +62,7 @@ class RunLoop {
   CheckpointIdentity identity_;
   std::optional<CheckpointStore> store_;
   double checkpoint_interval_ = 0.0;
+  double checkpoint_wait_ = 0.0;  // until the next periodic one: checkpoint_wait_s(interval, last cost)
   std::optional<Resume> resume_;
   double prior_wall_s_ = 0.0;  // of the segments before the checkpoint this run continues from
   RunState state_;             // the run state: what a checkpoint holds
@@ -112,6 +113,7 @@ void RunLoop::open_checkpoints() {
   if (options_.checkpoint_dir.empty()) return;
   checkpoint_interval_ =
       options_.checkpoint_interval_s < 0.0 ? default_checkpoint_interval_s() : options_.checkpoint_interval_s;
+  checkpoint_wait_ = checkpoint_interval_;
   store_.emplace(options_.checkpoint_dir);
   if (options_.resume) find_resume();
 }
@@ -173,7 +175,7 @@ void RunLoop::loop() {
     scenario_->advance(std::min({state_.next_series, state_.next_snapshot, end_time}), keep_going);
     ++state_.steps;
     report_progress();
-    if (store_ && seconds_since(last_checkpoint_) >= checkpoint_interval_) checkpoint(false);
+    if (store_ && seconds_since(last_checkpoint_) >= checkpoint_wait_) checkpoint(false);
   }
   if (store_ && cancelled()) checkpoint(true);  // "checkpoint now" on cancel / SIGTERM
 }
@@ -216,6 +218,7 @@ void RunLoop::report_progress() {
 }
 
 void RunLoop::checkpoint(bool events_done) {
+  const Clock::time_point begun = Clock::now();
   state_.events_done = events_done;
   state_.phi0_achieved = summary_.phi0_achieved;
   state_.phi0_spread = summary_.phi0_spread;
@@ -235,6 +238,7 @@ void RunLoop::checkpoint(bool events_done) {
   scenario_->save(c);
   store_->write(std::move(c));
   last_checkpoint_ = Clock::now();
+  checkpoint_wait_ = checkpoint_wait_s(checkpoint_interval_, seconds_since(begun));
 }
 
 RunSummary RunLoop::finish() {

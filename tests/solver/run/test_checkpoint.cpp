@@ -191,6 +191,16 @@ TEST(Checkpoint, SubmergedSnapshotFieldsAndWaterSurfaceRowsRoundTrip) {
             std::string::npos);
 }
 
+// A checkpoint that takes c seconds is followed by at least 19 c of running: 5 % of the wall time at most.
+TEST(Checkpoint, ExpensiveCheckpointsAreSpacedToStayWithinFivePercent) {
+  EXPECT_EQ(checkpoint_wait_s(60.0, 0.5), 60.0);  // cheap: the interval asked for
+  EXPECT_DOUBLE_EQ(checkpoint_wait_s(60.0, 10.0), 190.0);
+  const double cost = 17.6;  // the whole state of 1M grains gathered from 2 ranks (docs/parallel.md)
+  const double wait = checkpoint_wait_s(60.0, cost);
+  EXPECT_NEAR(cost / (cost + wait), 0.05, 1e-12);
+  EXPECT_EQ(checkpoint_wait_s(0.0, 5.0), 0.0);  // "after every chunk" stays so
+}
+
 TEST(Checkpoint, IntervalFromTheEnvironmentIsCheckedAndNamed) {
   ::unsetenv("GRAINFLOW_CHECKPOINT_INTERVAL_S");
   EXPECT_EQ(default_checkpoint_interval_s(), 60.0);
