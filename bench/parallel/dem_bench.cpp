@@ -107,7 +107,8 @@ void run(const Options& o) {
   constexpr int gathers = 3;
   MPI_Barrier(MPI_COMM_WORLD);
   auto g0 = Clock::now();
-  for (int k = 0; k < gathers; ++k) (void)d.gather_grains();
+  dem::ParticleStore gathered;  // refilled, as a run on ranks does for its outputs
+  for (int k = 0; k < gathers; ++k) d.gather_grains(gathered);
   const double gather_grains_s =
       slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - g0).count()) / gathers;
   MPI_Barrier(MPI_COMM_WORLD);

@@ -61,17 +61,18 @@ struct Layout {
 };
 Layout layout_of(const std::vector<int>& counts);
 
-// Every rank's `mine` on rank 0, one after the other in rank order (`l` their places); empty elsewhere.
-std::vector<double> gather_on_root(MPI_Comm comm, int rank, int size, const std::vector<double>& mine,
-                                   Layout& l) {
+// Every rank's `mine` on rank 0 in `all`, one after the other in rank order (`l` their places, l.total the
+// values; `all` only grows, so its memory is reused from one gather to the next).
+void gather_on_root(MPI_Comm comm, int rank, int size, const std::vector<double>& mine, Layout& l,
+                    std::vector<double>& all) {
   const int count = static_cast<int>(mine.size());
   std::vector<int> counts(static_cast<std::size_t>(size));
   MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
   l = layout_of(counts);
-  std::vector<double> all(rank == 0 ? static_cast<std::size_t>(l.total) : 0);
+  if (rank == 0 && all.size() < static_cast<std::size_t>(l.total))
+    all.resize(static_cast<std::size_t>(l.total));
   MPI_Gatherv(mine.data(), count, MPI_DOUBLE, all.data(), l.counts.data(), l.displs.data(), MPI_DOUBLE, 0,
               comm);
-  return all;
 }
 
 Layout layout_of(const std::vector<int>& counts) {
@@ -624,35 +625,56 @@ void DistributedDem::run(std::uint64_t steps) {
 }
 
 dem::ParticleStore DistributedDem::gather_grains() const {
-  std::vector<double> mine;
+  dem::ParticleStore out;
+  gather_grains(out);
+  return out;
+}
+
+void DistributedDem::gather_grains(dem::ParticleStore& out) const {
+  std::vector<double>& mine = gather_mine_;
+  mine.clear();
+  const std::size_t record = grain_record_size(held_, 0);  // no wall slots in these records
+  mine.reserve(owned_slot_.size() * record);
   if (engine_)
     for (std::uint32_t s : owned_slot_) append_grain(engine_->particles(), s, nullptr, 0, mine);
   Layout l;
-  const std::vector<double> all = gather_on_root(comm_, rank_, size_, mine, l);
+  gather_on_root(comm_, rank_, size_, mine, l, gather_all_);
   GrainSet set;
-  if (held_) set.grains.enable_held_force();
-  if (rank_ != 0) return set.grains;
-  for (const double* in = all.data(); in < all.data() + all.size();) in = read_grain(in, set);
+  set.grains = std::move(out);
+  clear_grains(set);
+  if (held_ && !set.grains.held_force_enabled()) set.grains.enable_held_force();
+  if (rank_ != 0) {
+    out = std::move(set.grains);
+    return;
+  }
+  reserve_grains(set, static_cast<std::size_t>(l.total) / record);
+  const double* const end = gather_all_.data() + l.total;
+  for (const double* in = gather_all_.data(); in < end;) in = read_grain(in, set);
   std::vector<std::uint32_t> order(set.grains.size());
   std::iota(order.begin(), order.end(), 0U);
   std::sort(order.begin(), order.end(),
             [&](std::uint32_t a, std::uint32_t b) { return set.grains.id[a] < set.grains.id[b]; });
   set.grains.permute(order);
-  return set.grains;
+  out = std::move(set.grains);
 }
 
 dem::EngineState DistributedDem::gather_state() const {
-  GrainSet owned;
+  GrainSet& owned = gather_owned_;
   owned_set(owned);
-  std::vector<double> mine;
+  std::vector<double>& mine = gather_mine_;
+  mine.clear();
   append_grain_block(owned, mine);
   Layout l;
-  const std::vector<double> all = gather_on_root(comm_, rank_, size_, mine, l);
+  gather_on_root(comm_, rank_, size_, mine, l, gather_all_);
   if (rank_ != 0) return {};
   GrainSet set;
   set.wall_slots = wall_slots_;
   if (held_) set.grains.enable_held_force();
-  for (int r = 0; r < size_; ++r) read_grain_block(all.data() + l.displs[static_cast<std::size_t>(r)], set);
+  // At most this many grains (a record holds at least grain_record_size(held_, 0) values); reserving
+  // address space touches no memory.
+  reserve_grains(set, static_cast<std::size_t>(l.total) / grain_record_size(held_, 0));
+  for (int r = 0; r < size_; ++r)
+    read_grain_block(gather_all_.data() + l.displs[static_cast<std::size_t>(r)], set);
   dem::EngineState clock;
   clock.gate = gate_;
   clock.time = time_;

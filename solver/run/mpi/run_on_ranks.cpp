@@ -130,7 +130,10 @@ class RankDem final : public CollapseDem {
   const dem::ParticleStore& particles() override {
     if (!gathered_) {
       send(control_, kGrains);
-      grains_ = collective(control_, [&] { return dem_->gather_grains(); });
+      collective(control_, [&] {
+        dem_->gather_grains(grains_);  // into the last output's store: its memory is reused
+        return 0;
+      });
       gathered_ = true;
     }
     return grains_;
@@ -173,6 +176,7 @@ class RankDem final : public CollapseDem {
 // other failure ends the whole run.
 void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
   std::unique_ptr<parallel::DistributedDem> dem;
+  dem::ParticleStore grains;  // stays empty here: only rank 0 receives the grains
   for (;;) {
     const Command c = receive(control);
     try {
@@ -190,7 +194,7 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
           dem->run(static_cast<std::uint64_t>(c[1]));
           break;
         case kGrains:
-          dem->gather_grains();
+          dem->gather_grains(grains);
           break;
         case kState:
           dem->gather_state();

@@ -92,8 +92,11 @@ class DistributedDem {
   // This rank's engine (null while it holds no grain): its owned grains and its ghosts.
   const dem::Engine* local_engine() const { return engine_.get(); }
 
-  // The owned grains of every rank, in id order, on rank 0 (an empty store elsewhere). Collective.
+  // The owned grains of every rank, in id order, on rank 0 (an empty store elsewhere). Collective. The
+  // second form refills `out`, reusing its memory (an output's gather at 1M grains is mostly first-touch
+  // page faults otherwise; docs/parallel.md).
   dem::ParticleStore gather_grains() const;
+  void gather_grains(dem::ParticleStore& out) const;
   // The whole run as one engine state on rank 0 (empty elsewhere): the grains in id order, their wall
   // histories and touching contacts, a rebuild due (grain_transfer.hpp). A one-process engine resumes it
   // with dem::Engine(cfg, mats, state), a run on any number of ranks with the constructor above. Collective.
@@ -151,6 +154,9 @@ class DistributedDem {
   std::vector<std::vector<double>> grains_to_, contacts_to_;
   std::vector<double> send_buffer_, recv_buffer_;
   GrainSet owned_buffer_, local_;
+  // The gathers' buffers (outputs and checkpoints), kept between calls for the same reason.
+  mutable std::vector<double> gather_mine_, gather_all_;
+  mutable GrainSet gather_owned_;
   dem::EngineState state_;
   std::uint64_t reorders_seen_ = ~std::uint64_t{0};
   std::uint64_t migrations_since_recut_ = 0;
