@@ -25,7 +25,7 @@ constexpr double bytes_per_series_row = 16.0 * 8.0;
 // machine: the whole D1 paper-resolution run on 2 threads, list rebuilds, walls, gate and outputs included,
 // 9.47e6 particle-steps/s, so 4.735e6 per core (docs/validation.md, "Time to solution"); the coupling adds
 // 3 % at paper resolution (S1: void fraction, forces and fluid 128 s beside 3771 s of DEM). On ranks each
-// rank computes its share of the grains and its ghosts (rank_share below) and pays the migrations: 4.8 us
+// rank computes its share of the grains and its ghosts (compute_share below) and pays the migrations: 4.8 us
 // per grain it holds, one migration every 122 steps (docs/scaling.md, "A scaling model").
 constexpr double particle_steps_per_core_s = 9.47e6 / 2.0;
 constexpr double coupling_overhead = 1.03;
