@@ -718,7 +718,7 @@ components:
             steps_left: {type: [integer, "null"], description: 'extrapolated from the decay of ln KE; null when unknown'}
         ranks:
           type: [object, "null"]
-          description: a run on MPI ranks only (numerics.ranks > 1)
+          description: 'a run on MPI ranks only (numerics.ranks > 1); migrations, imbalance and worst_imbalance for grains on ranks (a collapse), not for the fluid boxes of a dam break'
           properties:
             ranks: {type: integer, minimum: 2}
             rank_grid: {type: array, items: {type: integer, minimum: 1}, minItems: 2, maxItems: 2, description: '[boxes along x, boxes along y]'}

@@ -56,8 +56,9 @@ ServiceApi::ServiceApi(const ServerConfig& config, std::optional<JobServices> jo
         const auto r = j.progress.find("ranks");
         if (r == j.progress.end() || !r->is_object()) continue;
         ranks_busy += r->value("ranks", std::int64_t{0});
-        imbalance << "grainflow_job_rank_imbalance{job=\"" << j.id << "\"} " << r->value("imbalance", 1.0)
-                  << "\n";
+        if (r->contains("imbalance"))  // grains on ranks (the dam break's fluid boxes have none)
+          imbalance << "grainflow_job_rank_imbalance{job=\"" << j.id << "\"} " << r->value("imbalance", 1.0)
+                    << "\n";
       }
       out << "# HELP grainflow_particle_steps_per_second Sum over running jobs.\n"
           << "# TYPE grainflow_particle_steps_per_second gauge\ngrainflow_particle_steps_per_second "

@@ -93,9 +93,11 @@ void check_dam_break(const JobSpec& s, SpecReport& r) {
             "fluid.depth: " + m(s.fluid.depth) + " is not below tank.height " + m(s.tank.height));
 }
 
-// numerics.ranks: what runs on ranks (the dry collapse), the limit, and a rank grid px x py = ranks whose
-// boxes are each at least one ghost width G wide (parallel::DistributedDem's condition: px <= L / G and
-// py <= W / G, each at least 1).
+// numerics.ranks: what runs on ranks (the dry collapse, the dam break), the limit, and a rank grid px x py =
+// ranks that fits: for the collapse every box at least one ghost width G wide (parallel::DistributedDem's
+// condition: px <= L / G and py <= W / G, each at least 1); for the dam break every box of the fluid grid
+// at least 3 cells wide along a cut (kGhost + 1 = parallel::MpiFluidDecomposition::kMinCutWidth: a halo of
+// two layers never reaches past the neighbour box).
 void check_ranks(const JobSpec& s, const SpecEstimate& e, const ValidationLimits& limits, SpecReport& r) {
   const std::int64_t ranks = s.numerics.ranks;
   if (ranks <= 1) return;
@@ -105,19 +107,35 @@ void check_ranks(const JobSpec& s, const SpecEstimate& e, const ValidationLimits
                                   " rank" + (limits.max_ranks == 1 ? "" : "s") + " per job");
     return;
   }
-  if (s.scenario.kind != scenario_kind::collapse || e.solves_fluid) {
+  const bool dam_break = s.scenario.kind == scenario_kind::dam_break;
+  if (!dam_break && (s.scenario.kind != scenario_kind::collapse || e.solves_fluid)) {
     r.error("numerics.ranks", asked +
-                                  ": only the dry collapse runs on several ranks in this build (no water, no "
-                                  "air: fluid.depth = 0, fluid.air_in_dry_runs = false); use 1");
+                                  ": only the dry collapse and the dam break run on several ranks in this "
+                                  "build (a collapse in water or air, fluid.depth > 0 or "
+                                  "fluid.air_in_dry_runs = true, runs on one process); use 1");
+    return;
+  }
+  const auto fits = [ranks](std::int64_t nx, std::int64_t ny) {
+    for (std::int64_t px = 1; px <= ranks; ++px)
+      if (ranks % px == 0 && px <= nx && ranks / px <= ny) return true;
+    return false;
+  };
+  if (dam_break) {
+    constexpr std::int64_t min_width = 3;
+    const std::int64_t nx = std::max<std::int64_t>(1, e.cells[0] / min_width),
+                       ny = std::max<std::int64_t>(1, e.cells[1] / min_width);
+    if (!fits(nx, ny))
+      r.error("numerics.ranks", asked + " ranks cannot cut the " + std::to_string(e.cells[0]) + " x " +
+                                    std::to_string(e.cells[1]) + " cell fluid grid into boxes of at least " +
+                                    std::to_string(min_width) + " cells: at most " + std::to_string(nx) +
+                                    " along x and " + std::to_string(ny) + " along y, px x py = ranks");
     return;
   }
   const auto fit = [&](double extent) {
     return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor(extent / e.ghost_width)));
   };
   const std::int64_t nx = fit(s.tank.length), ny = fit(s.tank.width);
-  bool any = false;
-  for (std::int64_t px = 1; px <= ranks && !any; ++px) any = ranks % px == 0 && px <= nx && ranks / px <= ny;
-  if (!any)
+  if (!fits(nx, ny))
     r.error("numerics.ranks", asked + " ranks cannot cut the tank into boxes of at least the ghost width " +
                                   m(e.ghost_width) + " (d_max + skin): at most " + std::to_string(nx) +
                                   " along x and " + std::to_string(ny) + " along y, px x py = ranks");

@@ -9,3 +9,6 @@ target_link_libraries(grainflow-bench-parallel-vof PRIVATE grainflow_parallel gr
 # process with T threads).
 add_executable(grainflow-bench-parallel-dem dem_bench.cpp)
 target_link_libraries(grainflow-bench-parallel-dem PRIVATE grainflow_parallel grainflow_options)
+# grainflow-bench-parallel-fluid: the whole fluid step (PISO + VOF) on the boxes of an MPI decomposition.
+add_executable(grainflow-bench-parallel-fluid fluid_bench.cpp)
+target_link_libraries(grainflow-bench-parallel-fluid PRIVATE grainflow_parallel grainflow_options)

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <numbers>
 #include <string>
 
@@ -47,6 +48,9 @@ class TimedDecomposition final : public fluid::FluidDecomposition {
   }
   double max(double v) override { return inner_.max(v); }
   double sum(double v) override { return inner_.sum(v); }
+  std::unique_ptr<fluid::PressureEquationSolver> make_pressure_solver() const override {
+    return inner_.make_pressure_solver();
+  }
   double seconds = 0.0;
 
  private:

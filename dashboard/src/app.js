@@ -23,8 +23,9 @@ function progressCell(job) {
       ? ` ${esc(k.stage || '')}, ${esc(k.grains)} grains, KE ${k.kinetic_ratio.toExponential(1)} / ${Number(k.kinetic_tolerance).toExponential(0)}` +
         (p.eta_s > 0 ? `, ETA ${Math.round(p.eta_s)} s` : '')
       : (typeof p.T === 'number' ? ` T=${p.T.toFixed(2)}` : '');
-    const r = p.ranks;  // a run on MPI ranks: the ranks' work imbalance (max / mean) at the last migration
-    const ranks = r && typeof r.imbalance === 'number' ? `, ${esc(r.ranks)} ranks, imbalance ${r.imbalance.toFixed(2)}` : '';
+    const r = p.ranks;  // a run on MPI ranks: the grains' work imbalance (max / mean) at the last migration
+    const ranks = !r ? '' : typeof r.imbalance === 'number'
+      ? `, ${esc(r.ranks)} ranks, imbalance ${r.imbalance.toFixed(2)}` : `, ${esc(r.ranks)} ranks`;
     return `<progress max="1" value="${f}" aria-label="progress"></progress> ${Math.round(f * 100)}%` +
       ` <span class="muted">${esc(p.phase || '')}${detail}${ranks}</span>`;
   }
@@ -337,19 +338,21 @@ async function renderSweep(id) {
 }
 
 // ---------------------------------------------------------------- Job
-// A run on MPI ranks: the rank grid, the migrations and the ranks' work imbalance (max / mean), live from the
-// progress while it runs, the worst one and its T from the summary once it has ended.
+// A run on MPI ranks: the rank grid, and for grains on ranks the migrations and the work imbalance (max /
+// mean), live from the progress while it runs, the worst one and its T from the summary once it has ended.
+// The dam break's fluid boxes (equal cell counts) have no migrations and no imbalance to show.
 function ranksRow(job) {
   const s = job.summary || {};
   const p = (job.status === 'running' && job.progress && job.progress.ranks) || null;
+  const grid = (q) => Array.isArray(q.rank_grid) ? ` (${esc(q.rank_grid[0])} × ${esc(q.rank_grid[1])})` : '';
   if (p && typeof p.imbalance === 'number') {
-    const g = Array.isArray(p.rank_grid) ? ` (${esc(p.rank_grid[0])} × ${esc(p.rank_grid[1])})` : '';
-    return `<dt>ranks</dt><dd id="job-ranks">${esc(p.ranks)}${g}, ${esc(p.migrations)} migrations, imbalance ${fmt(p.imbalance, 3)}
+    return `<dt>ranks</dt><dd id="job-ranks">${esc(p.ranks)}${grid(p)}, ${esc(p.migrations)} migrations, imbalance ${fmt(p.imbalance, 3)}
       <span class="muted">(worst so far ${fmt(p.worst_imbalance, 3)})</span></dd>`;
   }
+  if (p) return `<dt>ranks</dt><dd id="job-ranks">${esc(p.ranks)}${grid(p)}</dd>`;
   if (typeof s.ranks === 'number' && s.ranks > 1) {
-    const g = Array.isArray(s.rank_grid) ? ` (${esc(s.rank_grid[0])} × ${esc(s.rank_grid[1])})` : '';
-    return `<dt>ranks</dt><dd id="job-ranks">${esc(s.ranks)}${g}, ${esc(s.migrations)} migrations, worst imbalance
+    if (!(s.migrations > 0)) return `<dt>ranks</dt><dd id="job-ranks">${esc(s.ranks)}${grid(s)}</dd>`;
+    return `<dt>ranks</dt><dd id="job-ranks">${esc(s.ranks)}${grid(s)}, ${esc(s.migrations)} migrations, worst imbalance
       ${fmt(s.worst_imbalance, 3)} <span class="muted">at T = ${fmt(s.worst_imbalance_T, 2)}</span></dd>`;
   }
   return '';

@@ -30,11 +30,35 @@ void for_cells(const Grid& g, Fn fn) {
 }
 }  // namespace
 
-FluidSolver::FluidSolver(FluidConfig cfg) : cfg_(std::move(cfg)) {
-  cfg_.validate();
+FluidConfig FluidSolver::normalized_config(FluidConfig cfg) {
+  cfg.validate();
   for (int d = 0; d < 3; ++d)
-    cfg_.grid.collapsed[static_cast<std::size_t>(d)] =
-        cfg_.grid.n[static_cast<std::size_t>(d)] == 1 && cfg_.bc.periodic(d);
+    cfg.grid.collapsed[static_cast<std::size_t>(d)] =
+        cfg.grid.n[static_cast<std::size_t>(d)] == 1 && cfg.bc.periodic(d);
+  return cfg;
+}
+
+FluidSolver::FluidSolver(FluidConfig cfg) : cfg_(normalized_config(std::move(cfg))) {
+  own_dec_ = std::make_unique<SerialDecomposition>(cfg_.grid, cfg_.bc);
+  dec_ = own_dec_.get();
+  allocate();
+}
+
+FluidSolver::FluidSolver(FluidConfig cfg, FluidDecomposition& dec)
+    : cfg_(normalized_config(std::move(cfg))), dec_(&dec) {
+  const Grid& box = dec.grid();
+  for (int d = 0; d < 3; ++d) {
+    const auto du = static_cast<std::size_t>(d);
+    if (box.h[du] != cfg_.grid.h[du] || box.collapsed[du] != cfg_.grid.collapsed[du] ||
+        box.n[du] > cfg_.grid.n[du])
+      throw std::invalid_argument("FluidSolver: the decomposition's box is not a part of the grid");
+  }
+  cfg_.grid = box;
+  cfg_.bc = dec.boundaries();
+  allocate();
+}
+
+void FluidSolver::allocate() {
   const Grid& g = cfg_.grid;
   af_ = make_cell_field(g, 1.0);
   af_next_ = make_cell_field(g, 1.0);
@@ -59,14 +83,24 @@ FluidSolver::FluidSolver(FluidConfig cfg) : cfg_(std::move(cfg)) {
   b_.assign(static_cast<std::size_t>(g.cells()), 0.0);
   x_ = b_;
   for (auto& c : coeff_) c.assign(b_.size(), 0.0);
+  psolver_ = dec_->make_pressure_solver();
   update_properties();
+}
+
+void FluidSolver::fill_state_ghosts() {
+  fill_cell_ghosts(K_, *dec_);
+  for (auto& s : S_) fill_cell_ghosts(s, *dec_);
+  fill_velocity_ghosts(u_, *dec_);
+  for (int c = 0; c < 3; ++c) fill_face_ghosts(phi_.comp[static_cast<std::size_t>(c)], c, *dec_);
+  update_properties();
+  fill_pressure_ghosts();
 }
 
 void FluidSolver::update_properties() {
   const Phase w = cfg_.water, a = cfg_.air;
-  fill_cell_ghosts(alpha1_, cfg_.bc);
-  fill_cell_ghosts(af_, cfg_.bc);
-  fill_cell_ghosts(af_next_, cfg_.bc);
+  fill_cell_ghosts(alpha1_, *dec_);
+  fill_cell_ghosts(af_, *dec_);
+  fill_cell_ghosts(af_next_, *dec_);
   auto& r = rho_.raw();
   auto& m = mu_.raw();
   auto& am = am_.raw();
@@ -124,7 +158,7 @@ void FluidSolver::set_velocity(const std::function<Vec3(double, double, double)>
           q(i, j, k) = f(x, y, z)[static_cast<std::size_t>(c)];
         }
   }
-  fill_velocity_ghosts(u_, cfg_.bc);
+  fill_velocity_ghosts(u_, *dec_);
 }
 
 void FluidSolver::set_void_fraction(const Array3& a) {
@@ -141,7 +175,7 @@ void FluidSolver::set_void_fraction(const Array3& a) {
                                       std::to_string(j) + ", " + std::to_string(k) + ")");
         af_next_(i, j, k) = v;
       }
-  fill_cell_ghosts(af_next_, cfg_.bc);
+  fill_cell_ghosts(af_next_, *dec_);
 }
 
 void FluidSolver::set_void_fraction_now(const Array3& a) {
@@ -170,14 +204,14 @@ void FluidSolver::compute_curvature() {
   for (int pass = 0; pass < 2; ++pass)
     for (int d = 0; d < 3; ++d) {
       if (sm.stride(d) == 0) continue;
-      fill_cell_ghosts(sm, cfg_.bc);
+      fill_cell_ghosts(sm, *dec_);
       for_cells(g, [&](int i, int j, int k) {
         const I3 P{i, j, k};
         tmp.at(P) = 0.25 * sm.at(sh(P, d, -1)) + 0.5 * sm.at(P) + 0.25 * sm.at(sh(P, d, 1));
       });
       std::swap(sm, tmp);
     }
-  fill_cell_ghosts(sm, cfg_.bc);
+  fill_cell_ghosts(sm, *dec_);
   for_cells(g, [&](int i, int j, int k) {
     const I3 P{i, j, k};
     double div = 0.0;
@@ -188,7 +222,7 @@ void FluidSolver::compute_curvature() {
     }
     kappa_.at(P) = -div;
   });
-  fill_cell_ghosts(kappa_, cfg_.bc);
+  fill_cell_ghosts(kappa_, *dec_);
 }
 
 void FluidSolver::build_h(const FaceVector& u, double dt) {
@@ -238,8 +272,8 @@ void FluidSolver::assemble_pressure(double dt) {
       ph[f] = area * a * H[f] / A[f];
       D[f] = a * a / A[f] * area_h;
     });
-    fill_face_ghosts(phi_.comp[cu], c, cfg_.bc);
-    fill_face_ghosts(dface_.comp[cu], c, cfg_.bc);
+    fill_face_ghosts(phi_.comp[cu], c, *dec_);
+    fill_face_ghosts(dface_.comp[cu], c, *dec_);
   }
   // Cell pass: b = −V Δα_f/Δt − Σ_out φ̂ (+ open-face Dirichlet terms); coefficients per cell face.
   for_cells(g, [&](int i, int j, int k) {
@@ -279,7 +313,7 @@ void FluidSolver::assemble_pressure(double dt) {
 
 void FluidSolver::fill_pressure_ghosts() {
   const Grid& g = cfg_.grid;
-  fill_cell_ghosts(p_, cfg_.bc);
+  fill_cell_ghosts(p_, *dec_);
   // Open faces: the first ghost holds 2 P_b − P_inside so that face differences see the boundary value.
   for (int d = 0; d < 3; ++d) {
     const auto du = static_cast<std::size_t>(d);
@@ -321,9 +355,9 @@ void FluidSolver::correct_velocity() {
       u[f] = v;
       phi[f] = a * area * v;
     });
-    fill_face_ghosts(phi_.comp[cu], c, cfg_.bc);
+    fill_face_ghosts(phi_.comp[cu], c, *dec_);
   }
-  fill_velocity_ghosts(u_, cfg_.bc);
+  fill_velocity_ghosts(u_, *dec_);
 }
 
 namespace {
@@ -372,7 +406,8 @@ void FluidSolver::compute_body() {
       if (gc != 0.0 && !flat) {
         double lo_l = 0.0, hi_l = 0.0, lo_p = 0.0, hi_p = 0.0;
         const int n = g.n[cu];
-        if (!cfg_.bc.periodic(c) && (F[cu] == 0 || F[cu] == n)) {
+        if ((F[cu] == 0 && cfg_.bc.at(c, 0).kind == BcKind::kOpen) ||
+            (F[cu] == n && cfg_.bc.at(c, 1).kind == BcKind::kOpen)) {
           // Open face (P = 0, open_face_pressure): the Dirichlet value puts the weight ρ_in g h/2 of the
           // half cell between the centre and the face in the inside cell's pressure. Same correction with
           // the water of that half only: ρ*_half = ρ_2 + (ρ_1 − ρ_2) 2 w_half.
@@ -400,9 +435,9 @@ StepReport FluidSolver::step(double dt) {
   StepReport rep;
   rep.dt = dt;
   update_properties();
-  fill_cell_ghosts(K_, cfg_.bc);
-  for (auto& s : S_) fill_cell_ghosts(s, cfg_.bc);
-  fill_velocity_ghosts(u_, cfg_.bc);
+  fill_cell_ghosts(K_, *dec_);
+  for (auto& s : S_) fill_cell_ghosts(s, *dec_);
+  fill_velocity_ghosts(u_, *dec_);
   u_old_ = u_;
   if (cfg_.sigma > 0) compute_curvature();
   advection(g, cfg_.bc, u_old_, adv_);
@@ -417,18 +452,18 @@ StepReport FluidSolver::step(double dt) {
     build_h(u_, dt);
     assemble_pressure(dt);
     if (!built) {
-      psolver_.build(g.n, {cfg_.bc.periodic(0), cfg_.bc.periodic(1), cfg_.bc.periodic(2)}, coeff_, g.h);
+      psolver_->build(coeff_);
       built = true;
     }
     for_cells(g, [&](int i, int j, int k) { x_[flat(g, i, j, k)] = p_(i, j, k); });
-    rep.pressure.push_back(psolver_.solve(b_, x_, cfg_.pressure_tol, cfg_.pressure_max_iter));
+    rep.pressure.push_back(psolver_->solve(b_, x_, cfg_.pressure_tol, cfg_.pressure_max_iter));
     for_cells(g, [&](int i, int j, int k) { p_(i, j, k) = x_[flat(g, i, j, k)]; });
     fill_pressure_ghosts();
     correct_velocity();
   }
   // Continuity check.
   const double V = g.cell_volume();
-  rep.max_divergence = deterministic_max(
+  rep.max_divergence = dec_->max(deterministic_max(
       g.n[2],
       [&](int k) {
         double mx = 0.0;
@@ -443,9 +478,9 @@ StepReport FluidSolver::step(double dt) {
           }
         return mx;
       },
-      0.0, g.cells());
-  rep.vof = advance_vof(g, cfg_.bc, phi_, af_, af_next_, dt, cfg_.c_alpha, cfg_.alpha_subcycles_max, alpha1_,
-                        vof_work_);
+      0.0, g.cells()));
+  rep.vof =
+      advance_vof(*dec_, phi_, af_, af_next_, dt, cfg_.c_alpha, cfg_.alpha_subcycles_max, alpha1_, vof_work_);
   af_ = af_next_;
   update_properties();
   time_ += dt;
@@ -456,7 +491,7 @@ StepReport FluidSolver::step(double dt) {
 }
 
 TimeStepLimits FluidSolver::suggest_time_step() const {
-  return stable_time_step(cfg_, u_, af_, dt_old_);
+  return stable_time_step(cfg_, *dec_, u_, af_, dt_old_);
 }
 
 StepReport FluidSolver::advance() {
@@ -501,13 +536,13 @@ void FluidSolver::set_hydrostatic_pressure() {
   }
   const Array3 keep = af_next_;
   af_next_ = af_;
-  fill_cell_ghosts(af_next_, cfg_.bc);
+  fill_cell_ghosts(af_next_, *dec_);
   assemble_pressure(1.0);
   af_next_ = keep;
-  fill_cell_ghosts(af_next_, cfg_.bc);
-  psolver_.build(g.n, {cfg_.bc.periodic(0), cfg_.bc.periodic(1), cfg_.bc.periodic(2)}, coeff_, g.h);
+  fill_cell_ghosts(af_next_, *dec_);
+  psolver_->build(coeff_);
   std::fill(x_.begin(), x_.end(), 0.0);
-  psolver_.solve(b_, x_, cfg_.pressure_tol, cfg_.pressure_max_iter);
+  psolver_->solve(b_, x_, cfg_.pressure_tol, cfg_.pressure_max_iter);
   for_cells(g, [&](int i, int j, int k) { p_(i, j, k) = x_[flat(g, i, j, k)]; });
   fill_pressure_ghosts();
 }
@@ -634,7 +669,7 @@ Vec3 FluidSolver::pressure_gradient_at(const Vec3& x) const {
 
 double FluidSolver::water_volume() const {
   const Grid& g = cfg_.grid;
-  return g.cell_volume() * deterministic_sum(
+  return g.cell_volume() * dec_->sum(deterministic_sum(
                                g.n[2],
                                [&](int k) {
                                  double s = 0.0;
@@ -642,12 +677,12 @@ double FluidSolver::water_volume() const {
                                    for (int i = 0; i < g.n[0]; ++i) s += af_(i, j, k) * alpha1_(i, j, k);
                                  return s;
                                },
-                               g.cells());
+                               g.cells()));
 }
 
 double FluidSolver::max_speed() const {
   const Grid& g = cfg_.grid;
-  return deterministic_max(
+  return dec_->max(deterministic_max(
       g.n[2],
       [&](int k) {
         double m = 0.0;
@@ -658,12 +693,12 @@ double FluidSolver::max_speed() const {
           }
         return m;
       },
-      0.0, g.cells());
+      0.0, g.cells()));
 }
 
 double FluidSolver::kinetic_energy() const {
   const Grid& g = cfg_.grid;
-  return g.cell_volume() * deterministic_sum(
+  return g.cell_volume() * dec_->sum(deterministic_sum(
                                g.n[2],
                                [&](int k) {
                                  double s = 0.0;
@@ -675,7 +710,7 @@ double FluidSolver::kinetic_energy() const {
                                    }
                                  return s;
                                },
-                               g.cells());
+                               g.cells()));
 }
 
 }  // namespace grainflow::fluid

@@ -19,7 +19,7 @@ TimeStepLimits stable_time_step(const FluidConfig& cfg, const FaceVector& u, con
 
 TimeStepLimits stable_time_step(const FluidConfig& cfg, FluidDecomposition& dec, const FaceVector& u,
                                 const Array3& af, double dt_old) {
-  const Grid& g = cfg.grid;  // the whole grid: its cell sizes and which directions are one cell
+  const Grid& g = cfg.grid;  // the whole grid or the box (the same cell sizes and single-cell directions)
   const Grid& box = dec.grid();
   const int nx = box.n[0], ny = box.n[1], nz = box.n[2];
   const double inf = std::numeric_limits<double>::infinity();

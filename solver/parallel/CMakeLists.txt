@@ -5,6 +5,7 @@ add_library(grainflow_parallel STATIC
   cartesian_decomposition.cpp
   distributed_dem.cpp
   distributed_pressure_solver.cpp
+  fluid_transfer.cpp
   grain_transfer.cpp
   halo_exchange.cpp
   mpi_fluid_decomposition.cpp

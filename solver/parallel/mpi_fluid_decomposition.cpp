@@ -5,9 +5,27 @@
 #include <string>
 
 #include "grainflow/solver/fluid/boundary.hpp"
+#include "grainflow/solver/parallel/distributed_pressure_solver.hpp"
 #include "grainflow/solver/parallel/rank_ordered_sum.hpp"
 
 namespace grainflow::parallel {
+
+namespace {
+
+class HyprePressureEquationSolver final : public fluid::PressureEquationSolver {
+ public:
+  explicit HyprePressureEquationSolver(const CartesianDecomposition& dec) : solver_(dec) {}
+  void build(const std::array<std::vector<double>, 6>& coeff) override { solver_.build(coeff); }
+  fluid::PressureSolveStats solve(const std::vector<double>& b, std::vector<double>& x, double rel_tol,
+                                  int max_iter) override {
+    return solver_.solve(b, x, rel_tol, max_iter);
+  }
+
+ private:
+  DistributedPressureSolver solver_;
+};
+
+}  // namespace
 
 MpiFluidDecomposition::MpiFluidDecomposition(const CartesianDecomposition& dec, const fluid::Grid& global,
                                              const fluid::Boundaries& bc)
@@ -42,6 +60,11 @@ double MpiFluidDecomposition::max(double local) {
 
 double MpiFluidDecomposition::sum(double local) {
   return rank_ordered_sum(dec_.comm(), local);
+}
+
+std::unique_ptr<fluid::PressureEquationSolver> MpiFluidDecomposition::make_pressure_solver() const {
+  if (dec_.ranks() == 1) return std::make_unique<fluid::SerialPressureEquationSolver>(local_, bc_);
+  return std::make_unique<HyprePressureEquationSolver>(dec_);
 }
 
 }  // namespace grainflow::parallel

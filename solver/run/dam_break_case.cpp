@@ -55,12 +55,16 @@ namespace {
 // Martin & Moyce (1952): the front Z = z/a against T = n t sqrt(g/a), n^2 = height/a; the residual height
 // H = eta/height against tau = t sqrt(g/a). The fluid takes the controller's steps (each output is written at
 // the first step at or past its time, with its real t), the last one shortened to land on the end time.
+//
+// On MPI ranks (setup.options.fluid_on_ranks) the boxes step and fluid_ is the whole grid on rank 0: set up
+// (or restored) there, scattered to the boxes, and refreshed from them (whole()) before a measure, a
+// snapshot, a checkpoint or the summary.
 class DamBreakScenario final : public Scenario {
  public:
   DamBreakScenario(const ScenarioSetup& setup, const RunState& state);
 
   const char* phase() const override { return "dam_break"; }
-  double time() const override { return fluid_.time(); }
+  double time() const override { return ranks_ ? ranks_->time() : fluid_.time(); }
   double time_scale() const override { return est_.time_scale; }
   double end_time() const override { return est_.end_time; }
   double time_tolerance() const override { return 1e-12; }
@@ -84,50 +88,90 @@ class DamBreakScenario final : public Scenario {
   }
   void replay(io::ResultWriter&, const RunState&) override {}
   SeriesRow measure(io::ResultWriter&, RunState&, bool) override {
-    const double t = fluid_.time();
-    front_ = water_front_x(fluid_);
+    const fluid::FluidSolver& fluid = whole();
+    const double t = fluid.time();
+    front_ = water_front_x(fluid);
     return {{"t", t},
             {"T", t / est_.time_scale},
             {"T_mm", n_mm_ * rate_tau_ * t},
             {"tau_mm", rate_tau_ * t},
             {"water_front_x", front_},
             {"water_front_over_a", front_ / a_},
-            {"residual_height_over_height", residual_column_height(fluid_) / height_},
-            {"max_speed", fluid_.max_speed()},
-            {"water_volume", fluid_.water_volume()}};
+            {"residual_height_over_height", residual_column_height(fluid) / height_},
+            {"max_speed", fluid.max_speed()},
+            {"water_volume", fluid.water_volume()}};
   }
   SnapshotRecord snapshot() override {
-    return snapshot_record(fluid_.time(), fluid_.time() / est_.time_scale, dem::ParticleStore{},
-                           fluid_snapshot_fields(fluid_, nullptr, fields_));
+    const fluid::FluidSolver& fluid = whole();
+    return snapshot_record(fluid.time(), fluid.time() / est_.time_scale, dem::ParticleStore{},
+                           fluid_snapshot_fields(fluid, nullptr, fields_));
   }
   void write_snapshot(io::ResultWriter& writer, std::size_t k, const SnapshotRecord& record) override {
     write_record(writer, k, record, field_views(record));
   }
   bool at_rest(const RunState&) const override { return false; }
   void advance(double, const std::function<bool()>&) override {
+    if (ranks_) {
+      ranks_->step(std::min(ranks_->suggest_time_step(), est_.end_time - ranks_->time()));
+      stale_ = true;
+      return;
+    }
     fluid_.step(std::min(fluid_.suggest_time_step().chosen, est_.end_time - fluid_.time()));
   }
   void save(Checkpoint& c) const override {
-    c.set_section("fluid", fluid::encode_fluid_state(fluid_.capture_state()));
+    c.set_section("fluid", fluid::encode_fluid_state(whole().capture_state()));
+  }
+  nlohmann::json ranks_progress() const override {
+    if (!ranks_) return nullptr;
+    const FluidOnRanks::Layout l = ranks_->layout();
+    return {{"ranks", l.ranks}, {"rank_grid", {l.px, l.py}}};
   }
   void finish(RunSummary& summary, const RunState&) override {
     summary.final_front_x = front_;
-    const double volume_error = fluid_.water_volume() / volume0_ - 1.0;
+    if (ranks_) {
+      const FluidOnRanks::Layout l = ranks_->layout();
+      summary.ranks.ranks = l.ranks;
+      summary.ranks.px = l.px;
+      summary.ranks.py = l.py;
+    }
+    const double volume_error = whole().water_volume() / volume0_ - 1.0;
     if (std::abs(volume_error) > 1e-6)
       summary.warnings.push_back("the water volume changed by " + std::to_string(volume_error * 100.0) +
                                  "% (water left through the open top?)");
   }
   void write_attributes(io::ResultWriter& writer, const RunState&) const override {
-    writer.set_attribute("cfd_steps", static_cast<std::int64_t>(fluid_.steps()));
+    writer.set_attribute("cfd_steps", static_cast<std::int64_t>(whole().steps()));
+    if (ranks_) {
+      const FluidOnRanks::Layout l = ranks_->layout();
+      writer.set_attribute("ranks", static_cast<std::int64_t>(l.ranks));
+      writer.set_attribute("rank_grid", std::to_string(l.px) + " x " + std::to_string(l.py));
+    }
   }
 
  private:
+  // The whole grid's fluid, current: on ranks gathered from the boxes when they have stepped since.
+  const fluid::FluidSolver& whole() const {
+    if (ranks_ && stale_) {
+      ranks_->gather(fluid_);
+      stale_ = false;
+    }
+    return fluid_;
+  }
+
   const api::SpecEstimate est_;
   const double a_, height_, n_mm_, rate_tau_;
-  fluid::FluidSolver fluid_;
-  double volume0_ = 0.0;  // the water of t = 0
-  double front_ = 0.0;    // the newest series row's water_front_x
+  mutable fluid::FluidSolver fluid_;     // the whole grid (on ranks: rank 0's copy, see whole())
+  std::unique_ptr<FluidOnRanks> ranks_;  // the boxes on MPI ranks, or null
+  mutable bool stale_ = false;           // the boxes have stepped since fluid_ was refreshed
+  double volume0_ = 0.0;                 // the water of t = 0
+  double front_ = 0.0;                   // the newest series row's water_front_x
   FluidFieldBuffers fields_;
+
+  void start_on_ranks(const ScenarioSetup& setup) {
+    if (!setup.options.fluid_on_ranks) return;
+    ranks_ = setup.options.fluid_on_ranks(tank_fluid_config(setup.spec));
+    ranks_->scatter(fluid_);
+  }
 };
 
 DamBreakScenario::DamBreakScenario(const ScenarioSetup& setup, const RunState& state)
@@ -141,10 +185,14 @@ DamBreakScenario::DamBreakScenario(const ScenarioSetup& setup, const RunState& s
   fluid_.set_alpha1_indicator([a, height](double x, double, double z) { return x < a && z < height; });
   fluid_.set_hydrostatic_pressure();
   volume0_ = fluid_.water_volume();
-  if (!setup.resume) return;
+  if (!setup.resume) {
+    start_on_ranks(setup);
+    return;
+  }
   const fluid::FluidState resumed = fluid::decode_fluid_state(
       required_section(*setup.resume, "fluid", setup.what, "a dam break"), setup.what + " (fluid section)");
   restore_or_mismatch([&] { fluid_.restore_state(resumed); });
+  start_on_ranks(setup);
   const std::size_t cols = state.series_names.size();
   const auto column = std::find(state.series_names.begin(), state.series_names.end(), "water_front_x");
   if (cols > 0 && column != state.series_names.end() && state.series_rows.size() >= cols)

@@ -171,11 +171,21 @@ TEST(Validation, RanksWithinTheLimitForADryCollapseThatTheTankCanCut) {
   EXPECT_TRUE(validate(s).ok());
   auto submerged = preset("S1");
   submerged.numerics.ranks = 2;
-  expect_error(submerged, "numerics.ranks", "only the dry collapse runs on several ranks");
+  expect_error(submerged, "numerics.ranks", "only the dry collapse and the dam break run on several ranks");
   auto air = preset("D1");
   air.fluid.air_in_dry_runs = true;
   air.numerics.ranks = 2;
-  expect_error(air, "numerics.ranks", "only the dry collapse runs on several ranks");
+  expect_error(air, "numerics.ranks", "only the dry collapse and the dam break run on several ranks");
+  // The dam break: its fluid grid (tiny: 53 x 1 x 26 cells, the quasi-2-D slab) cut into boxes of at least
+  // 3 cells along x, so at most 17 ranks.
+  JobSpec dam;
+  ASSERT_TRUE(
+      build_spec(SpecRequest{"dam_break", "tiny", nullptr, {"numerics.ranks=17"}, nullptr}, dam).ok());
+  EXPECT_TRUE(validate(dam).ok()) << validate(dam).to_json().dump(2);
+  dam.numerics.ranks = 18;
+  expect_error(dam, "numerics.ranks",
+               "cannot cut the 53 x 1 cell fluid grid into boxes of at least 3 cells: at most 17 along x and "
+               "1 along y");
   // Fewer than 1000 grains a rank: allowed, with a warning.
   JobSpec tiny;
   ASSERT_TRUE(build_spec(SpecRequest{"D1", "tiny", nullptr, {"numerics.ranks=2"}, nullptr}, tiny).ok());

@@ -100,7 +100,8 @@ TEST(DaemonRanks, RanksAboveTheLimitOrForAScenarioThatCannotUseThemAreFieldError
       request_once(two.port(), http::verb::post, "/api/v1/jobs",
                    R"({"preset": "S1", "resolution": "tiny", "set": {"numerics.ranks": 2}})");
   EXPECT_EQ(submerged.status, 400u) << submerged.body;
-  EXPECT_NE(submerged.body.find("only the dry collapse runs on several ranks"), std::string::npos)
+  EXPECT_NE(submerged.body.find("only the dry collapse and the dam break run on several ranks"),
+            std::string::npos)
       << submerged.body;
 }
 

@@ -9,14 +9,20 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <thread>
 
+#include "../coupled_case.hpp"
 #include "grainflow/api/physical_constants.hpp"
+#include "grainflow/solver/parallel/cartesian_decomposition.hpp"
 #include "grainflow/solver/parallel/distributed_dem.hpp"
+#include "grainflow/solver/parallel/fluid_transfer.hpp"
+#include "grainflow/solver/parallel/mpi_fluid_decomposition.hpp"
 #include "grainflow/solver/run/collapse_dem.hpp"
+#include "grainflow/solver/run/fluid_on_ranks.hpp"
 
 namespace grainflow::run {
 namespace {
@@ -31,6 +37,13 @@ enum Op : std::int64_t {
   kOverlap = 5,  // the largest overlap
   kDestroy = 6,  // the DEM goes (its communicator freed on every rank at the same point)
   kStop = 7,     // the run is over
+  // The fluid's boxes (a dam break):
+  kFluidCreate = 11,   // the boxes of the spec's tank fluid
+  kFluidScatter = 12,  // rank 0's whole-grid state to the boxes
+  kFluidGather = 13,   // the boxes' state to rank 0's whole-grid solver
+  kFluidStep = 14,     // arg: dt, the bits of the double
+  kFluidDt = 15,       // the boxes' time-step choice
+  kFluidDestroy = 16,
 };
 using Command = std::array<std::int64_t, 2>;
 
@@ -171,12 +184,97 @@ class RankDem final : public CollapseDem {
   bool gathered_ = false;
 };
 
+// The fluid grid's boxes on the ranks of `comm`, one per rank: the decomposition (the rank grid of least cut
+// area with every box at least MpiFluidDecomposition::kMinCutWidth cells wide along a cut), the box's
+// solver and the transfer to and from rank 0's whole grid.
+struct FluidBoxes {
+  FluidBoxes(MPI_Comm comm, const fluid::FluidConfig& cfg)
+      : whole(fluid::FluidSolver::normalized_config(cfg)),
+        dec(comm, whole.grid.n, {whole.bc.periodic(0), whole.bc.periodic(1), whole.bc.periodic(2)},
+            rank_grid(comm, whole.grid.n)),
+        boxes(dec, whole.grid, whole.bc),
+        solver(cfg, boxes),
+        transfer(dec) {}
+  static parallel::RankGrid rank_grid(MPI_Comm comm, std::array<int, 3> cells) {
+    int size = 1;
+    MPI_Comm_size(comm, &size);
+    return parallel::choose_rank_grid(size, cells, parallel::MpiFluidDecomposition::kMinCutWidth);
+  }
+  double suggest_time_step() { return solver.suggest_time_step().chosen; }
+
+  fluid::FluidConfig whole;
+  parallel::CartesianDecomposition dec;
+  parallel::MpiFluidDecomposition boxes;
+  fluid::FluidSolver solver;
+  parallel::FluidTransfer transfer;
+};
+
+std::int64_t bits_of(double x) {
+  std::int64_t b = 0;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+double double_of(std::int64_t b) {
+  double x = 0.0;
+  std::memcpy(&x, &b, sizeof x);
+  return x;
+}
+
+// Rank 0's side of the fluid on ranks, each collective call announced to the other ranks first.
+class RankFluid final : public FluidOnRanks {
+ public:
+  RankFluid(MPI_Comm control, const fluid::FluidConfig& cfg) : control_(control) {
+    send(control_, kFluidCreate);
+    boxes_ = collective(control_, [&] { return std::make_unique<FluidBoxes>(control_, cfg); });
+  }
+  ~RankFluid() override {
+    send(control_, kFluidDestroy);
+    boxes_.reset();
+  }
+  RankFluid(const RankFluid&) = delete;
+  RankFluid& operator=(const RankFluid&) = delete;
+
+  void scatter(const fluid::FluidSolver& whole) override {
+    send(control_, kFluidScatter);
+    collective(control_, [&] {
+      boxes_->transfer.scatter(&whole, boxes_->solver);
+      return 0;
+    });
+  }
+  void gather(fluid::FluidSolver& whole) override {
+    send(control_, kFluidGather);
+    collective(control_, [&] {
+      boxes_->transfer.gather(boxes_->solver, &whole);
+      return 0;
+    });
+  }
+  fluid::StepReport step(double dt) override {
+    send(control_, kFluidStep, bits_of(dt));
+    return collective(control_, [&] { return boxes_->solver.step(dt); });
+  }
+  double suggest_time_step() override {
+    send(control_, kFluidDt);
+    return collective(control_, [&] { return boxes_->suggest_time_step(); });
+  }
+  double time() const override { return boxes_->solver.time(); }
+  Layout layout() const override {
+    const parallel::RankGrid g = boxes_->dec.rank_grid();
+    return {g.ranks(), g.px, g.py};
+  }
+
+ private:
+  MPI_Comm control_;
+  std::unique_ptr<FluidBoxes> boxes_;
+};
+
 // The other ranks: rank 0's commands, until it stops. What every rank sees at once (a lost grain in a run;
 // a rank grid, settings or state the DEM's set-up refuses, broadcast from rank 0) is rank 0's to report; any
 // other failure ends the whole run.
 void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
   std::unique_ptr<parallel::DistributedDem> dem;
   dem::ParticleStore grains;  // stays empty here: only rank 0 receives the grains
+  std::unique_ptr<FluidBoxes> fluid;
+  omp_set_num_threads(threads);  // the fluid's loops (the DEM sets its own)
   for (;;) {
     const Command c = receive(control);
     try {
@@ -206,6 +304,25 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
         case kDestroy:
           dem.reset();
           break;
+        case kFluidCreate:
+          fluid.reset();
+          fluid = std::make_unique<FluidBoxes>(control, tank_fluid_config(spec));
+          break;
+        case kFluidScatter:
+          fluid->transfer.scatter(nullptr, fluid->solver);
+          break;
+        case kFluidGather:
+          fluid->transfer.gather(fluid->solver, nullptr);
+          break;
+        case kFluidStep:
+          fluid->solver.step(double_of(c[1]));
+          break;
+        case kFluidDt:
+          fluid->suggest_time_step();
+          break;
+        case kFluidDestroy:
+          fluid.reset();
+          break;
         case kStop:
           return;
         default:
@@ -214,17 +331,19 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
     } catch (const dem::ParticleLostError& e) {
       if (c[0] != kRun) abort_run(control, "a rank", e.what());
     } catch (const std::invalid_argument& e) {
-      if (c[0] != kCreate) abort_run(control, "a rank", e.what());
+      if (c[0] != kCreate && c[0] != kFluidCreate) abort_run(control, "a rank", e.what());
     } catch (const std::exception& e) {
       abort_run(control, "a rank", e.what());
     }
   }
 }
 
-// The scenarios that run on several ranks: the dry collapse (its DEM on ranks). The fluid of a run with water
-// or air, the settling grain and the dam break run on one process.
+// The scenarios that run on several ranks: the dry collapse (its DEM on ranks) and the dam break (its fluid
+// on ranks). The fluid of a collapse with water or air (the coupling) and the settling grain run on one
+// process.
 void check_runs_on_ranks(const api::JobSpec& spec, int ranks) {
   std::string why;
+  if (spec.scenario.kind == api::scenario_kind::dam_break) return;
   if (spec.scenario.kind != api::scenario_kind::collapse)
     why = "scenario.kind = " + std::string(api::enum_name(spec.scenario.kind)) + " runs on one process";
   else if (spec.fluid.depth > 0.0)
@@ -232,9 +351,11 @@ void check_runs_on_ranks(const api::JobSpec& spec, int ranks) {
   else if (spec.fluid.air_in_dry_runs)
     why = "fluid.air_in_dry_runs: the air's CFD runs on one process";
   if (!why.empty())
-    throw std::invalid_argument("cannot run on " + std::to_string(ranks) +
-                                " MPI ranks: only the dry collapse runs on several ranks in this build (" +
-                                why + "); start it as one process");
+    throw std::invalid_argument(
+        "cannot run on " + std::to_string(ranks) +
+        " MPI ranks: only the dry collapse and the dam break run on several ranks in this "
+        "build (" +
+        why + "); start it as one process");
 }
 
 // Threads per rank: the options', the spec's, or the node's cores shared by the ranks on it.
@@ -277,6 +398,9 @@ std::optional<RunSummary> run_job_on_ranks(MPI_Comm comm, const api::JobSpec& sp
   ranked.collapse_dem = [control, time_scale](const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
                                               dem::ParticleStore grains, const dem::EngineState* resumed) {
     return std::make_unique<RankDem>(control, time_scale, cfg, mats, grains, resumed);
+  };
+  ranked.fluid_on_ranks = [control](const fluid::FluidConfig& cfg) {
+    return std::make_unique<RankFluid>(control, cfg);
   };
   std::optional<RunSummary> summary;
   try {

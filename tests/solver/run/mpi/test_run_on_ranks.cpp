@@ -1,6 +1,7 @@
 // A job run on MPI ranks (run_on_ranks.hpp) against the same job run as one process: the tiny dry D1
 // collapse with the periodic slab and with side walls, a checkpoint written on 2 ranks resumed on every rank
-// of the run and on one process, and the refusal of what does not run on ranks. Run by mpirun on 1–4 ranks.
+// of the run and on one process, the dam break (its fluid on the ranks) with checkpoints both ways, and the
+// refusal of what does not run on ranks. Run by mpirun on 2–4 ranks.
 //
 // Across rank counts the runs are not bitwise (docs/parallel.md "Determinism": the force on a grain sums the
 // same contact terms in its rank's slot order), so the equivalence asserted is statistical: the runout series
@@ -22,6 +23,7 @@
 
 #include <gtest/gtest.h>
 
+#include "grainflow/api/estimate.hpp"
 #include "grainflow/api/presets.hpp"
 #include "grainflow/api/spec_io.hpp"
 #include "grainflow/solver/io/result_file.hpp"
@@ -281,10 +283,161 @@ TEST(RunOnRanks, ACheckpointOfTwoRanksResumesOnEveryRankAndOnOneProcess) {
   });
 }
 
-// What runs on one process only is refused on every rank, before any rank starts (so none waits for another).
-TEST(RunOnRanks, ScenariosOtherThanTheDryCollapseAreRefusedOnEveryRank) {
+// The dam break (its fluid's boxes on the ranks, rank 0 writing the result from the gathered whole grid)
+// against one process. On one rank the boxes' pressure solver is the one-process solver; on more, hypre's
+// PCG + PFMG to the same relative residual 1e-8 (test_fluid_solver_on_ranks measures the field differences:
+// ~1e-8 of their scales after 60–80 steps). The series and the last snapshot's α_1 are compared at 1e-6 of
+// their scales (100 times those differences, and far below the resolution error: the front on the tiny
+// grid's 53 cells is within a few percent of Martin & Moyce).
+api::JobSpec tiny_dam_break() {
+  api::SpecRequest request{"dam_break", "tiny", nullptr, {"numerics.threads=1"}, nullptr};
+  api::JobSpec spec;
+  EXPECT_TRUE(api::build_spec(request, spec).ok());
+  return spec;
+}
+
+// The one-process dam break's result (run once, on rank 0; the path on every rank). Collective: call it on
+// every rank, outside on_root.
+std::filesystem::path dam_break_one_process() {
+  static bool made = false;
+  const std::filesystem::path path = work_dir() / "dam-one.h5";
+  const RunOptions one_process = options_for("dam-one");  // collective (the work directory) on every rank
+  on_root([&] {
+    if (!made) {
+      ASSERT_EQ(run_job(tiny_dam_break(), one_process).status, "succeeded");
+    }
+    made = true;
+  });
+  return path;
+}
+
+// The largest differences of a dam break's result from the one-process run's: the output times, the front
+// over a, the residual height over the column's, the water volume and the last snapshot's α_1.
+struct DamBreakDifference {
+  std::size_t rows = 0;
+  double t = 0.0, front = 0.0, height = 0.0, volume = 0.0, alpha = 0.0;
+};
+DamBreakDifference dam_break_difference(const std::filesystem::path& one_process,
+                                        const std::filesystem::path& result) {
+  io::ResultReader one(one_process), other(result);
+  DamBreakDifference d;
+  const auto diff = [&](const char* name) { return max_difference(other.series(name), one.series(name)); };
+  d.rows = one.series("t").size();
+  EXPECT_EQ(other.series("t").size(), d.rows);
+  d.t = diff("t");
+  d.front = diff("water_front_over_a");
+  d.height = diff("residual_height_over_height");
+  d.volume = diff("water_volume");
+  const std::string snap = "snapshots/" + std::to_string(one.snapshot_count() - 1) + "/fields/alpha_water";
+  d.alpha = max_difference(other.dataset(snap), one.dataset(snap));
+  return d;
+}
+
+// Bounds: 1e-6 of each scale (the front over a runs to ~10, the others to 1), 100 times the differences the
+// two pressure solvers leave (above); the output times (each the first step at or past its output time)
+// within 1e-9 s, the same steps on both sides.
+void expect_dam_break_agrees(const DamBreakDifference& d, double volume) {
+  EXPECT_LE(d.t, 1e-9);
+  EXPECT_LE(d.front, 1e-6 * 10.0);
+  EXPECT_LE(d.height, 1e-6);
+  EXPECT_LE(d.volume, 1e-6 * volume);
+  EXPECT_LE(d.alpha, 1e-6);
+}
+
+TEST(RunOnRanks, TheDamBreakAgreesWithOneProcessToThePressureSolversTolerance) {
+  const api::JobSpec spec = tiny_dam_break();
+  const std::filesystem::path one_process = dam_break_one_process();
+  const auto summary = run_job_on_ranks(MPI_COMM_WORLD, spec, options_for("dam-ranks"));
+  ASSERT_EQ(summary.has_value(), world_rank() == 0);
+  if (world_rank() != 0) return;
+  EXPECT_EQ(summary->status, "succeeded");
+  EXPECT_EQ(summary->ranks.ranks, world_size());
+  EXPECT_EQ(summary->ranks.px, world_size());  // the slab has one cell across: cut along x only
+  EXPECT_TRUE(summary->warnings.empty()) << summary->warnings.front();
+  io::ResultReader ranks(work_dir() / "dam-ranks.h5");
+  EXPECT_EQ(ranks.number_attribute("ranks"), world_size());
+  const DamBreakDifference d = dam_break_difference(one_process, work_dir() / "dam-ranks.h5");
+  std::printf(
+      "[ dam break on %d ranks ] %zu rows: max |ranks - one| t %.3e s, front/a %.3e, H %.3e, volume "
+      "%.3e m^3, last alpha_1 %.3e\n",
+      world_size(), d.rows, d.t, d.front, d.height, d.volume, d.alpha);
+  expect_dam_break_agrees(d, io::ResultReader(one_process).series("water_volume").front());
+}
+
+// A dam break's checkpoint written on the ranks (the run cancelled at half time: the stop checkpoint, the
+// whole grid gathered on rank 0) resumes on one process, and a one-process checkpoint on the ranks; each
+// keeps the rows before the stop bitwise and ends where the uninterrupted one-process run does.
+TEST(RunOnRanks, ADamBreakCheckpointMovesBetweenTheRanksAndOneProcess) {
+  if (world_size() < 2) GTEST_SKIP() << "needs 2 or more ranks";
+  const api::JobSpec spec = tiny_dam_break();
+  const std::filesystem::path one_process = dam_break_one_process();
+  const api::SpecEstimate e = api::estimate(spec);
+  const double half = 0.5 * e.end_time / e.time_scale;
+  ASSERT_GT(half, 0.0);
+  std::atomic<bool> cancel{false};
+  auto stopping = [&](const std::string& name, const std::filesystem::path& checkpoints) {
+    RunOptions o = options_for(name);
+    o.checkpoint_dir = checkpoints;
+    o.progress_interval_s = 0.0;
+    o.cancel = &cancel;
+    o.on_progress = [&](const Progress& p) {
+      if (p.T >= half) cancel.store(true);
+    };
+    return o;
+  };
+  auto resuming = [&](const std::string& name, const std::filesystem::path& checkpoints) {
+    RunOptions o = options_for(name);
+    o.checkpoint_dir = checkpoints;
+    o.resume = true;
+    return o;
+  };
+  const double volume = [&] {
+    double v = 0.0;
+    on_root([&] { v = io::ResultReader(one_process).series("water_volume").front(); });
+    return v;
+  }();
+  // Ranks -> one process.
+  const auto ranks_dir = work_dir() / "dam-checkpoints-ranks";
+  const auto stopped = run_job_on_ranks(MPI_COMM_WORLD, spec, stopping("dam-stop-ranks", ranks_dir));
+  const RunOptions resume_one = resuming("dam-resumed-one", ranks_dir);
+  on_root([&] {
+    ASSERT_TRUE(stopped);
+    EXPECT_EQ(stopped->status, "cancelled");
+    const RunSummary s = run_job(spec, resume_one);
+    EXPECT_EQ(s.status, "succeeded");
+    EXPECT_GE(s.resumed_from_T, half);
+  });
+  // One process -> ranks.
+  cancel.store(false);
+  const auto one_dir = work_dir() / "dam-checkpoints-one";
+  const RunOptions stop_one = stopping("dam-stop-one", one_dir);
+  on_root([&] { EXPECT_EQ(run_job(spec, stop_one).status, "cancelled"); });
+  const auto resumed = run_job_on_ranks(MPI_COMM_WORLD, spec, resuming("dam-resumed-ranks", one_dir));
+  on_root([&] {
+    ASSERT_TRUE(resumed);
+    EXPECT_EQ(resumed->status, "succeeded");
+    EXPECT_GE(resumed->resumed_from_T, half);
+    for (const char* pair : {"ranks:one", "one:ranks"}) {
+      const std::string p(pair), from = p.substr(0, p.find(':')), to = p.substr(p.find(':') + 1);
+      const auto before =
+          io::ResultReader(work_dir() / ("dam-stop-" + from + ".h5")).series("water_front_over_a");
+      const auto after = work_dir() / ("dam-resumed-" + to + ".h5");
+      const auto front = io::ResultReader(after).series("water_front_over_a");
+      ASSERT_LE(before.size(), front.size()) << pair;
+      for (std::size_t i = 0; i < before.size(); ++i) EXPECT_EQ(front[i], before[i]) << pair << " row " << i;
+      const DamBreakDifference d = dam_break_difference(one_process, after);
+      std::printf("[ dam break %s -> %s on %d ranks ] max |resumed - one| front/a %.3e, last alpha_1 %.3e\n",
+                  from.c_str(), to.c_str(), world_size(), d.front, d.alpha);
+      expect_dam_break_agrees(d, volume);
+    }
+  });
+}
+
+// What runs on one process only (the settling grain, a collapse in water) is refused on every rank, before
+// any rank starts (so none waits for another).
+TEST(RunOnRanks, ScenariosThatRunOnOneProcessAreRefusedOnEveryRank) {
   if (world_size() < 2) GTEST_SKIP() << "one rank runs every scenario";
-  for (const char* preset : {"settling", "dam_break", "S1"}) {
+  for (const char* preset : {"settling", "S1"}) {
     api::SpecRequest request{preset, "tiny", nullptr, {}, nullptr};
     api::JobSpec spec;
     ASSERT_TRUE(api::build_spec(request, spec).ok());
@@ -292,7 +445,8 @@ TEST(RunOnRanks, ScenariosOtherThanTheDryCollapseAreRefusedOnEveryRank) {
       run_job_on_ranks(MPI_COMM_WORLD, spec, options_for(std::string("refused-") + preset));
       ADD_FAILURE() << preset << " ran on " << world_size() << " ranks";
     } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find("only the dry collapse runs on several ranks"), std::string::npos)
+      EXPECT_NE(std::string(e.what()).find("only the dry collapse and the dam break run on several ranks"),
+                std::string::npos)
           << e.what();
     }
   }

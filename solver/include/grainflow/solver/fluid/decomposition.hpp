@@ -21,10 +21,44 @@
 //     fill_face_ghosts(f, c, dec) then applies the boundary conditions as fill_face_ghosts(f, c, bc) does.
 //   - max(v), sum(v): over all boxes, the same value on every process; sum adds the per-box partials in
 //     rank order (deterministic for a fixed rank count; on one process sum(v) = v, max(v) = v).
+//   - make_pressure_solver(): the solver of the pressure equation assembled on the boxes (coefficients and
+//     right-hand side of the box's cells, x-fastest, no ghosts): PressureSolver on one process, a
+//     distributed library's solver across processes.
+#include <array>
+#include <memory>
+#include <vector>
+
 #include "grainflow/solver/fluid/field.hpp"
 #include "grainflow/solver/fluid/grid.hpp"
+#include "grainflow/solver/fluid/pressure_solver.hpp"
 
 namespace grainflow::fluid {
+
+// The pressure equation (A p)_P = diag_P p_P − Σ_nb c_nb p_nb of pressure_solver.hpp on the boxes of a
+// decomposition: build() takes coeff[2 d + side][cell] of the box's cells, solve() the box's b and x (the
+// initial guess in, the solution out). Both are collective across the boxes.
+class PressureEquationSolver {
+ public:
+  virtual ~PressureEquationSolver() = default;
+  virtual void build(const std::array<std::vector<double>, 6>& coeff) = 0;
+  virtual PressureSolveStats solve(const std::vector<double>& b, std::vector<double>& x, double rel_tol,
+                                   int max_iter) = 0;
+};
+
+// PressureSolver (multigrid-preconditioned CG) on the whole grid of one process.
+class SerialPressureEquationSolver final : public PressureEquationSolver {
+ public:
+  SerialPressureEquationSolver(const Grid& g, const Boundaries& bc);
+  void build(const std::array<std::vector<double>, 6>& coeff) override;
+  PressureSolveStats solve(const std::vector<double>& b, std::vector<double>& x, double rel_tol,
+                           int max_iter) override;
+
+ private:
+  std::array<int, 3> n_;
+  std::array<bool, 3> periodic_;
+  std::array<double, 3> h_;
+  PressureSolver solver_;
+};
 
 class FluidDecomposition {
  public:
@@ -35,9 +69,11 @@ class FluidDecomposition {
   virtual void exchange_faces(Array3& f, int component) = 0;
   virtual double max(double local) = 0;
   virtual double sum(double local) = 0;
+  virtual std::unique_ptr<PressureEquationSolver> make_pressure_solver() const = 0;
 };
 
-// The whole grid on one process: no neighbours, reductions are the identity.
+// The whole grid on one process: no neighbours, reductions are the identity. Holds copies of the grid and
+// the boundaries.
 class SerialDecomposition final : public FluidDecomposition {
  public:
   SerialDecomposition(const Grid& g, const Boundaries& bc) : g_(g), bc_(bc) {}
@@ -47,10 +83,13 @@ class SerialDecomposition final : public FluidDecomposition {
   void exchange_faces(Array3&, int) override {}
   double max(double local) override { return local; }
   double sum(double local) override { return local; }
+  std::unique_ptr<PressureEquationSolver> make_pressure_solver() const override {
+    return std::make_unique<SerialPressureEquationSolver>(g_, bc_);
+  }
 
  private:
-  const Grid& g_;
-  const Boundaries& bc_;
+  Grid g_;
+  Boundaries bc_;
 };
 
 // Every ghost of a cell field: the halo from the neighbours, then the boundary conditions on the other sides.

@@ -29,9 +29,11 @@
 // φ = α_f u·S, which satisfy the volumetric continuity, so α_1
 // stays bounded when α_f moves (see vof.hpp).
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "grainflow/solver/fluid/config.hpp"
+#include "grainflow/solver/fluid/decomposition.hpp"
 #include "grainflow/solver/fluid/field.hpp"
 #include "grainflow/solver/fluid/fluid_state.hpp"
 #include "grainflow/solver/fluid/pressure_solver.hpp"
@@ -51,6 +53,15 @@ struct StepReport {
 class FluidSolver {
  public:
   explicit FluidSolver(FluidConfig cfg);
+  // One box of the grid cut over processes (decomposition.hpp): `cfg` is the whole grid's configuration,
+  // `dec` (which must outlive the solver) the box, its boundaries, halo exchange, reductions and pressure
+  // solver. grid(), config().grid and config().bc are then the box's, every field is the box's (local index
+  // 0 at the box's lower corner), and the steps are collective: every box calls the same sequence of set-up,
+  // step and diagnostic calls. The diagnostics (water_volume, max_speed, kinetic_energy, the step report)
+  // are over all boxes; the probes (velocity_at, ...) and the cell read-outs are the box's.
+  // normalized_config(cfg).grid is the whole grid `dec` must be built on (collapsed directions set).
+  FluidSolver(FluidConfig cfg, FluidDecomposition& dec);
+  static FluidConfig normalized_config(FluidConfig cfg);
 
   // ---- set-up --------------------------------------------------------------------------------------------
   // α_1 from a function of the cell centre (x, y, z) → [0, 1]; volume fraction per cell (call once).
@@ -88,6 +99,10 @@ class FluidSolver {
   // std::invalid_argument when the state belongs to another grid.
   FluidState capture_state() const;
   void restore_state(const FluidState& s);
+  // Refills the ghost layers of the state's fields (halo exchange and boundary conditions) from their
+  // interior values: after a state whose interior alone was set (one box's part of a whole-grid state).
+  // Collective.
+  void fill_state_ghosts();
 
   // ---- read-out
   // --------------------------------------------------------------------------------------------
@@ -121,6 +136,7 @@ class FluidSolver {
   double kinetic_energy() const;  // Σ ½ α_f ρ |u_cell|² V [J]
 
  private:
+  void allocate();
   void update_properties();
   double gx(const std::array<int, 3>& P, int d) const;  // g·X at face P of direction d
   void build_h(const FaceVector& u, double dt);
@@ -131,13 +147,15 @@ class FluidSolver {
   void compute_curvature();
   double open_face_pressure(const std::array<int, 3>& face, int d, const std::array<int, 3>& inside) const;
 
-  FluidConfig cfg_;
+  FluidConfig cfg_;  // grid and bc: the box's
+  std::unique_ptr<FluidDecomposition> own_dec_;
+  FluidDecomposition* dec_ = nullptr;
   double time_ = 0.0, dt_old_ = 0.0;
   long steps_ = 0;
   Array3 af_, af_next_, alpha1_, rho_, mu_, am_, p_, K_, kappa_;
   std::array<Array3, 3> S_;
   FaceVector u_, u_old_, phi_, adv_, visc_, vdiag_, A_, H_, body_, dface_;
-  PressureSolver psolver_;
+  std::unique_ptr<PressureEquationSolver> psolver_;
   VofWorkspace vof_work_;
   std::vector<double> b_, x_;
   std::array<std::vector<double>, 6> coeff_;

@@ -7,6 +7,10 @@
 // The side of a box is kNeighbour where the decomposition cuts that direction (more than one rank along it)
 // and a neighbour exists: between two boxes, and on both sides of a cut periodic direction. A periodic
 // direction with one rank along it stays kPeriodic (the boundary fill wraps it, as on one process).
+//
+// The pressure solver: on more than one rank, DistributedPressureSolver (hypre Struct PCG with PFMG); on one
+// rank fluid::PressureSolver, the one-process solver, which is faster there. Both stop at the same relative
+// residual, so they agree to the solver tolerance (test_distributed_pressure_solver).
 #include "grainflow/solver/fluid/boundary.hpp"
 #include "grainflow/solver/fluid/decomposition.hpp"
 #include "grainflow/solver/parallel/cartesian_decomposition.hpp"
@@ -30,6 +34,7 @@ class MpiFluidDecomposition final : public fluid::FluidDecomposition {
   void exchange_faces(fluid::Array3& f, int component) override { halo_.exchange_faces(f, component); }
   double max(double local) override;
   double sum(double local) override;
+  std::unique_ptr<fluid::PressureEquationSolver> make_pressure_solver() const override;
 
   const CartesianDecomposition& cartesian() const { return dec_; }
 

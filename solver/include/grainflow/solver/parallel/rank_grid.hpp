@@ -15,9 +15,10 @@ struct RankGrid {
 };
 
 // The px × py = ranks factorisation with the least cut area (the cells of the cut faces, (px − 1) ny nz +
-// (py − 1) nx nz, which is what a halo exchange moves) and every box at least one cell wide. Ties go to more
-// cuts along x. Throws std::invalid_argument when no factorisation fits the grid.
-RankGrid choose_rank_grid(int ranks, std::array<int, 3> cells);
+// (py − 1) nx nz, which is what a halo exchange moves) and every box at least `min_width` cells wide along a
+// cut direction (one that has more than one box). Ties go to more cuts along x. Throws std::invalid_argument
+// when no factorisation fits the grid.
+RankGrid choose_rank_grid(int ranks, std::array<int, 3> cells, int min_width = 1);
 
 // A requested rank grid (px, py > 0) checked against the rank count and the grid; throws
 // std::invalid_argument naming what does not fit.

@@ -14,6 +14,7 @@
 
 #include "grainflow/api/job_spec.hpp"
 #include "grainflow/solver/run/collapse_dem.hpp"
+#include "grainflow/solver/run/fluid_on_ranks.hpp"
 
 namespace grainflow::run {
 
@@ -58,6 +59,9 @@ struct RunOptions {
   // The DEM of a collapse (collapse_dem.hpp); empty: one process's engine. run_on_ranks() sets the grains on
   // MPI ranks.
   MakeCollapseDem collapse_dem;
+  // The fluid of a dam break (fluid_on_ranks.hpp); empty: one process's solver. run_on_ranks() sets the
+  // fluid's boxes on MPI ranks.
+  MakeFluidOnRanks fluid_on_ranks;
 };
 
 struct RunSummary {
