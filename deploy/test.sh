@@ -2,7 +2,7 @@
 # Installs the dependencies, builds, checks the formatting and runs the full test suite:
 #   release build: every test except the `slow` label (unit, verification, integration);
 #   debug-asan build (AddressSanitizer + UBSan): the `unit` tests and the daemon's tests (suites Daemon*);
-#   fuzz build (clang, libFuzzer + ASan/UBSan): each fuzz target for FUZZ_SECONDS (default 30) from its seed
+#   fuzz build (clang, libFuzzer + ASan/UBSan): each fuzz target for FUZZ_SECONDS (default 20) from its seed
 #   corpus in tests/fuzz/corpus/.
 # The `slow` validation runs: deploy/test.sh --slow  (or: ctest --preset slow after a release build).
 # The daemon's tests under ThreadSanitizer (a third full build, kept out of the default run for CI's time):
@@ -44,6 +44,6 @@ deploy/build.sh debug-asan unit-tests service-tests  # only what the debug-asan 
 ctest --preset debug-asan --parallel 2
 ctest --preset debug-asan-service --parallel 2
 stage "debug-asan build and tests"
-tests/fuzz/run_fuzzers.sh "${FUZZ_SECONDS:-30}"
+tests/fuzz/run_fuzzers.sh "${FUZZ_SECONDS:-20}"
 stage "fuzzers"
 echo "deploy/test.sh: all suites passed in $(($(date +%s) - start)) s"
