@@ -59,6 +59,8 @@ void print_progress(const run::Progress& p, bool json, bool tty) {
          << p.packing.value("kinetic_tolerance", 0.0) << std::fixed << "  wall " << std::setprecision(0)
          << p.wall_s << " s  ETA "
          << (p.eta_s > 0.0 ? std::to_string(std::lround(p.eta_s)) + " s" : "unknown");
+  } else if (p.phase == "packing") {  // the phase's start: the cache is read, or the fill starts
+    line << "  wall " << std::setprecision(0) << p.wall_s << " s";
   } else {
     line << "  T " << std::setprecision(2) << p.T << "  wall " << std::setprecision(0) << p.wall_s
          << " s  ETA " << p.eta_s << " s";

@@ -65,9 +65,8 @@ int run_spec(const SpecOptions& o) {
       std::cerr << "estimate: " << e.grains << " grains, " << e.dem_steps << " DEM steps, memory "
                 << std::lround(e.memory_bytes / 1e6) << " MB";
       if (e.ranks > 1)
-        std::cerr << " on rank 0, " << std::lround(e.memory_per_rank_bytes / 1e6) << " MB on "
-                  << (e.ranks == 2 ? std::string("rank 1")
-                                   : "each of ranks 1-" + std::to_string(e.ranks - 1));
+        std::cerr << " as one process, " << std::lround(e.memory_per_rank_bytes / 1e6) << " MB on rank 0 of "
+                  << e.ranks << " ranks (the most)";
       if (e.projected_wall_s > 0.0)
         std::cerr << "; projected " << std::lround(e.projected_wall_s) << " s on " << e.projected_cores
                   << (e.projected_cores == 1 ? " core" : " cores") << " (docs/scaling.md)";

@@ -13,6 +13,13 @@ namespace {
 // (3 doubles + partner index): ~168 + 160 + 300 bytes, rounded up to 1 KiB for allocator slack.
 // Per CFD cell ~40 doubles (velocities, fluxes, pressure, VOF fields, solver work vectors).
 constexpr double bytes_per_grain = 1024.0;
+// A grain held by a rank of a run on ranks (owned or ghost): the engine's ~1 KiB plus the buffers the DEM on
+// ranks keeps between migrations and gathers (its grains and contacts in three more forms, reused rather
+// than faulted in again). Measured: the full-width D1 packing (1.09 M grains) on 2 ranks held 2.03 GB on
+// rank 1 and 2.18 GB on rank 0, against 0.66 GB as one process: 3.7 KB per held grain; rounded up to 4 KiB.
+// Rank 0 also holds every grain once more (the gathered grains of an output: 26-33 doubles, 256 bytes).
+constexpr double bytes_per_grain_on_ranks = 4096.0;
+constexpr double gathered_bytes_per_grain = 256.0;
 constexpr double bytes_per_cell = 40.0 * 8.0;
 // Result file: a snapshot stores per grain position, velocity, radius and strip (8 doubles) and per cell
 // the solid fraction, its ratio to phi0, the velocity, pressure and VOF fields (8 doubles); a series row
@@ -119,8 +126,10 @@ SpecEstimate estimate(const JobSpec& s) {
   e.ghost_width = e.d_max + s.numerics.neighbor_skin * s.grains.diameter;
   const double rank_share = std::min(
       1.0, 1.0 / static_cast<double>(e.ranks) + (e.ranks > 1 ? 2.0 * e.ghost_width / s.column.l0 : 0.0));
-  e.memory_per_rank_bytes =
-      e.ranks > 1 ? bytes_per_grain * static_cast<double>(e.grains) * rank_share : e.memory_bytes;
+  e.memory_per_rank_bytes = e.ranks > 1 ? (bytes_per_grain_on_ranks * rank_share + gathered_bytes_per_grain) *
+                                                  static_cast<double>(e.grains) +
+                                              bytes_per_cell * static_cast<double>(e.cell_count)
+                                        : e.memory_bytes;
   e.particle_steps = static_cast<double>(e.grains) * static_cast<double>(e.dem_steps);
   e.projected_cores = e.ranks * std::max<std::int64_t>(1, s.numerics.threads);
   if (e.grains > 0 && kind == scenario_kind::collapse) {

@@ -94,6 +94,39 @@ double surface_height(const ParticleStore& p, double x0, double x1, double bin) 
   return s / nb;
 }
 
+namespace {
+
+class OneProcessPackingDem final : public PackingDem {
+ public:
+  OneProcessPackingDem(const PackingConfig& cfg, ParticleStore lattice)
+      : cfg_(cfg), engine_(packing_engine_config(cfg), packing_materials(cfg, true), std::move(lattice)) {}
+  void run(std::uint64_t steps) override { engine_.run(steps); }
+  double time() const override { return engine_.time(); }
+  double kinetic_energy() override { return engine_.kinetic_energy(); }
+  double max_speed() override { return engine_.max_speed(); }
+  double total_mass() const override {
+    double m = 0.0;
+    for (double mass : engine_.particles().mass) m += mass;
+    return m;
+  }
+  void set_materials(bool filling) override { engine_.set_materials(packing_materials(cfg_, filling)); }
+  void stop_grains() override {
+    ParticleStore& q = engine_.particles();
+    for (auto* v : {&q.vx, &q.vy, &q.vz, &q.wx, &q.wy, &q.wz}) std::fill(v->begin(), v->end(), 0.0);
+  }
+  ParticleStore grains() override { return engine_.particles(); }
+
+ private:
+  const PackingConfig& cfg_;
+  Engine engine_;
+};
+
+}  // namespace
+
+std::unique_ptr<PackingDem> one_process_packing_dem(const PackingConfig& cfg, ParticleStore lattice) {
+  return std::make_unique<OneProcessPackingDem>(cfg, std::move(lattice));
+}
+
 PackingResult pack_column(const PackingConfig& cfg) {
   const double d = cfg.diameter, r = 0.5 * d;
   if (!(cfg.lattice_spacing > 1.0 + 2.0 * cfg.jitter))
@@ -141,15 +174,14 @@ PackingResult pack_column(const PackingConfig& cfg) {
     }
   }
 
-  const EngineConfig ecfg = packing_engine_config(cfg);
-  Engine eng(ecfg, packing_materials(cfg, true), std::move(p));
-  double total_mass = 0.0;
-  for (double mass : eng.particles().mass) total_mass += mass;
+  const std::size_t placed = p.size();
+  const std::unique_ptr<PackingDem> dem =
+      cfg.make_dem ? cfg.make_dem(cfg, std::move(p)) : one_process_packing_dem(cfg, std::move(p));
+  PackingDem& eng = *dem;
   const double g = physical_constants::gravity;
-  const double ke_scale = total_mass * g * d;  // N m g d with m the mean grain mass
+  const double ke_scale = eng.total_mass() * g * d;  // N m g d with m the mean grain mass
   PackingResult res;
   std::uint64_t total_steps = 0;
-  const std::size_t placed = eng.particles().size();
   auto settle = [&](std::uint64_t max_steps, std::uint64_t min_steps, bool check_speed) {
     std::uint64_t done = 0;
     while (done < max_steps && !res.cancelled) {
@@ -188,15 +220,14 @@ PackingResult pack_column(const PackingConfig& cfg) {
   const auto min_fill = static_cast<std::uint64_t>(std::sqrt(2.0 * drop / g) / cfg.dt);
   const auto [fill_steps, fill_ok] = settle(cfg.max_fill_steps, min_fill, false);
   res.fill_steps = fill_steps;
-  eng.set_materials(packing_materials(cfg, false));  // restore mu and e
+  eng.set_materials(false);  // restore mu and e
   auto [restore_steps, restore_ok] = settle(cfg.restore_steps, cfg.check_every, true);
   if (!restore_ok && !res.cancelled && eng.kinetic_energy() / ke_scale < cfg.ke_tolerance) {
     // Settled but for a few grains still rolling: without rolling resistance (mu_r = 0) nothing stops a
     // sphere rolling on the floor under a void of the pile (seen in a polydisperse column: a small grain at
     // ~0.8 mm/s, w r = v). Stop every grain once and settle again: the rest check below then shows whether
     // the column stays at rest on its own.
-    ParticleStore& q = eng.particles();
-    for (auto* v : {&q.vx, &q.vy, &q.vz, &q.wx, &q.wy, &q.wz}) std::fill(v->begin(), v->end(), 0.0);
+    eng.stop_grains();
     res.velocities_reset = true;
     const auto [more_steps, ok] = settle(cfg.restore_steps, cfg.check_every, true);
     restore_steps += more_steps;
@@ -205,7 +236,7 @@ PackingResult pack_column(const PackingConfig& cfg) {
   res.restore_steps = restore_steps;
   res.settled = fill_ok && restore_ok && !res.cancelled;
   if (res.cancelled) {
-    res.particles = eng.particles();
+    res.particles = eng.grains();
     return res;
   }
   res.final_kinetic_ratio = eng.kinetic_energy() / ke_scale;
@@ -214,7 +245,7 @@ PackingResult pack_column(const PackingConfig& cfg) {
   eng.run(cfg.rest_check_steps);
   res.rest_max_speed = eng.max_speed();
 
-  res.particles = eng.particles();
+  res.particles = eng.grains();
   const ParticleStore& q = res.particles;
   res.surface_height = surface_height(q, 0.0, cfg.column_length, 2.0 * d);
   const double x0 = 3.0 * d, x1 = cfg.column_length - 3.0 * d;

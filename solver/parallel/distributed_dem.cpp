@@ -696,6 +696,29 @@ double DistributedDem::kinetic_energy() const {
   return rank_ordered_sum(comm_, e);
 }
 
+double DistributedDem::max_speed() const {
+  double m = 0.0;
+  if (engine_) {
+    const dem::ParticleStore& p = engine_->particles();
+    for (std::uint32_t s : owned_slot_)
+      m = std::max(m, p.vx[s] * p.vx[s] + p.vy[s] * p.vy[s] + p.vz[s] * p.vz[s]);
+  }
+  double all = 0.0;
+  MPI_Allreduce(&m, &all, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  return std::sqrt(all);
+}
+
+void DistributedDem::set_materials(const dem::MaterialSet& mats) {
+  mats_ = mats;
+  if (engine_) engine_->set_materials(mats);
+}
+
+void DistributedDem::stop_grains() {
+  if (!engine_) return;
+  dem::ParticleStore& q = engine_->particles();
+  for (auto* v : {&q.vx, &q.vy, &q.vz, &q.wx, &q.wy, &q.wz}) std::fill(v->begin(), v->end(), 0.0);
+}
+
 dem::Vec3 DistributedDem::momentum() const {
   dem::Vec3 m{0.0, 0.0, 0.0};
   if (engine_) {

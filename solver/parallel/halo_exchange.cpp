@@ -77,6 +77,11 @@ void HaloExchange::exchange_faces(fluid::FaceVector& u) {
 }
 
 void HaloExchange::exchange(fluid::Array3& field, std::array<int, 3> extra) {
+  check(field, extra);
+  for (int d = 0; d < 2; ++d) exchange_direction(field, d, extra[static_cast<std::size_t>(d)]);
+}
+
+void HaloExchange::check(const fluid::Array3& field, std::array<int, 3> extra) const {
   const std::array<int, 3> n = dec_.local_cells();
   for (int d = 0; d < 3; ++d) {
     const auto du = static_cast<std::size_t>(d);
@@ -101,7 +106,60 @@ void HaloExchange::exchange(fluid::Array3& field, std::array<int, 3> extra) {
                                   " cells wide along direction " + std::to_string(d) + " cannot fill " +
                                   std::to_string(layers_) + " ghost layers from its own cells");
   }
-  for (int d = 0; d < 2; ++d) exchange_direction(field, d, extra[static_cast<std::size_t>(d)]);
+}
+
+void HaloExchange::accumulate_cells(fluid::Array3& field) {
+  check(field, {0, 0, 0});
+  accumulate_direction(field, 1);
+  accumulate_direction(field, 0);
+}
+
+void HaloExchange::accumulate_direction(fluid::Array3& a, int d) {
+  if (a.stride(d) == 0) return;
+  const int lo_nb = dec_.neighbour(d, 0), hi_nb = dec_.neighbour(d, 1);
+  if (lo_nb == MPI_PROC_NULL && hi_nb == MPI_PROC_NULL) return;
+  const int L = layers_, nc = a.n(d);
+  MPI_Comm comm = dec_.comm();
+  // The slabs: z over the box's cells; along y (the first pass) x over the padded range, along x (the
+  // second) y over the box's cells only, whose ghosts the first pass has already passed on.
+  auto range = [&](int lo, int hi) {
+    Range r = slab(a, d, lo, hi);
+    r.lo[2] = 0;
+    r.hi[2] = a.stride(2) == 0 ? 1 : a.n(2);
+    if (d == 0 && a.stride(1) != 0) {
+      r.lo[1] = 0;
+      r.hi[1] = a.n(1);
+    }
+    return r;
+  };
+  auto add = [&](const Range& r, const std::vector<double>& buf) {
+    std::size_t p = 0;
+    for (int k = r.lo[2]; k < r.hi[2]; ++k)
+      for (int j = r.lo[1]; j < r.hi[1]; ++j)
+        for (int i = r.lo[0]; i < r.hi[0]; ++i) a(i, j, k) += buf[p++];
+  };
+  auto clear = [&](const Range& r) {
+    for (int k = r.lo[2]; k < r.hi[2]; ++k)
+      for (int j = r.lo[1]; j < r.hi[1]; ++j)
+        for (int i = r.lo[0]; i < r.hi[0]; ++i) a(i, j, k) = 0.0;
+  };
+  // Both messages are packed before either is added: with one rank along a periodic d the box is its own
+  // neighbour on both sides, and its high ghosts must not pick up what its low ghosts brought.
+  const Range high_ghosts = range(nc, nc + L), low_ghosts = range(-L, 0);
+  const Range first = range(0, L), last = range(nc - L, nc);
+  std::vector<double> up, down;
+  pack(a, high_ghosts, up);   // to the high neighbour's first L cells
+  pack(a, low_ghosts, down);  // to the low neighbour's last L cells
+  if (hi_nb != MPI_PROC_NULL) clear(high_ghosts);
+  if (lo_nb != MPI_PROC_NULL) clear(low_ghosts);
+  std::vector<double> from_low(first.count()), from_high(last.count());
+  MPI_Sendrecv(up.data(), static_cast<int>(up.size()), MPI_DOUBLE, hi_nb, tag(d, 1) + 10, from_low.data(),
+               static_cast<int>(from_low.size()), MPI_DOUBLE, lo_nb, tag(d, 1) + 10, comm, MPI_STATUS_IGNORE);
+  MPI_Sendrecv(down.data(), static_cast<int>(down.size()), MPI_DOUBLE, lo_nb, tag(d, 0) + 10,
+               from_high.data(), static_cast<int>(from_high.size()), MPI_DOUBLE, hi_nb, tag(d, 0) + 10, comm,
+               MPI_STATUS_IGNORE);
+  if (lo_nb != MPI_PROC_NULL) add(first, from_low);
+  if (hi_nb != MPI_PROC_NULL) add(last, from_high);
 }
 
 void HaloExchange::exchange_direction(fluid::Array3& a, int d, int extra) {

@@ -72,6 +72,7 @@ std::optional<dem::ParticleStore> pack_fresh(const ScenarioSetup& setup, const d
                                              RunSummary& summary) {
   const RunOptions& options = setup.options;
   dem::PackingConfig watched = packing;
+  watched.make_dem = options.packing_dem;
   const auto start = std::chrono::steady_clock::now();
   auto last_report = start;
   PackingProgressEstimate estimate;
@@ -93,7 +94,7 @@ std::optional<dem::ParticleStore> pack_fresh(const ScenarioSetup& setup, const d
     summary.warnings.push_back("the packing did not settle fully (kinetic energy ratio " +
                                std::to_string(packed.final_kinetic_ratio) + ", fastest grain " +
                                std::to_string(packed.max_speed) + " m/s)");
-  const std::string key = packing_key(setup.spec);
+  const std::string key = packing_key(setup.spec, options.packing_dem ? options.packing_ranks : 1);
   const auto cache_dir = options.packing_cache_dir.empty()
                              ? std::filesystem::path(options.output).parent_path() / ".packing-tmp"
                              : options.packing_cache_dir;
@@ -108,13 +109,18 @@ std::optional<dem::ParticleStore> pack_fresh(const ScenarioSetup& setup, const d
   return std::move(reloaded->particles);
 }
 
-// The grains of a fresh start: the cached packing or a new one. nullopt: cancelled while packing.
+// The grains of a fresh start: the cached packing or a new one. nullopt: cancelled while packing. A run that
+// packs on ranks takes the one-process packing when the cache holds it, else the one of its rank count.
 std::optional<dem::ParticleStore> packed_grains(const ScenarioSetup& setup, const dem::PackingConfig& packing,
                                                 RunSummary& summary) {
   std::optional<dem::ParticleStore> grains;
   std::optional<CachedPacking> cached;
-  if (!setup.options.packing_cache_dir.empty())
-    cached = load_cached_packing(setup.options.packing_cache_dir, packing_key(setup.spec));
+  const RunOptions& options = setup.options;
+  if (!options.packing_cache_dir.empty()) {
+    cached = load_cached_packing(options.packing_cache_dir, packing_key(setup.spec));
+    if (!cached && options.packing_dem && options.packing_ranks > 1)
+      cached = load_cached_packing(options.packing_cache_dir, packing_key(setup.spec, options.packing_ranks));
+  }
   if (cached) {
     grains = std::move(cached->particles);
     summary.phi0_achieved = cached->phi;

@@ -12,7 +12,7 @@
 
 namespace grainflow::run {
 
-std::string packing_key(const api::JobSpec& s) {
+std::string packing_key(const api::JobSpec& s, int ranks) {
   const nlohmann::json full = api::to_json(s);
   nlohmann::json key;
   // Bump when the packer changes what it produces (2: fill friction by size spread; 3: the fill friction
@@ -26,6 +26,7 @@ std::string packing_key(const api::JobSpec& s) {
                      {"dem_dt_rayleigh_fraction", s.numerics.dem_dt_rayleigh_fraction},
                      {"neighbor_skin", s.numerics.neighbor_skin},
                      {"seed", s.numerics.seed}};
+  if (ranks > 1) key["packed_on_ranks"] = ranks;
   return api::sha256_hex(key.dump());
 }
 

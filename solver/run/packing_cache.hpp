@@ -17,8 +17,9 @@ struct CachedPacking {
   double phi_spread = 0.0, phi_min = 0.0, phi_max = 0.0;  // dem::PackingResult's
 };
 
-// SHA-256 of the packing-determining part of the spec.
-std::string packing_key(const api::JobSpec& spec);
+// SHA-256 of the packing-determining part of the spec; with `ranks` > 1, of a packing made on that many MPI
+// ranks (a packing of the same column that differs grain by grain from the one-process one).
+std::string packing_key(const api::JobSpec& spec, int ranks = 1);
 
 std::optional<CachedPacking> load_cached_packing(const std::filesystem::path& dir, const std::string& key);
 void store_cached_packing(const std::filesystem::path& dir, const std::string& key,

@@ -1,7 +1,8 @@
 // grainflowd running a job on two MPI ranks (numerics.ranks = 2): the local executor starts it through
-// mpirun, follows its progress, cancels it, and refuses more ranks than --max-ranks or a job that cannot run
-// on ranks with a field error. Release build only (label mpi): LeakSanitizer reports Open MPI's own
-// allocations in any MPI program, and the sanitizer builds do not build the `grainflow` CLI the ranks run.
+// mpirun, follows its progress, runs a dam break's fluid on the ranks, cancels a job, and refuses more ranks
+// than --max-ranks or a job that cannot run on ranks with a field error. Release build only (label mpi):
+// LeakSanitizer reports Open MPI's own allocations in any MPI program, and the sanitizer builds do not build
+// the `grainflow` CLI the ranks run.
 #include "daemon_process.hpp"
 
 namespace {
@@ -63,6 +64,28 @@ TEST(DaemonRanks, AJobOnTwoRanksRunsThroughMpirunWithItsProgress) {
   const Reply series = request_once(d.port(), http::verb::get, "/api/v1/jobs/" + id + "/series");
   ASSERT_EQ(series.status, 200u) << series.body;
   EXPECT_EQ(json::parse(series.body)["series"]["T"].size(), 31U);  // T = 0, 0.1, ..., 3
+}
+
+// The dam break's fluid on two ranks through the same executor: the job succeeds with the boxes' layout in
+// its summary and its series (their agreement with one process: RunOnRanks.TheDamBreak…; numerics.ranks is
+// not part of the spec hash, so the same spec on one process would attach to this job).
+TEST(DaemonRanks, ADamBreakOnTwoRanksRunsItsFluidOnTheBoxes) {
+  Daemon d(daemon_args(2));
+  ASSERT_NE(d.port(), 0) << d.output();
+  const std::string id =
+      submit(d.port(), R"({"preset": "dam_break", "resolution": "tiny", "set": {"numerics.ranks": 2}})");
+  const json job = wait_for(d.port(), id, finished);
+  ASSERT_EQ(job["status"], "succeeded") << job.dump() << d.output();
+  EXPECT_EQ(job["summary"]["ranks"], 2);
+  EXPECT_EQ(job["summary"]["rank_grid"], json::array({2, 1}));
+  const Reply r = request_once(d.port(), http::verb::get, "/api/v1/jobs/" + id + "/series");
+  ASSERT_EQ(r.status, 200u) << r.body;
+  const auto front = json::parse(r.body)["series"]["water_front_over_a"].get<std::vector<double>>();
+  ASSERT_GT(front.size(), 10U);
+  // The surge: from the column's width (Z = 1, to within a cell: 0.6 m / 53 cells = 0.2 a) to beyond 5 a
+  // within the preset's T (Martin & Moyce).
+  EXPECT_NEAR(front.front(), 1.0, 0.2);
+  EXPECT_GT(front.back(), 5.0);
 }
 
 TEST(DaemonRanks, CancelStopsAJobOnRanksAndKeepsItsPartialResult) {

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "../coupled_case.hpp"
+#include "../dem_case.hpp"
 #include "grainflow/api/physical_constants.hpp"
 #include "grainflow/solver/parallel/cartesian_decomposition.hpp"
 #include "grainflow/solver/parallel/distributed_dem.hpp"
@@ -44,6 +45,12 @@ enum Op : std::int64_t {
   kFluidStep = 14,     // arg: dt, the bits of the double
   kFluidDt = 15,       // the boxes' time-step choice
   kFluidDestroy = 16,
+  // The packing's DEM (the grains settled on ranks; kRun, kGrains and kDestroy act on it too):
+  kPackCreate = 21,     // from the insertion lattice on rank 0
+  kPackEnergy = 22,     // the kinetic energy
+  kPackSpeed = 23,      // the largest speed
+  kPackMaterials = 24,  // arg: 1 the fill's materials, 0 the true ones
+  kPackStop = 25,       // every grain at rest
 };
 using Command = std::array<std::int64_t, 2>;
 
@@ -184,6 +191,68 @@ class RankDem final : public CollapseDem {
   bool gathered_ = false;
 };
 
+// Rank 0's side of a packing on ranks: dem::pack_column's DEM over a DistributedDem, each collective call
+// announced to the other ranks first. The others build the same packing configuration from the spec.
+class RankPackingDem final : public dem::PackingDem {
+ public:
+  RankPackingDem(MPI_Comm control, const dem::PackingConfig& cfg, dem::ParticleStore lattice)
+      : control_(control), cfg_(cfg) {
+    for (double m : lattice.mass) mass_ += m;
+    send(control_, kPackCreate);
+    dem_ = collective(control_, [&] {
+      return std::make_unique<parallel::DistributedDem>(control_, dem::packing_engine_config(cfg),
+                                                        dem::packing_materials(cfg, true), lattice);
+    });
+  }
+  ~RankPackingDem() override {
+    send(control_, kDestroy);
+    dem_.reset();
+  }
+  RankPackingDem(const RankPackingDem&) = delete;
+  RankPackingDem& operator=(const RankPackingDem&) = delete;
+
+  void run(std::uint64_t steps) override {
+    send(control_, kRun, static_cast<std::int64_t>(steps));
+    collective(control_, [&] {
+      dem_->run(steps);
+      return 0;
+    });
+  }
+  double time() const override { return dem_->time(); }
+  double kinetic_energy() override {
+    send(control_, kPackEnergy);
+    return collective(control_, [&] { return dem_->kinetic_energy(); });
+  }
+  double max_speed() override {
+    send(control_, kPackSpeed);
+    return collective(control_, [&] { return dem_->max_speed(); });
+  }
+  double total_mass() const override { return mass_; }
+  void set_materials(bool filling) override {
+    send(control_, kPackMaterials, filling ? 1 : 0);
+    dem_->set_materials(dem::packing_materials(cfg_, filling));
+  }
+  void stop_grains() override {
+    send(control_, kPackStop);
+    dem_->stop_grains();
+  }
+  dem::ParticleStore grains() override {
+    send(control_, kGrains);
+    dem::ParticleStore all;
+    collective(control_, [&] {
+      dem_->gather_grains(all);
+      return 0;
+    });
+    return all;
+  }
+
+ private:
+  MPI_Comm control_;
+  const dem::PackingConfig& cfg_;
+  double mass_ = 0.0;  // of the lattice's grains, summed on rank 0
+  std::unique_ptr<parallel::DistributedDem> dem_;
+};
+
 // The fluid grid's boxes on the ranks of `comm`, one per rank: the decomposition (the rank grid of least cut
 // area with every box at least MpiFluidDecomposition::kMinCutWidth cells wide along a cut), the box's
 // solver and the transfer to and from rank 0's whole grid.
@@ -274,6 +343,7 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
   std::unique_ptr<parallel::DistributedDem> dem;
   dem::ParticleStore grains;  // stays empty here: only rank 0 receives the grains
   std::unique_ptr<FluidBoxes> fluid;
+  dem::PackingConfig packing;    // of a packing on ranks
   omp_set_num_threads(threads);  // the fluid's loops (the DEM sets its own)
   for (;;) {
     const Command c = receive(control);
@@ -304,6 +374,26 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
         case kDestroy:
           dem.reset();
           break;
+        case kPackCreate: {
+          dem.reset();
+          packing = packing_config(spec, threads);
+          dem = std::make_unique<parallel::DistributedDem>(control, dem::packing_engine_config(packing),
+                                                           dem::packing_materials(packing, true),
+                                                           dem::ParticleStore{});
+          break;
+        }
+        case kPackEnergy:
+          dem->kinetic_energy();
+          break;
+        case kPackSpeed:
+          dem->max_speed();
+          break;
+        case kPackMaterials:
+          dem->set_materials(dem::packing_materials(packing, c[1] != 0));
+          break;
+        case kPackStop:
+          dem->stop_grains();
+          break;
         case kFluidCreate:
           fluid.reset();
           fluid = std::make_unique<FluidBoxes>(control, tank_fluid_config(spec));
@@ -331,7 +421,8 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
     } catch (const dem::ParticleLostError& e) {
       if (c[0] != kRun) abort_run(control, "a rank", e.what());
     } catch (const std::invalid_argument& e) {
-      if (c[0] != kCreate && c[0] != kFluidCreate) abort_run(control, "a rank", e.what());
+      if (c[0] != kCreate && c[0] != kFluidCreate && c[0] != kPackCreate)
+        abort_run(control, "a rank", e.what());
     } catch (const std::exception& e) {
       abort_run(control, "a rank", e.what());
     }
@@ -402,6 +493,10 @@ std::optional<RunSummary> run_job_on_ranks(MPI_Comm comm, const api::JobSpec& sp
   ranked.fluid_on_ranks = [control](const fluid::FluidConfig& cfg) {
     return std::make_unique<RankFluid>(control, cfg);
   };
+  ranked.packing_dem = [control](const dem::PackingConfig& cfg, dem::ParticleStore lattice) {
+    return std::make_unique<RankPackingDem>(control, cfg, std::move(lattice));
+  };
+  ranked.packing_ranks = size;
   std::optional<RunSummary> summary;
   try {
     summary = run_job(spec, ranked);

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <mpi.h>
 
+#include <cstdlib>
 #include <optional>
 
 #include "grainflow/solver/parallel/halo_exchange.hpp"
@@ -99,9 +100,80 @@ void check_all_fields(const CartesianDecomposition& dec) {
   }
 }
 
+// accumulate_cells: every global cell p holds a source of integer strength v(p) that deposits v(p) w(o) into
+// the cells p + o, o in {-1, 0, 1} x {-1, 0, 1} x {0}, integer weights w(o) (a grain spread over the cells it
+// overlaps). The rank owning p deposits it, into its cells and its ghosts. After the accumulation every owned
+// cell holds the one-process sum over its sources (wrapped across a periodic direction, none from beyond a
+// wall), exactly (integers); the ghosts facing a neighbour hold 0 and the ghosts beyond a wall keep what was
+// deposited there. `collapse_y`: the slab's y stored once.
+void check_accumulate(const CartesianDecomposition& dec, bool collapse_y = false) {
+  const std::array<int, 3> n = dec.local_cells(), N = dec.global_cells(), lo = dec.lo();
+  Array3 a(n[0], n[1], n[2], 2, 0.0, {false, collapse_y, false});
+  auto v = [](int gi, int gj, int k) { return 1.0 + gi + 7.0 * gj + 13.0 * k; };
+  auto w = [](int ox, int oy) { return 1.0 + std::abs(ox) + 2.0 * std::abs(oy); };
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i)
+        for (int oy = -1; oy <= 1; ++oy)
+          for (int ox = -1; ox <= 1; ++ox) a(i + ox, j + oy, k) += v(lo[0] + i, lo[1] + j, k) * w(ox, oy);
+  HaloExchange(dec, 2).accumulate_cells(a);
+  auto source = [&](int d, int g) -> std::optional<int> {  // the global index of a source, if there is one
+    const int M = N[static_cast<std::size_t>(d)];
+    if (dec.periodic()[static_cast<std::size_t>(d)]) return ((g % M) + M) % M;
+    if (g < 0 || g >= M) return std::nullopt;
+    return g;
+  };
+  long wrong = 0;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        double expected = 0.0;
+        for (int oy = -1; oy <= 1; ++oy)
+          for (int ox = -1; ox <= 1; ++ox) {
+            const auto si = source(0, lo[0] + i - ox), sj = source(1, lo[1] + j - oy);
+            if (si && sj) expected += v(*si, *sj, k) * w(ox, oy);
+          }
+        if (a(i, j, k) != expected) ++wrong;
+        EXPECT_EQ(a(i, j, k), expected) << "rank " << dec.rank() << " cell " << i << " " << j << " " << k;
+        if (wrong > 5) return;
+      }
+  // The ghosts on a side facing a neighbour were handed on.
+  for (int d = 0; d < 2; ++d) {
+    if (a.stride(d) == 0) continue;
+    for (int side = 0; side < 2; ++side) {
+      if (dec.neighbour(d, side) == MPI_PROC_NULL) continue;
+      const int g = side ? n[static_cast<std::size_t>(d)] : -1;
+      const int i = d == 0 ? g : 0, j = d == 1 ? g : 0;
+      EXPECT_EQ(a(i, j, 0), 0.0) << "rank " << dec.rank() << " ghost " << d << " " << side;
+    }
+  }
+}
+
 using grainflow::parallel::testing::world_size;
 
 }  // namespace
+
+TEST(HaloAccumulate, WallsEverywhereAutomaticGrid) {
+  CartesianDecomposition dec(MPI_COMM_WORLD, {13, 7, 3}, {false, false, false});
+  check_accumulate(dec);
+}
+
+TEST(HaloAccumulate, PeriodicXAndYAutomaticGrid) {
+  CartesianDecomposition dec(MPI_COMM_WORLD, {13, 7, 3}, {true, true, false});
+  check_accumulate(dec);
+}
+
+TEST(HaloAccumulate, CutsAlongYPeriodicYWallsX) {
+  const int R = world_size();
+  CartesianDecomposition dec(MPI_COMM_WORLD, {9, 12, 2}, {false, true, false},
+                             R == 4 ? RankGrid{2, 2} : RankGrid{1, R});
+  check_accumulate(dec);
+}
+
+TEST(HaloAccumulate, SlabStoredOnceAcrossY) {
+  CartesianDecomposition dec(MPI_COMM_WORLD, {16, 1, 4}, {false, true, false});
+  check_accumulate(dec, true);
+}
 
 TEST(HaloExchange, WallsEverywhereAutomaticGrid) {
   CartesianDecomposition dec(MPI_COMM_WORLD, {13, 7, 3}, {false, false, false});

@@ -38,11 +38,12 @@ struct SpecEstimate {
   std::int64_t snapshots = 0;    // end_T / snapshot_interval_T + 1 (the initial state)
   std::int64_t series_rows = 0;  // end_T / series_interval_T + 1
   double output_bytes = 0.0;     // result file, upper estimate (snapshots of grains and fields, series)
-  // A run on numerics.ranks MPI ranks (docs/parallel.md): rank 0 packs the column and gathers every grain for
-  // each output, so it needs memory_bytes; each other rank holds its share of the grains and its ghosts, the
-  // grains within the ghost width G = d_max + skin of a cut, all cuts counted along x over the column at the
-  // start, l0 long (the cuts follow the grains, which then spread; the automatic rank grid cuts no more area
-  // than that): bytes per grain x grains (1 / ranks + 2 G / l0), at most all.
+  // A run on numerics.ranks MPI ranks (docs/parallel.md): memory_per_rank_bytes is rank 0's, the most of any
+  // rank. Each rank holds its share of the grains and its ghosts, the grains within the ghost width G = d_max
+  // + skin of a cut, all cuts counted along x over the column at the start, l0 long (the cuts follow the
+  // grains, which then spread; the automatic rank grid cuts no more area than that): 4 KiB per held grain
+  // (measured, estimate.cpp) x grains (1 / ranks + 2 G / l0), at most all. Rank 0 adds every grain once
+  // (the gathered grains of an output) and, for a dam break, the whole fluid grid.
   std::int64_t ranks = 1;
   double ghost_width = 0.0;  // G, m
   double memory_per_rank_bytes = 0.0;

@@ -433,6 +433,42 @@ TEST(RunOnRanks, ADamBreakCheckpointMovesBetweenTheRanksAndOneProcess) {
   });
 }
 
+// A fresh packing on the ranks (an empty packing cache: dem::pack_column's DEM over a DistributedDem). It is
+// another packing of the same column, not the one-process one grain by grain: asserted are the grain count,
+// a settled column, and its interior solid fraction within 0.005 of the one-process packing's (the fill's
+// seed-to-seed scale is +-0.003, docs/dem.md "Packing"). It is cached under the ranks' key: a second run on
+// the ranks reuses it, and the one-process packing's key still finds nothing there.
+TEST(RunOnRanks, APackingOnTheRanksMatchesTheOneProcessPacking) {
+  if (world_size() != 2) GTEST_SKIP() << "run on 2 ranks only (a packing takes a minute)";
+  const api::JobSpec spec = tiny_d1(false, 1, 0.05);
+  const RunOptions one_process = options_for("pack-one");  // the test cache's one-process packing
+  double phi_one = 0.0;
+  std::int64_t grains_one = 0;
+  on_root([&] {
+    const RunSummary s = run_job(spec, one_process);
+    ASSERT_EQ(s.status, "succeeded");
+    phi_one = s.phi0_achieved;
+    grains_one = s.grains;
+  });
+  RunOptions fresh = options_for("pack-ranks");
+  fresh.packing_cache_dir = work_dir() / "packing-on-ranks";
+  const auto packed = run_job_on_ranks(MPI_COMM_WORLD, spec, fresh);
+  RunOptions again = options_for("pack-ranks-again");
+  again.packing_cache_dir = fresh.packing_cache_dir;
+  const auto reused = run_job_on_ranks(MPI_COMM_WORLD, spec, again);
+  if (world_rank() != 0) return;
+  ASSERT_TRUE(packed && reused);
+  EXPECT_EQ(packed->status, "succeeded");
+  EXPECT_FALSE(packed->packing_from_cache);
+  EXPECT_EQ(packed->grains, grains_one);
+  for (const std::string& w : packed->warnings) EXPECT_EQ(w.find("did not settle"), std::string::npos) << w;
+  std::printf("[ packing on %d ranks ] phi0 %.4f (one process %.4f), packing wall %.1f s\n", world_size(),
+              packed->phi0_achieved, phi_one, packed->packing_wall_s);
+  EXPECT_NEAR(packed->phi0_achieved, phi_one, 0.005);
+  EXPECT_TRUE(reused->packing_from_cache);
+  EXPECT_EQ(reused->phi0_achieved, packed->phi0_achieved);
+}
+
 // What runs on one process only (the settling grain, a collapse in water) is refused on every rank, before
 // any rank starts (so none waits for another).
 TEST(RunOnRanks, ScenariosThatRunOnOneProcessAreRefusedOnEveryRank) {

@@ -5,6 +5,7 @@
 // Deterministic for a seed.
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,30 @@ struct PackingProgress {
   double kinetic_tolerance = 0.0;     // the stage ends once kinetic_ratio is below this (and min_steps done)
   double sim_time = 0.0;              // simulated time of the packing (s)
 };
+
+struct PackingConfig;
+
+// The DEM that settles the column: one process's Engine (the default) or the grains on MPI ranks
+// (solver/run/mpi/run_on_ranks.cpp). What pack_column() asks of it, each over all grains.
+class PackingDem {
+ public:
+  virtual ~PackingDem() = default;
+  virtual void run(std::uint64_t steps) = 0;
+  virtual double time() const = 0;        // [s]
+  virtual double kinetic_energy() = 0;    // translational and rotational [J]
+  virtual double max_speed() = 0;         // [m/s]
+  virtual double total_mass() const = 0;  // [kg]
+  // packing_materials(cfg, filling) from now on.
+  virtual void set_materials(bool filling) = 0;
+  // Every grain's velocity and spin to zero.
+  virtual void stop_grains() = 0;
+  // Every grain (one process: the engine's slot order; on ranks: id order).
+  virtual ParticleStore grains() = 0;
+};
+// The DEM of a packing from its configuration and the grains on the insertion lattice (packing_engine_config,
+// packing_materials(cfg, true)).
+using MakePackingDem =
+    std::function<std::unique_ptr<PackingDem>(const PackingConfig& cfg, ParticleStore lattice)>;
 
 struct PackingConfig {
   double column_length = 0.0975;  // l0 (m): from the end wall x = 0 to the gate face
@@ -69,6 +94,8 @@ struct PackingConfig {
   // Called every check_every steps with where the packing is; returning true stops the packing at once
   // (PackingResult::cancelled). Lets a run report progress and honour cancellation while it packs.
   std::function<bool(const PackingProgress& progress)> should_stop;
+  // The DEM that settles the grains; empty: one process's Engine (one_process_packing_dem).
+  MakePackingDem make_dem;
 };
 
 struct PhiSample {
@@ -104,6 +131,8 @@ EngineConfig packing_engine_config(const PackingConfig& cfg);
 MaterialSet packing_materials(const PackingConfig& cfg, bool filling);
 
 PackingResult pack_column(const PackingConfig& cfg);
+// One process's Engine as the packing's DEM.
+std::unique_ptr<PackingDem> one_process_packing_dem(const PackingConfig& cfg, ParticleStore lattice);
 
 // The fill frictions (sliding mu, rolling mu_r) that pack a column of equal grains (or of diameters
 // d (1 +- size_spread)) to the interior solid fraction phi_target, from the calibration table in packing.cpp

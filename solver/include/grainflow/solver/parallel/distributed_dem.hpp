@@ -104,6 +104,13 @@ class DistributedDem {
   // Over all grains, the ranks' partial sums added in rank order (identical on every rank). Collective.
   double kinetic_energy() const;
   dem::Vec3 momentum() const;
+  // The largest grain speed over all ranks (exact in any order). Collective.
+  double max_speed() const;
+  // The grains' materials from now on (every rank calls it with the same set; no communication).
+  void set_materials(const dem::MaterialSet& mats);
+  // Every grain at rest: the velocities and spins of this rank's grains, owned and ghosts, set to zero
+  // (every rank calls it; no communication).
+  void stop_grains();
 
  private:
   void join(MPI_Comm comm);  // comm_ (a duplicate of comm), rank_, size_

@@ -35,6 +35,13 @@ class HaloExchange {
 
   // A cell-centred field of the box's local cells. Collective over the decomposition.
   void exchange_cells(fluid::Array3& field);
+  // The reverse: what this box deposited in its ghost cells (a grain's volume or force spread over the cells
+  // it overlaps, some of them a neighbour's) is added to the owner's cells, and those ghosts are set to 0.
+  // The adjoint of exchange_cells: y first over the padded x range, then x over the box's y cells, so a
+  // corner ghost reaches the diagonal neighbour in two hops; z is not cut (its ghosts stay). Along a
+  // periodic direction with one rank the ghosts wrap onto the box's own opposite cells; at a non-periodic
+  // edge of the grid they stay (what lies beyond a wall). Collective.
+  void accumulate_cells(fluid::Array3& field);
   // The face field of velocity component `component` (0 x, 1 y, 2 z). Collective.
   void exchange_faces(fluid::Array3& field, int component);
   void exchange_faces(fluid::FaceVector& u);
@@ -44,6 +51,8 @@ class HaloExchange {
  private:
   // extra[d]: 1 where the field has n + 1 entries along d (faces normal to d), else 0.
   void exchange(fluid::Array3& field, std::array<int, 3> extra);
+  void check(const fluid::Array3& field, std::array<int, 3> extra) const;
+  void accumulate_direction(fluid::Array3& field, int d);
   void exchange_direction(fluid::Array3& field, int d, int extra);
 
   const CartesianDecomposition& dec_;

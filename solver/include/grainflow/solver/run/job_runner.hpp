@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "grainflow/api/job_spec.hpp"
+#include "grainflow/solver/dem/packing.hpp"
 #include "grainflow/solver/run/collapse_dem.hpp"
 #include "grainflow/solver/run/fluid_on_ranks.hpp"
 
@@ -62,6 +63,11 @@ struct RunOptions {
   // The fluid of a dam break (fluid_on_ranks.hpp); empty: one process's solver. run_on_ranks() sets the
   // fluid's boxes on MPI ranks.
   MakeFluidOnRanks fluid_on_ranks;
+  // The DEM of a fresh packing (dem::PackingConfig::make_dem); empty: one process's engine. run_on_ranks()
+  // packs on the MPI ranks of the run, packing_ranks of them: such a packing is another packing of the same
+  // column, cached apart (packing_cache.hpp).
+  dem::MakePackingDem packing_dem;
+  int packing_ranks = 1;
 };
 
 struct RunSummary {
