@@ -5,9 +5,29 @@
 #include <array>
 #include <vector>
 
+#include "grainflow/solver/fluid/cases.hpp"
+#include "grainflow/solver/fluid/fluid_solver.hpp"
 #include "grainflow/solver/parallel/cartesian_decomposition.hpp"
 
 namespace grainflow::parallel::testing {
+
+// The 3-D dam break of the fluid tests on ranks: the Martin & Moyce column (width a, height 2a at the left
+// wall) over half the tank's width, in a 0.6 × 0.15 × 0.3 m tank of 24 × 12 × 12 cells (walls at x and the
+// floor, open top; y walls or periodic y).
+inline fluid::FluidConfig dam_break_box(bool periodic_y) {
+  fluid::FluidConfig c;
+  c.grid = fluid::Grid::box({24, 12, 12}, {0.6, 0.15, 0.3});
+  c.bc = fluid::Boundaries::open_tank();
+  if (!periodic_y) c.bc.at(1, 0).kind = c.bc.at(1, 1).kind = fluid::BcKind::kWall;
+  return c;
+}
+
+// Its initial state: the column's water and the hydrostatic pressure.
+inline void initialise_dam_break_box(fluid::FluidSolver& s) {
+  constexpr double a = fluid::cases::DamBreak::a;
+  s.set_alpha1_indicator([](double x, double y, double z) { return x < a && y < 0.075 && z < 2 * a; });
+  s.set_hydrostatic_pressure();
+}
 
 // The number of ranks of the run.
 inline int world_size() {

@@ -30,16 +30,6 @@ namespace {
 // a cell (no bottom cell with α_1 >= 0.5 left in the row j = 0).
 constexpr int kSteps = 120;
 
-// The dam break's column (DamBreak: width a, height 2a at the left wall) over half the tank's width, in a
-// 0.6 × 0.15 × 0.3 m tank of 24 × 12 × 12 cells (walls at x and the floor, open top).
-fluid::FluidConfig box_case(bool periodic_y) {
-  fluid::FluidConfig c;
-  c.grid = fluid::Grid::box({24, 12, 12}, {0.6, 0.15, 0.3});
-  c.bc = fluid::Boundaries::open_tank();
-  if (!periodic_y) c.bc.at(1, 0).kind = c.bc.at(1, 1).kind = fluid::BcKind::kWall;
-  return c;
-}
-
 // The reference run: the fluxes and Δt each step used, and the α_1 it produced.
 struct History {
   fluid::FluidConfig cfg;
@@ -61,11 +51,9 @@ History run_reference(bool periodic_y) {
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   History h;
-  h.cfg = box_case(periodic_y);
+  h.cfg = grainflow::parallel::testing::dam_break_box(periodic_y);
   fluid::FluidSolver s(h.cfg);
-  constexpr double a = fluid::cases::DamBreak::a;
-  s.set_alpha1_indicator([](double x, double y, double z) { return x < a && y < 0.075 && z < 2 * a; });
-  s.set_hydrostatic_pressure();
+  grainflow::parallel::testing::initialise_dam_break_box(s);
   h.grid = s.grid();
   h.alpha0 = s.alpha1();
   for (int n = 0; n < kSteps; ++n) {

@@ -25,26 +25,13 @@ using grainflow::parallel::CartesianDecomposition;
 using grainflow::parallel::FluidTransfer;
 using grainflow::parallel::MpiFluidDecomposition;
 using grainflow::parallel::RankGrid;
+using grainflow::parallel::testing::dam_break_box;
+using grainflow::parallel::testing::initialise_dam_break_box;
 using grainflow::parallel::testing::world_size;
 
 namespace {
 
 constexpr double kEnd = 0.25;  // [s]: the surge has crossed about half the tank (front ≈ 4.3 a)
-
-// The 3-D dam break of test_distributed_vof: a 0.6 × 0.15 × 0.3 m tank of 24 × 12 × 12 cells.
-fluid::FluidConfig box_case(bool periodic_y) {
-  fluid::FluidConfig c;
-  c.grid = fluid::Grid::box({24, 12, 12}, {0.6, 0.15, 0.3});
-  c.bc = fluid::Boundaries::open_tank();
-  if (!periodic_y) c.bc.at(1, 0).kind = c.bc.at(1, 1).kind = fluid::BcKind::kWall;
-  return c;
-}
-
-void initialise_box_case(fluid::FluidSolver& s) {
-  constexpr double a = fluid::cases::DamBreak::a;
-  s.set_alpha1_indicator([](double x, double y, double z) { return x < a && y < 0.075 && z < 2 * a; });
-  s.set_hydrostatic_pressure();
-}
 
 struct Difference {
   double alpha1 = 0.0;    // max |Δα_1|
@@ -139,22 +126,22 @@ void check(const fluid::FluidConfig& cfg, void (*initialise)(fluid::FluidSolver&
 }  // namespace
 
 TEST(FluidSolverOnRanks, DamBreakCutAlongX) {
-  check(box_case(false), initialise_box_case, RankGrid{world_size(), 1});
+  check(dam_break_box(false), initialise_dam_break_box, RankGrid{world_size(), 1});
 }
 
 TEST(FluidSolverOnRanks, DamBreakCutAlongY) {
   if (world_size() > 4) GTEST_SKIP() << "12 cells across: at most 4 boxes of 3";
-  check(box_case(false), initialise_box_case, RankGrid{1, world_size()});
+  check(dam_break_box(false), initialise_dam_break_box, RankGrid{1, world_size()});
 }
 
 TEST(FluidSolverOnRanks, DamBreakPeriodicY) {
   if (world_size() > 4) GTEST_SKIP() << "12 cells across: at most 4 boxes of 3";
-  check(box_case(true), initialise_box_case, RankGrid{1, world_size()});
+  check(dam_break_box(true), initialise_dam_break_box, RankGrid{1, world_size()});
 }
 
 TEST(FluidSolverOnRanks, DamBreakTwoByTwo) {
   if (world_size() != 4) GTEST_SKIP() << "2 x 2 needs 4 ranks";
-  check(box_case(false), initialise_box_case, RankGrid{2, 2});
+  check(dam_break_box(false), initialise_dam_break_box, RankGrid{2, 2});
 }
 
 TEST(FluidSolverOnRanks, QuasiTwoDimensionalSlabCutAlongX) {
