@@ -93,11 +93,12 @@ void check_dam_break(const JobSpec& s, SpecReport& r) {
             "fluid.depth: " + m(s.fluid.depth) + " is not below tank.height " + m(s.tank.height));
 }
 
-// numerics.ranks: what runs on ranks (the dry collapse, the dam break), the limit, and a rank grid px x py =
-// ranks that fits: for the collapse every box at least one ghost width G wide (parallel::DistributedDem's
-// condition: px <= L / G and py <= W / G, each at least 1); for the dam break every box of the fluid grid
-// at least 3 cells wide along a cut (kGhost + 1 = parallel::MpiFluidDecomposition::kMinCutWidth: a halo of
-// two layers never reaches past the neighbour box).
+// numerics.ranks: what runs on ranks (the collapse, the dam break), the limit, and a rank grid px x py =
+// ranks that fits: for the dry collapse every box at least one ghost width G wide (parallel::DistributedDem's
+// condition: px <= L / G and py <= W / G, each at least 1); for the dam break and a collapse in water or air
+// (whose grains run on the fluid's boxes) every box of the fluid grid at least 3 cells wide along a cut
+// (kGhost + 1 = parallel::MpiFluidDecomposition::kMinCutWidth: a halo of two layers never reaches past the
+// neighbour box).
 void check_ranks(const JobSpec& s, const SpecEstimate& e, const ValidationLimits& limits, SpecReport& r) {
   const std::int64_t ranks = s.numerics.ranks;
   if (ranks <= 1) return;
@@ -108,11 +109,11 @@ void check_ranks(const JobSpec& s, const SpecEstimate& e, const ValidationLimits
     return;
   }
   const bool dam_break = s.scenario.kind == scenario_kind::dam_break;
-  if (!dam_break && (s.scenario.kind != scenario_kind::collapse || e.solves_fluid)) {
-    r.error("numerics.ranks", asked +
-                                  ": only the dry collapse and the dam break run on several ranks in this "
-                                  "build (a collapse in water or air, fluid.depth > 0 or "
-                                  "fluid.air_in_dry_runs = true, runs on one process); use 1");
+  if (!dam_break && s.scenario.kind != scenario_kind::collapse) {
+    r.error("numerics.ranks",
+            asked + ": only the collapse and the dam break run on several ranks in this build (" +
+                "scenario.kind = " + std::string(enum_name(s.scenario.kind)) +
+                " runs on one process); use 1");
     return;
   }
   const auto fits = [ranks](std::int64_t nx, std::int64_t ny) {
@@ -120,7 +121,16 @@ void check_ranks(const JobSpec& s, const SpecEstimate& e, const ValidationLimits
       if (ranks % px == 0 && px <= nx && ranks / px <= ny) return true;
     return false;
   };
-  if (dam_break) {
+  // A collapse in water or air: the grains run on the fluid's boxes, so both conditions hold (a box of 3
+  // cells is wider than the ghost width whenever the cells are wider than a grain, as validation wants).
+  const bool coupled = !dam_break && e.solves_fluid;
+  if (coupled && 3.0 * s.numerics.cell_size < e.ghost_width) {
+    r.error("numerics.ranks", asked + ": a fluid box of 3 cells (" + m(3.0 * s.numerics.cell_size) +
+                                  ") is narrower than the grains' ghost width " + m(e.ghost_width) +
+                                  "; use 1 or larger cells (numerics.cell_size)");
+    return;
+  }
+  if (dam_break || coupled) {
     constexpr std::int64_t min_width = 3;
     const std::int64_t nx = std::max<std::int64_t>(1, e.cells[0] / min_width),
                        ny = std::max<std::int64_t>(1, e.cells[1] / min_width);

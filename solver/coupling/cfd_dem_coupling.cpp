@@ -286,10 +286,8 @@ int CfdDemCoupling::advance_to(double t_end, double max_dt, const std::function<
   return steps;
 }
 
-double CfdDemCoupling::relaxation_time() const {
-  const dem::ParticleStore& p = engine_.particles();
+double relaxation_time(const dem::ParticleStore& p, double mu) {
   double tau = INFINITY;
-  const double mu = fluid_.config().water.mu;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double d = 2.0 * p.radius[i];
     const double rho_p = p.mass[i] / sphere_volume(p.radius[i]);
@@ -298,13 +296,21 @@ double CfdDemCoupling::relaxation_time() const {
   return tau;
 }
 
+double CfdDemCoupling::relaxation_time() const {
+  return coupling::relaxation_time(engine_.particles(), fluid_.config().water.mu);
+}
+
 std::vector<std::string> CfdDemCoupling::warnings() const {
+  return coupling_warnings(engine_.particles(), fluid_.grid(), fluid_.config(), cfg_, engine_.config().dt);
+}
+
+std::vector<std::string> coupling_warnings(const dem::ParticleStore& p, const fluid::Grid& g,
+                                           const fluid::FluidConfig& fluid, const CouplingConfig& cfg,
+                                           double dt) {
   std::vector<std::string> w;
-  const dem::ParticleStore& p = engine_.particles();
   if (p.size() == 0) return w;
   double dmax = 0.0;
   for (double r : p.radius) dmax = std::max(dmax, 2.0 * r);
-  const fluid::Grid& g = fluid_.grid();
   for (int d = 0; d < 3; ++d) {
     const auto du = static_cast<std::size_t>(d);
     if (g.n[du] > 1 && g.h[du] < 3.0 * dmax) {
@@ -315,8 +321,8 @@ std::vector<std::string> CfdDemCoupling::warnings() const {
       w.push_back(s.str());
     }
   }
-  const double tau = relaxation_time();
-  const double dt_cfd = cfg_.coupling_interval > 0.0 ? cfg_.coupling_interval : fluid_.config().dt.max_dt;
+  const double tau = relaxation_time(p, fluid.water.mu);
+  const double dt_cfd = cfg.coupling_interval > 0.0 ? cfg.coupling_interval : fluid.dt.max_dt;
   if (dt_cfd > tau) {
     std::ostringstream s;
     s << "coupling interval up to " << dt_cfd
@@ -327,11 +333,10 @@ std::vector<std::string> CfdDemCoupling::warnings() const {
   }
   // Explicit drag in the DEM step: stable for beta dt / m < 2; warn beyond 0.5 (the run's law at zero slip
   // and alpha_min).
-  const double dt = engine_.config().dt;
   double ratio = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const DragCoefficient c = drag_coefficient(cfg_.drag_model, 2.0 * p.radius[i], fluid_.config().water.rho,
-                                               fluid_.config().water.mu, cfg_.alpha_min, 0.0);
+    const DragCoefficient c = drag_coefficient(cfg.drag_model, 2.0 * p.radius[i], fluid.water.rho,
+                                               fluid.water.mu, cfg.alpha_min, 0.0);
     ratio = std::max(ratio, c.beta * dt * p.inv_mass[i]);
   }
   if (ratio > 0.5) {

@@ -12,7 +12,7 @@ namespace {
 void check_options(const TankConfig& tank, const DomainCutOptions& opt) {
   auto fits = [&](int boxes, double extent, const char* axis) {
     if (boxes < 1) throw std::invalid_argument(std::string("domain cuts: ") + axis + " boxes must be >= 1");
-    if (boxes * opt.min_width > extent)
+    if (boxes > 1 && boxes * opt.min_width > extent)  // one box is the whole extent, however narrow
       throw std::invalid_argument(std::string("domain cuts: ") + std::to_string(boxes) + " boxes along " +
                                   axis + " of at least " + std::to_string(opt.min_width) +
                                   " m do not fit in " + std::to_string(extent) + " m");

@@ -39,6 +39,7 @@ FluidConfig FluidSolver::normalized_config(FluidConfig cfg) {
 }
 
 FluidSolver::FluidSolver(FluidConfig cfg) : cfg_(normalized_config(std::move(cfg))) {
+  set_domain(cfg_.grid);
   own_dec_ = std::make_unique<SerialDecomposition>(cfg_.grid, cfg_.bc);
   dec_ = own_dec_.get();
   allocate();
@@ -53,9 +54,17 @@ FluidSolver::FluidSolver(FluidConfig cfg, FluidDecomposition& dec)
         box.n[du] > cfg_.grid.n[du])
       throw std::invalid_argument("FluidSolver: the decomposition's box is not a part of the grid");
   }
+  set_domain(cfg_.grid);
   cfg_.grid = box;
   cfg_.bc = dec.boundaries();
   allocate();
+}
+
+void FluidSolver::set_domain(const Grid& whole) {
+  for (std::size_t d = 0; d < 3; ++d) {
+    domain_lo_[d] = whole.origin[d];
+    domain_hi_[d] = whole.origin[d] + whole.n[d] * whole.h[d];
+  }
 }
 
 void FluidSolver::allocate() {
@@ -607,14 +616,16 @@ std::array<int, 3> FluidSolver::cell_of(const Vec3& x) const {
 }
 
 namespace {
-// Trilinear interpolation of a padded field whose entries sit at origin + (i + off_d) h along d.
+// Trilinear interpolation of a padded field whose entries sit at origin + (i + off_d) h along d: x clamped
+// to the whole grid [domain_lo, domain_hi], the lower corner's index to [lo, hi - 1].
 double trilinear(const Grid& g, const Array3& f, const Vec3& x, const std::array<double, 3>& off,
-                 const std::array<int, 3>& lo, const std::array<int, 3>& hi) {
+                 const std::array<int, 3>& lo, const std::array<int, 3>& hi, const Vec3& domain_lo,
+                 const Vec3& domain_hi) {
   I3 i0{};
   std::array<double, 3> w{};
   for (int d = 0; d < 3; ++d) {
     const auto du = static_cast<std::size_t>(d);
-    const double xl = std::clamp(x[du], g.origin[du], g.origin[du] + g.n[du] * g.h[du]);
+    const double xl = std::clamp(x[du], domain_lo[du], domain_hi[du]);
     const double t = (xl - g.origin[du]) / g.h[du] - off[du];
     int a = static_cast<int>(std::floor(t));
     a = std::clamp(a, lo[du], std::max(lo[du], hi[du] - 1));
@@ -637,30 +648,44 @@ double trilinear(const Grid& g, const Array3& f, const Vec3& x, const std::array
 }
 }  // namespace
 
+std::array<std::array<int, 3>, 2> FluidSolver::probe_range(int face_component) const {
+  // Cell-centred entries: the lower corner in [-1, n - 1] (the ghost beyond a wall holds its boundary
+  // value); faces normal to c: [0, n - 1] along c. On a side facing another box the halo's cells take part
+  // too, so a probe near (or, by less than a cell, beyond) the cut reads the neighbour's values.
+  std::array<int, 3> lo{-1, -1, -1}, hi{cfg_.grid.n[0], cfg_.grid.n[1], cfg_.grid.n[2]};
+  if (face_component >= 0) lo[static_cast<std::size_t>(face_component)] = 0;
+  for (int d = 0; d < 3; ++d) {
+    const auto du = static_cast<std::size_t>(d);
+    if (cfg_.bc.at(d, 0).kind == BcKind::kNeighbour) lo[du] = -kGhost;
+    if (cfg_.bc.at(d, 1).kind == BcKind::kNeighbour) hi[du] = cfg_.grid.n[du] + kGhost - 1;
+  }
+  return {lo, hi};
+}
+
 Vec3 FluidSolver::velocity_at(const Vec3& x) const {
   const Grid& g = cfg_.grid;
   Vec3 v{};
   for (int c = 0; c < 3; ++c) {
     std::array<double, 3> off{0.5, 0.5, 0.5};
-    std::array<int, 3> lo{-1, -1, -1}, hi{g.n[0], g.n[1], g.n[2]};
     off[static_cast<std::size_t>(c)] = 0.0;
-    lo[static_cast<std::size_t>(c)] = 0;
-    v[static_cast<std::size_t>(c)] = trilinear(g, u_.comp[static_cast<std::size_t>(c)], x, off, lo, hi);
+    const auto [lo, hi] = probe_range(c);
+    v[static_cast<std::size_t>(c)] =
+        trilinear(g, u_.comp[static_cast<std::size_t>(c)], x, off, lo, hi, domain_lo_, domain_hi_);
   }
   return v;
 }
 
 double FluidSolver::alpha1_at(const Vec3& x) const {
-  const Grid& g = cfg_.grid;
-  return trilinear(g, alpha1_, x, {0.5, 0.5, 0.5}, {-1, -1, -1}, {g.n[0], g.n[1], g.n[2]});
+  const auto [lo, hi] = probe_range(-1);
+  return trilinear(cfg_.grid, alpha1_, x, {0.5, 0.5, 0.5}, lo, hi, domain_lo_, domain_hi_);
 }
 double FluidSolver::density_at(const Vec3& x) const {
-  const Grid& g = cfg_.grid;
-  return trilinear(g, rho_, x, {0.5, 0.5, 0.5}, {-1, -1, -1}, {g.n[0], g.n[1], g.n[2]});
+  const auto [lo, hi] = probe_range(-1);
+  return trilinear(cfg_.grid, rho_, x, {0.5, 0.5, 0.5}, lo, hi, domain_lo_, domain_hi_);
 }
 double FluidSolver::viscosity_at(const Vec3& x) const {
-  const Grid& g = cfg_.grid;
-  return trilinear(g, mu_, x, {0.5, 0.5, 0.5}, {-1, -1, -1}, {g.n[0], g.n[1], g.n[2]});
+  const auto [lo, hi] = probe_range(-1);
+  return trilinear(cfg_.grid, mu_, x, {0.5, 0.5, 0.5}, lo, hi, domain_lo_, domain_hi_);
 }
 Vec3 FluidSolver::pressure_gradient_at(const Vec3& x) const {
   const I3 c = cell_of(x);

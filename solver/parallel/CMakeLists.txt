@@ -3,6 +3,7 @@
 # contact histories, balanced cuts). Only targets that run on several ranks link it.
 add_library(grainflow_parallel STATIC
   cartesian_decomposition.cpp
+  distributed_coupling.cpp
   distributed_dem.cpp
   distributed_pressure_solver.cpp
   fluid_transfer.cpp

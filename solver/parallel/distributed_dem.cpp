@@ -98,11 +98,12 @@ DistributedDem::DistributedDem(MPI_Comm comm, const dem::EngineConfig& cfg, cons
   if (rank_ == 0) {
     set.grains = grains;
     set.wall.assign(grains.size() * wall_slots_, dem::ContactHistory{});
+    if (held_ && !set.grains.held_force_enabled()) set.grains.enable_held_force();
   }
   std::vector<double> xyw;
   for (std::size_t i = 0; i < set.grains.size(); ++i)
     xyw.insert(xyw.end(), {set.grains.x[i], set.grains.y[i], static_cast<double>(set.grains.id[i]), 1.0});
-  recut(xyw);
+  if (!fixed_cuts()) recut(xyw);
   distribute(set, set.grains, true);
 }
 
@@ -134,6 +135,7 @@ DistributedDem::DistributedDem(MPI_Comm comm, const dem::EngineConfig& cfg, cons
   std::vector<double> xyw;
   if (rank_ == 0) {
     set = grain_set_of(state);
+    if (held_ && !set.grains.held_force_enabled()) set.grains.enable_held_force();
     for (std::size_t i = 0; i < set.grains.size(); ++i) {
       const double row =
           i + 1 < state.nl_offsets.size() ? state.nl_offsets[i + 1] - state.nl_offsets[i] : 0.0;
@@ -141,7 +143,7 @@ DistributedDem::DistributedDem(MPI_Comm comm, const dem::EngineConfig& cfg, cons
                  {set.grains.x[i], set.grains.y[i], static_cast<double>(set.grains.id[i]), 1.0 + row});
     }
   }
-  recut(xyw);
+  if (!fixed_cuts()) recut(xyw);
   distribute(set, set.grains, false);
 }
 
@@ -185,7 +187,7 @@ void DistributedDem::set_up(const dem::EngineConfig& cfg, const dem::MaterialSet
   MPI_Bcast(values, 5, MPI_DOUBLE, 0, comm_);
   cfg_.dt = values[0];
   cfg_.dt_rayleigh_fraction = 0.0;
-  held_ = values[2] != 0.0;
+  held_ = values[2] != 0.0 || opt_.held_force;
   wall_slots_ = dem::tank_planes(cfg_.tank).size() + 1;
   ghost_width_ = 2.0 * values[1] + cfg_.skin;
   cfg_.min_cell_size = ghost_width_;  // every rank's cells those of one rank (engine.hpp)
@@ -196,6 +198,10 @@ void DistributedDem::set_up(const dem::EngineConfig& cfg, const dem::MaterialSet
   auto in_ghost_widths = [this](double a) { return std::max(1, static_cast<int>(a / ghost_width_)); };
   const std::array<int, 3> tank{in_ghost_widths(cfg_.tank.length), in_ghost_widths(cfg_.tank.width), 1};
   RankGrid grid;
+  if (fixed_cuts()) {
+    use_fixed_cuts();
+    return;
+  }
   if (opt_.px != 0 || opt_.py != 0) {
     grid = checked_rank_grid({opt_.px, opt_.py}, size_, tank);
   } else {
@@ -207,6 +213,36 @@ void DistributedDem::set_up(const dem::EngineConfig& cfg, const dem::MaterialSet
   }
   cut_opt_ = dem::DomainCutOptions{grid.px, grid.py, ghost_width_, 0.0};
   cuts_ = dem::equal_cuts(cfg_.tank, cut_opt_);
+}
+
+bool DistributedDem::fixed_cuts() const {
+  return !opt_.fixed_cuts_x.empty() || !opt_.fixed_cuts_y.empty();
+}
+
+void DistributedDem::use_fixed_cuts() {
+  auto check = [this](const std::vector<double>& planes, double extent, const char* axis) {
+    if (planes.size() < 2 || std::abs(planes.front()) > 1e-12 * extent ||
+        std::abs(planes.back() - extent) > 1e-9 * extent)
+      throw std::invalid_argument(std::string("distributed DEM: the fixed cuts along ") + axis +
+                                  " must run from 0 to the tank's extent " + std::to_string(extent) + " m");
+    for (std::size_t k = 0; k + 1 < planes.size(); ++k)
+      if (planes.size() > 2 && !(planes[k + 1] - planes[k] >= ghost_width_))
+        throw std::invalid_argument(
+            std::string("distributed DEM: a box along ") + axis + " is " +
+            std::to_string(planes[k + 1] - planes[k]) +
+            " m wide, less than the ghost width 2 r_max + skin = " + std::to_string(ghost_width_) + " m");
+  };
+  dem::DomainCuts cuts;
+  cuts.x = opt_.fixed_cuts_x.empty() ? std::vector<double>{0.0, cfg_.tank.length} : opt_.fixed_cuts_x;
+  cuts.y = opt_.fixed_cuts_y.empty() ? std::vector<double>{0.0, cfg_.tank.width} : opt_.fixed_cuts_y;
+  check(cuts.x, cfg_.tank.length, "x");
+  check(cuts.y, cfg_.tank.width, "y");
+  if (cuts.px() * cuts.py() != size_)
+    throw std::invalid_argument("distributed DEM: " + std::to_string(cuts.px()) + " x " +
+                                std::to_string(cuts.py()) + " fixed boxes for " + std::to_string(size_) +
+                                " ranks");
+  cut_opt_ = dem::DomainCutOptions{cuts.px(), cuts.py(), ghost_width_, 0.0};
+  cuts_ = std::move(cuts);
 }
 
 std::size_t DistributedDem::ghosts() const {
@@ -240,6 +276,13 @@ void DistributedDem::destinations(double x, double y, std::vector<int>& out) con
 }
 
 void DistributedDem::recut(const std::vector<double>& xyw) {
+  cuts_ = gathered_balanced_cuts(xyw, cut_opt_);
+  ++stats_.recuts;
+  migrations_since_recut_ = 0;
+}
+
+dem::DomainCuts DistributedDem::gathered_balanced_cuts(const std::vector<double>& xyw,
+                                                       const dem::DomainCutOptions& opt) const {
   const int mine = static_cast<int>(xyw.size());
   std::vector<int> counts(static_cast<std::size_t>(size_));
   MPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
@@ -255,9 +298,43 @@ void DistributedDem::recut(const std::vector<double>& xyw) {
     p.id.push_back(static_cast<std::uint32_t>(all[k + 2]));
     work.push_back(all[k + 3]);
   }
-  cuts_ = dem::balanced_cuts(p, work, cfg_.tank, cut_opt_);
+  return dem::balanced_cuts(p, work, cfg_.tank, opt);
+}
+
+double DistributedDem::work_imbalance() const {
+  const std::vector<double> work = owned_work();
+  double mine = 0.0;
+  for (double w : work) mine += w;
+  std::vector<double> per_rank(static_cast<std::size_t>(size_));
+  MPI_Allgather(&mine, 1, MPI_DOUBLE, per_rank.data(), 1, MPI_DOUBLE, comm_);
+  return dem::imbalance(per_rank);
+}
+
+dem::DomainCuts DistributedDem::balanced_cuts_now(double min_width, double snap) const {
+  const std::vector<double> work = owned_work();
+  std::vector<double> xyw;
+  xyw.reserve(4 * work.size());
+  if (engine_) {
+    const dem::ParticleStore& p = engine_->particles();
+    for (std::size_t k = 0; k < owned_slot_.size(); ++k) {
+      const std::uint32_t s = owned_slot_[k];
+      xyw.insert(xyw.end(), {p.x[s], p.y[s], static_cast<double>(p.id[s]), work[k]});
+    }
+  }
+  dem::DomainCutOptions opt = cut_opt_;
+  opt.min_width = std::max(min_width, ghost_width_);
+  opt.snap = snap;
+  return gathered_balanced_cuts(xyw, opt);
+}
+
+void DistributedDem::set_fixed_cuts(std::vector<double> x, std::vector<double> y) {
+  if (!fixed_cuts()) throw std::logic_error("distributed DEM: set_fixed_cuts on cuts that follow the work");
+  opt_.fixed_cuts_x = std::move(x);
+  opt_.fixed_cuts_y = std::move(y);
+  use_fixed_cuts();
   ++stats_.recuts;
-  migrations_since_recut_ = 0;
+  migrate();
+  migrate_next_ = false;
 }
 
 void DistributedDem::measure_imbalance(const std::vector<double>& owned_work) {
@@ -470,8 +547,11 @@ void DistributedDem::migrate() {
   GrainSet& owned = owned_buffer_;
   owned_set(owned);
   const std::vector<double> work = owned_work();  // owned_slot_ order = owned.grains order
-  measure_imbalance(work);
-  if (opt_.recut_every > 0 && migrations_since_recut_ >= static_cast<std::uint64_t>(opt_.recut_every)) {
+  // The period that ends: none when the cuts move before any step (set_fixed_cuts right after the start).
+  if (stats_.steps > steps_at_migration_) measure_imbalance(work);
+  steps_at_migration_ = stats_.steps;
+  if (!fixed_cuts() && opt_.recut_every > 0 &&
+      migrations_since_recut_ >= static_cast<std::uint64_t>(opt_.recut_every)) {
     std::vector<double> xyw;
     xyw.reserve(4 * owned.grains.size());
     for (std::size_t i = 0; i < owned.grains.size(); ++i)

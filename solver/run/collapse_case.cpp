@@ -222,11 +222,16 @@ CollapseScenario::CollapseScenario(const ScenarioSetup& setup, dem::ParticleStor
     for (const auto& w : dem_->warnings()) summary.warnings.push_back(w);
   // Water, or air over a dry collapse (fluid.air_in_dry_runs): the CFD-DEM coupling of coupled_case.hpp.
   if (submerged_ || spec_.fluid.air_in_dry_runs) {
-    if (!dem_->engine())
-      throw std::invalid_argument(
-          "a collapse with water or air (fluid.depth > 0 or fluid.air_in_dry_runs) "
-          "runs on one process only in this build: numerics.ranks must be 1");
-    water_.emplace(spec_, *dem_->engine());
+    if (CoupledOnRanks* ranks = dem_->coupled()) {
+      // The grains and the fluid on ranks: rank 0 keeps the whole grid's fluid.
+      water_.emplace(spec_, *ranks, dem_->particles(), dt_, resumed != nullptr);
+    } else {
+      if (!dem_->engine())
+        throw std::invalid_argument(
+            "a collapse with water or air (fluid.depth > 0 or fluid.air_in_dry_runs) on ranks needs its "
+            "fluid on the same ranks, which this DEM does not have: numerics.ranks must be 1");
+      water_.emplace(spec_, *dem_->engine());
+    }
     if (resumed)
       restore_water(setup, *resumed);
     else
@@ -250,7 +255,7 @@ CollapseScenario::CollapseScenario(const ScenarioSetup& setup, dem::ParticleStor
 // back as it was checkpointed, then the water and the coupling.
 void CollapseScenario::restore_water(const ScenarioSetup& setup, const dem::EngineState& resumed) {
   restore_or_mismatch([&] {
-    dem_->engine()->restore_state(resumed);
+    if (dem::Engine* engine = dem_->engine()) engine->restore_state(resumed);  // on ranks: built from it
     water_->restore_sections(*setup.resume->section("fluid"), *setup.resume->section("coupling"), setup.what);
   });
 }

@@ -70,21 +70,63 @@ coupling::CouplingConfig coupling_config(const api::JobSpec& s) {
   return c;
 }
 
+namespace {
+
+// Every floor cell's pressure, column by column along x (those under the column, x < l0, first).
+std::vector<double> floor_pressures(const fluid::FluidSolver& fluid) {
+  const fluid::Grid& g = fluid.grid();
+  std::vector<double> p;
+  for (int i = 0; i < g.n[0]; ++i)
+    for (int j = 0; j < g.n[1]; ++j) p.push_back(fluid.cell_pressure(i, j, 0));
+  return p;
+}
+
+}  // namespace
+
 SubmergedTank::SubmergedTank(const api::JobSpec& spec, dem::Engine& engine)
     : spec_(spec), fluid_(std::make_unique<fluid::FluidSolver>(tank_fluid_config(spec))) {
   set_still_water(*fluid_, spec.fluid.depth);
   coupling_ = std::make_unique<coupling::CfdDemCoupling>(engine, *fluid_, coupling_config(spec));
-  const fluid::Grid& g = fluid_->grid();
-  // Every floor cell, column by column along x (those under the column, x < l0, first).
-  for (int i = 0; i < g.n[0]; ++i)
-    for (int j = 0; j < g.n[1]; ++j) basal_still_.push_back(fluid_->cell_pressure(i, j, 0));
+  basal_still_ = floor_pressures(*fluid_);
+  warnings_ = coupling_->warnings();
+}
+
+SubmergedTank::SubmergedTank(const api::JobSpec& spec, CoupledOnRanks& ranks,
+                             const dem::ParticleStore& grains, double dem_dt, bool resumed)
+    : spec_(spec), fluid_(std::make_unique<fluid::FluidSolver>(tank_fluid_config(spec))), ranks_(&ranks) {
+  set_still_water(*fluid_, spec.fluid.depth);
+  basal_still_ = floor_pressures(*fluid_);
+  warnings_ =
+      coupling::coupling_warnings(grains, fluid_->grid(), fluid_->config(), coupling_config(spec), dem_dt);
+  if (!resumed) {
+    ranks_->start(*fluid_, nullptr);
+    stale_ = true;
+  }
+}
+
+void SubmergedTank::refresh() const {
+  if (!ranks_ || !stale_) return;
+  ranks_->gather(*fluid_, void_fraction_);
+  stale_ = false;
+}
+
+const std::vector<double>& SubmergedTank::void_fraction() const {
+  if (!ranks_) return coupling_->void_fraction();
+  refresh();
+  return void_fraction_;
 }
 
 void SubmergedTank::advance_to(double t, double max_cfd_step, const std::function<bool()>& keep_going) {
+  if (ranks_) {
+    ranks_->advance_to(t, max_cfd_step, keep_going);
+    stale_ = true;
+    return;
+  }
   coupling_->advance_to(t, max_cfd_step, keep_going);
 }
 
 std::vector<double> SubmergedTank::water_surface(std::span<const double> x) const {
+  refresh();
   const fluid::Grid& g = fluid_->grid();
   std::vector<double> column(static_cast<std::size_t>(g.n[0]), 0.0);
   for (int i = 0; i < g.n[0]; ++i) {
@@ -108,6 +150,7 @@ std::vector<double> SubmergedTank::water_surface(std::span<const double> x) cons
 }
 
 double SubmergedTank::basal_excess_pore_pressure() const {
+  refresh();
   const fluid::Grid& g = fluid_->grid();
   double sum = 0.0;
   std::size_t n = 0;
@@ -117,6 +160,7 @@ double SubmergedTank::basal_excess_pore_pressure() const {
 }
 
 double SubmergedTank::basal_excess_pore_pressure(double x0, double x1) const {
+  refresh();
   const fluid::Grid& g = fluid_->grid();
   double sum = 0.0;
   std::size_t n = 0;
@@ -133,12 +177,15 @@ double SubmergedTank::basal_excess_pore_pressure(double x0, double x1) const {
 }
 
 std::string SubmergedTank::fluid_section() const {
+  refresh();
   return fluid::encode_fluid_state(fluid_->capture_state());
 }
 
 std::string SubmergedTank::coupling_section() const {
   dem::BinaryWriter w;
-  w.put_string(coupling::encode_coupling_state(coupling_->capture_state()));
+  const coupling::CouplingState state =
+      ranks_ ? ranks_->capture_state(fluid(), void_fraction()) : coupling_->capture_state();
+  w.put_string(coupling::encode_coupling_state(state));
   w.put_vector(basal_still_);
   return std::move(w.bytes());
 }
@@ -153,8 +200,13 @@ void SubmergedTank::restore_sections(std::string_view fluid, std::string_view co
   if (r.remaining() != 0)
     throw dem::StateFormatError(r.what() + ": " + std::to_string(r.remaining()) + " unread bytes");
   fluid_->restore_state(f);
-  coupling_->restore_state(c);
   basal_still_ = std::move(basal);
+  if (ranks_) {
+    ranks_->start(*fluid_, &c);
+    stale_ = true;
+    return;
+  }
+  coupling_->restore_state(c);
 }
 
 std::vector<io::SnapshotField> fluid_snapshot_fields(const fluid::FluidSolver& fluid,
@@ -189,14 +241,15 @@ std::vector<io::SnapshotField> fluid_snapshot_fields(const fluid::FluidSolver& f
 }
 
 std::vector<io::SnapshotField> SubmergedTank::snapshot_fields() {
-  return fluid_snapshot_fields(*fluid_, &coupling_->void_fraction(), fields_);
+  const std::vector<double>& af = void_fraction();
+  return fluid_snapshot_fields(*fluid_, &af, fields_);
 }
 
 void SubmergedTank::write_attributes(io::ResultWriter& writer) const {
-  const coupling::CouplingCost& cost = coupling_->cost();
+  const coupling::CouplingCost cost = ranks_ ? ranks_->cost() : coupling_->cost();
   writer.set_attribute(
       "coupling",
-      "CFDEM model A: " + std::string(coupling::drag_model_description(coupling_->config().drag_model)) +
+      "CFDEM model A: " + std::string(coupling::drag_model_description(coupling_config(spec_).drag_model)) +
           ", -V_p grad P");
   writer.set_attribute("cost_split_s", "dem " + std::to_string(cost.dem_s) + ", void_fraction " +
                                            std::to_string(cost.void_fraction_s) + ", forces " +

@@ -12,6 +12,7 @@
 #include "grainflow/solver/coupling/cfd_dem_coupling.hpp"
 #include "grainflow/solver/fluid/config.hpp"
 #include "grainflow/solver/io/result_file.hpp"
+#include "grainflow/solver/run/coupled_on_ranks.hpp"
 #include "grainflow/solver/run/job_runner.hpp"
 
 namespace grainflow::run {
@@ -39,13 +40,22 @@ std::vector<io::SnapshotField> fluid_snapshot_fields(const fluid::FluidSolver& f
 class SubmergedTank {
  public:
   SubmergedTank(const api::JobSpec& spec, dem::Engine& engine);
+  // The same with the grains and the fluid on MPI ranks (coupled_on_ranks.hpp): this object (on rank 0)
+  // keeps the whole grid's fluid, gathered from the boxes when a measure, snapshot or checkpoint needs it.
+  // `grains`: every grain now (for the pre-flight warnings). A fresh run starts the coupling at once; a
+  // `resumed` one starts it in restore_sections().
+  SubmergedTank(const api::JobSpec& spec, CoupledOnRanks& ranks, const dem::ParticleStore& grains,
+                double dem_dt, bool resumed);
   // Coupled steps of at most max_cfd_step until time t (the last one or two shortened evenly to land on t, to
   // within one DEM step; CfdDemCoupling::advance_to). keep_going() is asked before each CFD step.
   void advance_to(double t, double max_cfd_step, const std::function<bool()>& keep_going);
-  void step() { coupling_->step(); }  // one CFD step of the coupling's own length
-  std::vector<std::string> warnings() const { return coupling_->warnings(); }
-  const coupling::CfdDemCoupling& coupling() const { return *coupling_; }
-  const fluid::FluidSolver& fluid() const { return *fluid_; }
+  void step() { coupling_->step(); }  // one CFD step of the coupling's own length (one process)
+  std::vector<std::string> warnings() const { return warnings_; }
+  const coupling::CfdDemCoupling& coupling() const { return *coupling_; }  // one process
+  const fluid::FluidSolver& fluid() const {
+    refresh();
+    return *fluid_;
+  }
 
   // Water surface elevation eta(x) at the given x: the water-filled height of each cell column
   // (sum_k alpha_1 h_z: alpha_1 is water's share of the void, so grains do not count), linear in x.
@@ -78,6 +88,14 @@ class SubmergedTank {
   std::unique_ptr<fluid::FluidSolver> fluid_;
   std::unique_ptr<coupling::CfdDemCoupling> coupling_;
   std::vector<double> basal_still_;  // P of every floor cell at t = 0 (x-major: index i n_y + j)
+  std::vector<std::string> warnings_;
+  // On ranks: the coupling there, the void fraction gathered with the fluid, and whether the boxes have
+  // stepped since the last gather.
+  CoupledOnRanks* ranks_ = nullptr;
+  mutable std::vector<double> void_fraction_;
+  mutable bool stale_ = false;
+  void refresh() const;  // gathers the boxes' state on ranks when stale
+  const std::vector<double>& void_fraction() const;
   FluidFieldBuffers fields_;
 };
 

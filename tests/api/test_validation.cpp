@@ -169,13 +169,19 @@ TEST(Validation, RanksWithinTheLimitForADryCollapseThatTheTankCanCut) {
   expect_error(s, "numerics.ranks", "at most 300 along x and 4 along y");
   s.numerics.ranks = 1200;  // 300 x 4
   EXPECT_TRUE(validate(s).ok());
+  // A collapse in water or air: its grains run on the fluid's boxes (at least 3 cells along a cut).
   auto submerged = preset("S1");
   submerged.numerics.ranks = 2;
-  expect_error(submerged, "numerics.ranks", "only the dry collapse and the dam break run on several ranks");
+  EXPECT_TRUE(validate(submerged).ok()) << validate(submerged).to_json().dump(2);
   auto air = preset("D1");
   air.fluid.air_in_dry_runs = true;
   air.numerics.ranks = 2;
-  expect_error(air, "numerics.ranks", "only the dry collapse and the dam break run on several ranks");
+  EXPECT_TRUE(validate(air).ok()) << validate(air).to_json().dump(2);
+  air.numerics.ranks = 1201;
+  expect_error(air, "numerics.ranks", "cell fluid grid into boxes of at least 3 cells");
+  auto settling = preset("settling");
+  settling.numerics.ranks = 2;
+  expect_error(settling, "numerics.ranks", "only the collapse and the dam break run on several ranks");
   // The dam break: its fluid grid (tiny: 53 x 1 x 26 cells, the quasi-2-D slab) cut into boxes of at least
   // 3 cells along x, so at most 17 ranks.
   JobSpec dam;

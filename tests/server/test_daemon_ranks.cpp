@@ -88,6 +88,28 @@ TEST(DaemonRanks, ADamBreakOnTwoRanksRunsItsFluidOnTheBoxes) {
   EXPECT_GT(front.back(), 5.0);
 }
 
+// The submerged collapse: its grains and its water on the same boxes of two ranks (the coupling on ranks).
+TEST(DaemonRanks, ASubmergedCollapseOnTwoRanksRunsItsCouplingOnTheBoxes) {
+  Daemon d(daemon_args(2));
+  ASSERT_NE(d.port(), 0) << d.output();
+  const std::string id = submit(
+      d.port(),
+      R"({"preset": "S1", "resolution": "tiny", "set": {"numerics.end_T": 1.0, "numerics.ranks": 2}})");
+  const json job = wait_for(d.port(), id, finished);
+  ASSERT_EQ(job["status"], "succeeded") << job.dump() << d.output();
+  EXPECT_EQ(job["summary"]["ranks"], 2);
+  const Reply r = request_once(d.port(), http::verb::get, "/api/v1/jobs/" + id + "/series");
+  ASSERT_EQ(r.status, 200u) << r.body;
+  const auto surface = json::parse(r.body)["series"]["water_surface_max"].get<std::vector<double>>();
+  ASSERT_GE(surface.size(), 10U);
+  // Still water 0.07 m deep at the start (S1, paper Table 1; the column sum of alpha_1 h_z gives the level
+  // set at t = 0), raised by the water the collapsing column displaces: 0.3 mm by T = 1 and 1.3 mm by T = 4
+  // in the one-process and the 2-rank runs alike. Bounds: 1e-6 m at the start, 3 mm at the end.
+  EXPECT_NEAR(surface.front(), 0.07, 1e-6);
+  EXPECT_GT(surface.back(), surface.front());
+  EXPECT_LT(surface.back(), 0.07 + 0.003);
+}
+
 TEST(DaemonRanks, CancelStopsAJobOnRanksAndKeepsItsPartialResult) {
   Daemon d(daemon_args(2));
   ASSERT_NE(d.port(), 0) << d.output();
@@ -121,9 +143,9 @@ TEST(DaemonRanks, RanksAboveTheLimitOrForAScenarioThatCannotUseThemAreFieldError
   ASSERT_NE(two.port(), 0) << two.output();
   const Reply submerged =
       request_once(two.port(), http::verb::post, "/api/v1/jobs",
-                   R"({"preset": "S1", "resolution": "tiny", "set": {"numerics.ranks": 2}})");
+                   R"({"preset": "settling", "resolution": "tiny", "set": {"numerics.ranks": 2}})");
   EXPECT_EQ(submerged.status, 400u) << submerged.body;
-  EXPECT_NE(submerged.body.find("only the dry collapse and the dam break run on several ranks"),
+  EXPECT_NE(submerged.body.find("only the collapse and the dam break run on several ranks"),
             std::string::npos)
       << submerged.body;
 }

@@ -18,7 +18,9 @@
 #include "../coupled_case.hpp"
 #include "../dem_case.hpp"
 #include "grainflow/api/physical_constants.hpp"
+#include "grainflow/solver/coupling/grain_cell_map.hpp"
 #include "grainflow/solver/parallel/cartesian_decomposition.hpp"
+#include "grainflow/solver/parallel/distributed_coupling.hpp"
 #include "grainflow/solver/parallel/distributed_dem.hpp"
 #include "grainflow/solver/parallel/fluid_transfer.hpp"
 #include "grainflow/solver/parallel/mpi_fluid_decomposition.hpp"
@@ -51,7 +53,13 @@ enum Op : std::int64_t {
   kPackSpeed = 23,      // the largest speed
   kPackMaterials = 24,  // arg: 1 the fill's materials, 0 the true ones
   kPackStop = 25,       // every grain at rest
+  // The coupling of a collapse with water or air (kCreate's arg bit 1: the DEM on the fluid's boxes):
+  kCoupledStart = 31,    // arg 1: resuming; rank 0's whole-grid fluid scattered, then the coupling made
+  kCoupledAdvance = 32,  // then a broadcast of {t, max_dt}
+  kCoupledGather = 33,   // the boxes' fluid state and void fraction to rank 0
+  kCoupledLedger = 34,   // the momentum ledger over all ranks
 };
+constexpr std::int64_t kFromState = 1, kCoupledRun = 2;  // kCreate's arg bits
 using Command = std::array<std::int64_t, 2>;
 
 // A nonblocking broadcast on both sides: MPI matches a nonblocking collective only with nonblocking ones.
@@ -111,16 +119,141 @@ auto collective(MPI_Comm comm, F&& call) {
   }
 }
 
-// Rank 0's side: the collapse's DEM on ranks, each collective call announced to the other ranks first.
-class RankDem final : public CollapseDem {
+// The fluid grid's boxes on the ranks of `comm`, one per rank: the decomposition (the rank grid of least cut
+// area with every box at least MpiFluidDecomposition::kMinCutWidth cells wide along a cut), the box's
+// solver and the transfer to and from rank 0's whole grid.
+struct FluidBoxes {
+  FluidBoxes(MPI_Comm comm, const fluid::FluidConfig& cfg)
+      : whole(fluid::FluidSolver::normalized_config(cfg)),
+        dec(comm, whole.grid.n, {whole.bc.periodic(0), whole.bc.periodic(1), whole.bc.periodic(2)},
+            rank_grid(comm, whole.grid.n)),
+        boxes(dec, whole.grid, whole.bc),
+        solver(cfg, boxes),
+        transfer(dec) {}
+  // Boxes of the given cell planes along x and y (CartesianDecomposition's splits).
+  FluidBoxes(MPI_Comm comm, const fluid::FluidConfig& cfg, const std::array<std::vector<int>, 2>& splits)
+      : whole(fluid::FluidSolver::normalized_config(cfg)),
+        dec(comm, whole.grid.n, {whole.bc.periodic(0), whole.bc.periodic(1), whole.bc.periodic(2)}, splits),
+        boxes(dec, whole.grid, whole.bc),
+        solver(cfg, boxes),
+        transfer(dec) {}
+  static parallel::RankGrid rank_grid(MPI_Comm comm, std::array<int, 3> cells) {
+    int size = 1;
+    MPI_Comm_size(comm, &size);
+    return parallel::choose_rank_grid(size, cells, parallel::MpiFluidDecomposition::kMinCutWidth);
+  }
+  double suggest_time_step() { return solver.suggest_time_step().chosen; }
+
+  fluid::FluidConfig whole;
+  parallel::CartesianDecomposition dec;
+  parallel::MpiFluidDecomposition boxes;
+  fluid::FluidSolver solver;
+  parallel::FluidTransfer transfer;
+};
+
+// Every rank's part of a coupled collapse on ranks: the fluid's boxes, then the DEM on the same boxes (its
+// cuts fixed on their faces), then the coupling between them (made once the fluid's state is on the boxes).
+//
+// Load balance: the boxes start as the fluid grid's even split, where the column (x < l0) fills the first
+// ones. Before each advance, when the grains' work (1 + list entries per grain) is spread with an imbalance
+// above kRebalanceAbove, the boxes move to the work's quantiles: every plane on a cell face, every box at
+// least 3 cells and a ghost width wide. The fluid's state is gathered on rank 0 and scattered to the new
+// boxes, the grains migrate to them, and the coupling is rebuilt over them, each rank keeping its share of
+// the ledger and its cost. The fluid's cells are then spread unevenly; in a collapse the grains are most of
+// the work (the coupling's fluid part is 3 % of S1 at paper resolution, estimate.cpp).
+struct CoupledBoxes {
+  static constexpr double kRebalanceAbove = 1.10;
+
+  CoupledBoxes(MPI_Comm comm, const api::JobSpec& spec, const CollapseDemSetup& setup,
+               const dem::ParticleStore& grains, const dem::EngineState* resumed)
+      : comm(comm), spec(spec), fluid(std::make_unique<FluidBoxes>(comm, tank_fluid_config(spec))) {
+    const parallel::DistributedDemOptions opt = parallel::coupled_dem_options(fluid->dec, fluid->whole.grid);
+    dem = resumed
+              ? std::make_unique<parallel::DistributedDem>(comm, setup.config, setup.materials, *resumed, opt)
+              : std::make_unique<parallel::DistributedDem>(comm, setup.config, setup.materials, grains, opt);
+  }
+  // The coupling from the boxes' fluid now: fresh (the grains mapped, their held forces set) or resumed
+  // (ledger and cost on rank 0 from the checkpoint, zeros elsewhere).
+  void start(const coupling::CouplingState* resumed, bool resuming) {
+    coupling = std::make_unique<parallel::DistributedCoupling>(*dem, fluid->solver, fluid->dec,
+                                                               coupling_config(spec), !resuming);
+    if (!resuming) return;
+    coupling::MomentumLedger ledger;
+    coupling::CouplingCost cost;
+    if (resumed) {
+      fluid::Vec3* parts[4] = {&ledger.drag_on_grains, &ledger.drag_source_on_fluid,
+                               &ledger.implicit_correction, &ledger.pressure_on_grains};
+      for (std::size_t k = 0; k < 4; ++k)
+        for (std::size_t d = 0; d < 3; ++d) (*parts[k])[d] = resumed->ledger[k][d];
+      cost = {resumed->cost[0], resumed->cost[1], resumed->cost[2], resumed->cost[3]};
+    }
+    coupling->resume(ledger, cost);
+  }
+  void advance(double t, double max_dt, const std::function<bool()>& keep_going) {
+    rebalance();
+    coupling->advance_to(t, max_dt, keep_going);
+  }
+  void rebalance() {
+    if (dem->work_imbalance() <= kRebalanceAbove) return;
+    const fluid::Grid g = fluid->whole.grid;  // a copy: the boxes it belongs to are replaced below
+    if (fluid->dec.rank_grid().py > 1 && g.h[0] != g.h[1]) return;  // one snap for both directions
+    const dem::DomainCuts cuts =
+        dem->balanced_cuts_now(parallel::MpiFluidDecomposition::kMinCutWidth * g.h[0], g.h[0]);
+    const std::array<std::vector<int>, 2> splits = parallel::cell_splits(cuts, g);
+    if (splits[0] == fluid->dec.splits(0) && splits[1] == fluid->dec.splits(1)) return;
+    std::unique_ptr<fluid::FluidSolver> whole;  // rank 0's copy of the fluid while the boxes move
+    if (fluid->dec.rank() == 0) whole = std::make_unique<fluid::FluidSolver>(tank_fluid_config(spec));
+    fluid->transfer.gather(fluid->solver, whole.get());
+    const coupling::MomentumLedger ledger = coupling->local_ledger();
+    const coupling::CouplingCost cost = coupling->cost();
+    coupling.reset();
+    fluid = std::make_unique<FluidBoxes>(comm, tank_fluid_config(spec), splits);
+    fluid->transfer.scatter(whole.get(), fluid->solver);
+    parallel::DistributedDemOptions opt = parallel::coupled_dem_options(fluid->dec, g);
+    dem->set_fixed_cuts(std::move(opt.fixed_cuts_x), std::move(opt.fixed_cuts_y));
+    coupling = std::make_unique<parallel::DistributedCoupling>(*dem, fluid->solver, fluid->dec,
+                                                               coupling_config(spec), false);
+    coupling->resume(ledger, cost);
+    ++rebalances;
+  }
+  // The boxes' fluid state and void fraction on rank 0 (`whole` and `af` null elsewhere).
+  void gather(fluid::FluidSolver* whole, fluid::Array3* af) {
+    fluid->transfer.gather(fluid->solver, whole);
+    fluid->transfer.gather(coupling->void_fraction_field(), af);
+  }
+  ~CoupledBoxes() {
+    coupling.reset();
+    dem.reset();
+  }
+  CoupledBoxes(const CoupledBoxes&) = delete;
+  CoupledBoxes& operator=(const CoupledBoxes&) = delete;
+
+  MPI_Comm comm;
+  const api::JobSpec& spec;
+  std::unique_ptr<FluidBoxes> fluid;
+  std::unique_ptr<parallel::DistributedDem> dem;
+  std::unique_ptr<parallel::DistributedCoupling> coupling;
+  std::uint64_t rebalances = 0;
+};
+
+// Rank 0's side: the collapse's DEM on ranks, each collective call announced to the other ranks first. With
+// `coupled_spec` (a collapse with water or air) the DEM runs on the fluid's boxes and the coupling between
+// them is this object's CoupledOnRanks side.
+class RankDem final : public CollapseDem, public CoupledOnRanks {
  public:
   RankDem(MPI_Comm control, double time_scale, const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
-          const dem::ParticleStore& grains, const dem::EngineState* resumed)
+          const dem::ParticleStore& grains, const dem::EngineState* resumed, const api::JobSpec* coupled_spec)
       : control_(control), time_scale_(time_scale) {
-    send(control_, kCreate, resumed ? 1 : 0);
-    dem_ = collective(control_, [&] {
-      return resumed ? std::make_unique<parallel::DistributedDem>(control_, cfg, mats, *resumed)
+    send(control_, kCreate, (resumed ? kFromState : 0) | (coupled_spec ? kCoupledRun : 0));
+    collective(control_, [&] {
+      if (coupled_spec) {
+        coupled_ = std::make_unique<CoupledBoxes>(control_, *coupled_spec, CollapseDemSetup{cfg, mats},
+                                                  grains, resumed);
+        return 0;
+      }
+      dem_ = resumed ? std::make_unique<parallel::DistributedDem>(control_, cfg, mats, *resumed)
                      : std::make_unique<parallel::DistributedDem>(control_, cfg, mats, grains);
+      return 0;
     });
     if (resumed) {
       steps0_ = resumed->stats.steps;
@@ -131,19 +264,20 @@ class RankDem final : public CollapseDem {
   }
   ~RankDem() override {
     send(control_, kDestroy);
+    coupled_.reset();
     dem_.reset();
   }
   RankDem(const RankDem&) = delete;
   RankDem& operator=(const RankDem&) = delete;
 
-  double time() const override { return dem_->time(); }
-  double dt() const override { return dem_->dt(); }
-  std::uint64_t steps() const override { return steps0_ + dem_->stats().steps; }
+  double time() const override { return dem().time(); }
+  double dt() const override { return dem().dt(); }
+  std::uint64_t steps() const override { return steps0_ + dem().stats().steps; }
   void run(std::uint64_t steps) override {
     send(control_, kRun, static_cast<std::int64_t>(steps));
     gathered_ = false;
     collective(control_, [&] {
-      dem_->run(steps);
+      dem().run(steps);
       return 0;
     });
   }
@@ -151,7 +285,7 @@ class RankDem final : public CollapseDem {
     if (!gathered_) {
       send(control_, kGrains);
       collective(control_, [&] {
-        dem_->gather_grains(grains_);  // into the last output's store: its memory is reused
+        dem().gather_grains(grains_);  // into the last output's store: its memory is reused
         return 0;
       });
       gathered_ = true;
@@ -161,29 +295,97 @@ class RankDem final : public CollapseDem {
   dem::EngineState capture_state() override {
     send(control_, kState);
     return collective(control_, [&] {
-      dem::EngineState s = dem_->gather_state();
+      dem::EngineState s = dem().gather_state();
       s.stats.steps = steps();
-      s.stats.max_overlap_ratio = largest_overlap(control_, *dem_, overlap0_);
+      s.stats.max_overlap_ratio = largest_overlap(control_, dem(), overlap0_);
       return s;
     });
   }
   double max_overlap_ratio() override {
     send(control_, kOverlap);
-    return collective(control_, [&] { return largest_overlap(control_, *dem_, overlap0_); });
+    return collective(control_, [&] { return largest_overlap(control_, dem(), overlap0_); });
   }
   std::vector<std::string> warnings() const override { return warnings_; }
   dem::Engine* engine() override { return nullptr; }
+  CoupledOnRanks* coupled() override { return coupled_ ? this : nullptr; }
   Layout layout() const override {
-    const parallel::DistributedDemStats& s = dem_->stats();
-    return {dem_->ranks(), dem_->px(),        dem_->py(),
+    const parallel::DistributedDemStats& s = dem().stats();
+    return {dem().ranks(), dem().px(),        dem().py(),
             s.migrations,  s.worst_imbalance, s.worst_imbalance_time / time_scale_,
             s.imbalance};
   }
 
+  // ---- CoupledOnRanks
+  void start(const fluid::FluidSolver& whole, const coupling::CouplingState* resumed) override {
+    send(control_, kCoupledStart, resumed ? 1 : 0);
+    collective(control_, [&] {
+      coupled_->fluid->transfer.scatter(&whole, coupled_->fluid->solver);
+      coupled_->start(resumed, resumed != nullptr);
+      return 0;
+    });
+  }
+  void advance_to(double t, double max_dt, const std::function<bool()>& keep_going) override {
+    send(control_, kCoupledAdvance);
+    gathered_ = false;
+    collective(control_, [&] {
+      double args[2] = {t, max_dt};
+      MPI_Bcast(args, 2, MPI_DOUBLE, 0, control_);
+      coupled_->advance(
+          t, max_dt, keep_going ? keep_going : [] { return true; });
+      return 0;
+    });
+  }
+  void gather(fluid::FluidSolver& whole, std::vector<double>& void_fraction) override {
+    send(control_, kCoupledGather);
+    collective(control_, [&] {
+      fluid::Array3 af = whole.void_fraction();
+      coupled_->gather(&whole, &af);
+      const fluid::Grid& g = whole.grid();
+      void_fraction.resize(static_cast<std::size_t>(g.cells()));
+      std::size_t c = 0;
+      for (int k = 0; k < g.n[2]; ++k)
+        for (int j = 0; j < g.n[1]; ++j)
+          for (int i = 0; i < g.n[0]; ++i) void_fraction[c++] = af(i, j, k);
+      return 0;
+    });
+  }
+  coupling::CouplingState capture_state(const fluid::FluidSolver& whole,
+                                        const std::vector<double>& void_fraction) override {
+    coupling::CouplingState s;
+    const dem::ParticleStore& grains = particles();  // in id order
+    s.map = coupling::map_grains_to_cells(whole.grid(), whole.config().bc, grains);
+    s.alpha_f = void_fraction;
+    fluid::Array3 field = whole.void_fraction();
+    const fluid::Grid& g = whole.grid();
+    std::size_t c = 0;
+    for (int k = 0; k < g.n[2]; ++k)
+      for (int j = 0; j < g.n[1]; ++j)
+        for (int i = 0; i < g.n[0]; ++i) field(i, j, k) = void_fraction[c++];
+    s.alpha_f_field = field.raw();
+    s.vf_stats = coupled_->coupling->void_fraction_stats();
+    const coupling::CouplingCost cost = this->cost();
+    s.cost[0] = cost.dem_s;
+    s.cost[1] = cost.void_fraction_s;
+    s.cost[2] = cost.forces_s;
+    s.cost[3] = cost.fluid_s;
+    send(control_, kCoupledLedger);
+    const coupling::MomentumLedger ledger =
+        collective(control_, [&] { return coupled_->coupling->ledger(); });
+    const fluid::Vec3* parts[4] = {&ledger.drag_on_grains, &ledger.drag_source_on_fluid,
+                                   &ledger.implicit_correction, &ledger.pressure_on_grains};
+    for (std::size_t k = 0; k < 4; ++k)
+      for (std::size_t d = 0; d < 3; ++d) s.ledger[k][d] = (*parts[k])[d];
+    return s;
+  }
+  coupling::CouplingCost cost() const override { return coupled_->coupling->cost(); }
+
  private:
+  parallel::DistributedDem& dem() const { return coupled_ ? *coupled_->dem : *dem_; }
+
   MPI_Comm control_;
   double time_scale_;
   std::unique_ptr<parallel::DistributedDem> dem_;
+  std::unique_ptr<CoupledBoxes> coupled_;
   std::uint64_t steps0_ = 0;
   double overlap0_ = 0.0;
   std::vector<std::string> warnings_;
@@ -253,31 +455,6 @@ class RankPackingDem final : public dem::PackingDem {
   std::unique_ptr<parallel::DistributedDem> dem_;
 };
 
-// The fluid grid's boxes on the ranks of `comm`, one per rank: the decomposition (the rank grid of least cut
-// area with every box at least MpiFluidDecomposition::kMinCutWidth cells wide along a cut), the box's
-// solver and the transfer to and from rank 0's whole grid.
-struct FluidBoxes {
-  FluidBoxes(MPI_Comm comm, const fluid::FluidConfig& cfg)
-      : whole(fluid::FluidSolver::normalized_config(cfg)),
-        dec(comm, whole.grid.n, {whole.bc.periodic(0), whole.bc.periodic(1), whole.bc.periodic(2)},
-            rank_grid(comm, whole.grid.n)),
-        boxes(dec, whole.grid, whole.bc),
-        solver(cfg, boxes),
-        transfer(dec) {}
-  static parallel::RankGrid rank_grid(MPI_Comm comm, std::array<int, 3> cells) {
-    int size = 1;
-    MPI_Comm_size(comm, &size);
-    return parallel::choose_rank_grid(size, cells, parallel::MpiFluidDecomposition::kMinCutWidth);
-  }
-  double suggest_time_step() { return solver.suggest_time_step().chosen; }
-
-  fluid::FluidConfig whole;
-  parallel::CartesianDecomposition dec;
-  parallel::MpiFluidDecomposition boxes;
-  fluid::FluidSolver solver;
-  parallel::FluidTransfer transfer;
-};
-
 std::int64_t bits_of(double x) {
   std::int64_t b = 0;
   std::memcpy(&b, &x, sizeof b);
@@ -341,8 +518,10 @@ class RankFluid final : public FluidOnRanks {
 // other failure ends the whole run.
 void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
   std::unique_ptr<parallel::DistributedDem> dem;
-  dem::ParticleStore grains;  // stays empty here: only rank 0 receives the grains
+  std::unique_ptr<CoupledBoxes> coupled;  // a collapse with water or air: the DEM is coupled->dem
+  dem::ParticleStore grains;              // stays empty here: only rank 0 receives the grains
   std::unique_ptr<FluidBoxes> fluid;
+  auto the_dem = [&]() -> parallel::DistributedDem& { return coupled ? *coupled->dem : *dem; };
   dem::PackingConfig packing;    // of a packing on ranks
   omp_set_num_threads(threads);  // the fluid's loops (the DEM sets its own)
   for (;;) {
@@ -350,29 +529,52 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
     try {
       switch (c[0]) {
         case kCreate: {
+          coupled.reset();
           dem.reset();
           const CollapseDemSetup setup = collapse_dem_setup(spec, threads);
-          dem = c[1] ? std::make_unique<parallel::DistributedDem>(control, setup.config, setup.materials,
-                                                                  dem::EngineState{})
-                     : std::make_unique<parallel::DistributedDem>(control, setup.config, setup.materials,
-                                                                  dem::ParticleStore{});
+          const dem::EngineState none;
+          if (c[1] & kCoupledRun)
+            coupled = std::make_unique<CoupledBoxes>(control, spec, setup, dem::ParticleStore{},
+                                                     (c[1] & kFromState) ? &none : nullptr);
+          else
+            dem = (c[1] & kFromState) ? std::make_unique<parallel::DistributedDem>(control, setup.config,
+                                                                                   setup.materials, none)
+                                      : std::make_unique<parallel::DistributedDem>(
+                                            control, setup.config, setup.materials, dem::ParticleStore{});
           break;
         }
         case kRun:
-          dem->run(static_cast<std::uint64_t>(c[1]));
+          the_dem().run(static_cast<std::uint64_t>(c[1]));
           break;
         case kGrains:
-          dem->gather_grains(grains);
+          the_dem().gather_grains(grains);
           break;
         case kState:
-          dem->gather_state();
-          largest_overlap(control, *dem, 0.0);
+          the_dem().gather_state();
+          largest_overlap(control, the_dem(), 0.0);
           break;
         case kOverlap:
-          largest_overlap(control, *dem, 0.0);
+          largest_overlap(control, the_dem(), 0.0);
           break;
         case kDestroy:
+          coupled.reset();
           dem.reset();
+          break;
+        case kCoupledStart:
+          coupled->fluid->transfer.scatter(nullptr, coupled->fluid->solver);
+          coupled->start(nullptr, c[1] != 0);
+          break;
+        case kCoupledAdvance: {
+          double args[2] = {0.0, 0.0};
+          MPI_Bcast(args, 2, MPI_DOUBLE, 0, control);
+          coupled->advance(args[0], args[1], [] { return true; });
+          break;
+        }
+        case kCoupledGather:
+          coupled->gather(nullptr, nullptr);
+          break;
+        case kCoupledLedger:
+          coupled->coupling->ledger();
           break;
         case kPackCreate: {
           dem.reset();
@@ -419,7 +621,7 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
           throw std::logic_error("unknown command " + std::to_string(c[0]) + " from rank 0");
       }
     } catch (const dem::ParticleLostError& e) {
-      if (c[0] != kRun) abort_run(control, "a rank", e.what());
+      if (c[0] != kRun && c[0] != kCoupledAdvance) abort_run(control, "a rank", e.what());
     } catch (const std::invalid_argument& e) {
       if (c[0] != kCreate && c[0] != kFluidCreate && c[0] != kPackCreate)
         abort_run(control, "a rank", e.what());
@@ -429,22 +631,18 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
   }
 }
 
-// The scenarios that run on several ranks: the dry collapse (its DEM on ranks) and the dam break (its fluid
-// on ranks). The fluid of a collapse with water or air (the coupling) and the settling grain run on one
-// process.
+// The scenarios that run on several ranks: the collapse (its DEM on ranks; with water or air, the fluid and
+// the coupling on the same ranks' boxes) and the dam break (its fluid on ranks). The settling grain runs on
+// one process.
 void check_runs_on_ranks(const api::JobSpec& spec, int ranks) {
   std::string why;
   if (spec.scenario.kind == api::scenario_kind::dam_break) return;
   if (spec.scenario.kind != api::scenario_kind::collapse)
     why = "scenario.kind = " + std::string(api::enum_name(spec.scenario.kind)) + " runs on one process";
-  else if (spec.fluid.depth > 0.0)
-    why = "fluid.depth > 0: the water's CFD runs on one process";
-  else if (spec.fluid.air_in_dry_runs)
-    why = "fluid.air_in_dry_runs: the air's CFD runs on one process";
   if (!why.empty())
     throw std::invalid_argument(
         "cannot run on " + std::to_string(ranks) +
-        " MPI ranks: only the dry collapse and the dam break run on several ranks in this "
+        " MPI ranks: only the collapse and the dam break run on several ranks in this "
         "build (" +
         why + "); start it as one process");
 }
@@ -486,9 +684,11 @@ std::optional<RunSummary> run_job_on_ranks(MPI_Comm comm, const api::JobSpec& sp
     return std::nullopt;
   }
   const double time_scale = std::sqrt(spec.column.h0 / physical_constants::gravity);
-  ranked.collapse_dem = [control, time_scale](const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
-                                              dem::ParticleStore grains, const dem::EngineState* resumed) {
-    return std::make_unique<RankDem>(control, time_scale, cfg, mats, grains, resumed);
+  const api::JobSpec* coupled = spec.fluid.depth > 0.0 || spec.fluid.air_in_dry_runs ? &spec : nullptr;
+  ranked.collapse_dem = [control, time_scale, coupled](
+                            const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
+                            dem::ParticleStore grains, const dem::EngineState* resumed) {
+    return std::make_unique<RankDem>(control, time_scale, cfg, mats, grains, resumed, coupled);
   };
   ranked.fluid_on_ranks = [control](const fluid::FluidConfig& cfg) {
     return std::make_unique<RankFluid>(control, cfg);

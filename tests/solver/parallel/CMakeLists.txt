@@ -5,6 +5,7 @@
 # ASAN_OPTIONS=detect_leaks=0 on 1–4 ranks (no address or undefined-behaviour error).
 add_executable(test_parallel_mpi
   mpi_gtest_main.cpp
+  test_coupling_on_ranks.cpp
   test_distributed_dem.cpp
   test_distributed_pressure_solver.cpp
   test_distributed_vof.cpp

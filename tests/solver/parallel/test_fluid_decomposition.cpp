@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 #include <mpi.h>
 
+#include <array>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 #include "grainflow/solver/fluid/boundary.hpp"
 #include "grainflow/solver/fluid/decomposition.hpp"
@@ -167,5 +169,33 @@ TEST(FluidDecompositionMomentum, OperatorsOnTheBoxesMatchTheUndecomposedOnes) {
     check_momentum(periodic_y, RankGrid{world_size(), 1});
     check_momentum(periodic_y, RankGrid{1, world_size()});
     if (world_size() == 4) check_momentum(periodic_y, RankGrid{2, 2});
+  }
+}
+
+// Boxes of given cell planes (a coupled run's load balance): each rank owns the cells between its planes, the
+// neighbours are those of the rank grid the planes make, and planes that do not run from 0 to the cell count
+// or do not match the rank count are refused.
+TEST(FluidDecompositionSplits, GivenCellPlanesMakeUnevenBoxes) {
+  const int ranks = world_size();
+  std::array<std::vector<int>, 2> splits{std::vector<int>{}, std::vector<int>{0, 5}};
+  for (int r = 0; r < ranks; ++r) splits[0].push_back(3 * r);
+  splits[0].push_back(3 * ranks + 7);  // the last box 10 cells, the others 3
+  const CartesianDecomposition cart(MPI_COMM_WORLD, {3 * ranks + 7, 5, 4}, {false, false, false}, splits);
+  EXPECT_EQ(cart.rank_grid().px, ranks);
+  EXPECT_EQ(cart.rank_grid().py, 1);
+  const int r = cart.coords()[0];
+  EXPECT_EQ(cart.lo()[0], 3 * r);
+  EXPECT_EQ(cart.hi()[0], r + 1 < ranks ? 3 * r + 3 : 3 * ranks + 7);
+  EXPECT_EQ(cart.local_cells()[1], 5);
+  EXPECT_EQ(cart.splits(0), splits[0]);
+  std::array<std::vector<int>, 2> bad = splits;
+  bad[0].back() += 1;  // past the grid
+  EXPECT_THROW(CartesianDecomposition(MPI_COMM_WORLD, {3 * ranks + 7, 5, 4}, {false, false, false}, bad),
+               std::invalid_argument);
+  bad = splits;
+  bad[1] = {0, 2, 5};  // two boxes along y: px py = 2 ranks
+  if (ranks != 2) {
+    EXPECT_THROW(CartesianDecomposition(MPI_COMM_WORLD, {3 * ranks + 7, 5, 4}, {false, false, false}, bad),
+                 std::invalid_argument);
   }
 }

@@ -469,11 +469,121 @@ TEST(RunOnRanks, APackingOnTheRanksMatchesTheOneProcessPacking) {
   EXPECT_EQ(reused->phi0_achieved, packed->phi0_achieved);
 }
 
-// What runs on one process only (the settling grain, a collapse in water) is refused on every rank, before
-// any rank starts (so none waits for another).
+// The submerged collapse S1 (tiny) on 2 ranks: the grains on the fluid's boxes, the coupling on both
+// (parallel::DistributedCoupling), rank 0 writing the result from the gathered grains and whole grid; and
+// its checkpoints moving both ways between the ranks and one process.
+//
+// Equivalence: test_coupling_on_ranks shows the coupled step on ranks is the one-process step to the
+// pressure solvers' tolerance (1e-8 relative) for a dilute cloud. In the dense collapse those differences
+// grow through the contacts like any rounding difference (as for the dry collapse above), so the series are
+// compared with the spread of two packing seeds of the one-process run: the largest difference of the front
+// from the one-process run within the seeds' largest difference. Before the gate has cleared the column
+// (T <= 0.3, the grains barely moving) the runs agree to the coupling's tolerance: the front within 1e-6 d
+// (measured 4e-13 d).
+api::JobSpec tiny_s1(int seed) {
+  api::SpecRequest request{
+      "S1",
+      "tiny",
+      nullptr,
+      {"numerics.end_T=1.5", "numerics.seed=" + std::to_string(seed), "numerics.threads=1"},
+      nullptr};
+  api::JobSpec spec;
+  EXPECT_TRUE(api::build_spec(request, spec).ok());
+  spec.output.snapshot_interval_T = 0.5;
+  return spec;
+}
+
+TEST(RunOnRanks, TheSubmergedCollapseRunsOnTheRanksAndItsCheckpointsMoveToAndFromOneProcess) {
+  if (world_size() != 2) GTEST_SKIP() << "S1 tiny on 2 ranks";
+  const auto stop_at = [](std::atomic<bool>& cancel) {
+    return [&cancel](const Progress& p) {
+      if (p.T >= 0.75) cancel.store(true);
+    };
+  };
+  std::vector<Series> seeds;
+  const auto one_dir = work_dir() / "s1-checkpoints-one";
+  on_root([&] {
+    for (int seed = 1; seed <= 2; ++seed) {
+      const std::string name = "s1-one-seed" + std::to_string(seed);
+      ASSERT_EQ(run_job(tiny_s1(seed), options_for(name)).status, "succeeded");
+      seeds.push_back(read_series(work_dir() / (name + ".h5")));
+    }
+    // A one-process run stopped at T >= 0.75 (its stop checkpoint), to resume on the ranks below.
+    std::atomic<bool> cancel{false};
+    RunOptions o = options_for("s1-one-stop");
+    o.checkpoint_dir = one_dir;
+    o.progress_interval_s = 0.0;
+    o.cancel = &cancel;
+    o.on_progress = stop_at(cancel);
+    EXPECT_EQ(run_job(tiny_s1(1), o).status, "cancelled");
+  });
+  // The ranks: uninterrupted; then stopped at T >= 0.75 and resumed on one process.
+  const auto whole = run_job_on_ranks(MPI_COMM_WORLD, tiny_s1(1), options_for("s1-ranks"));
+  const auto ranks_dir = work_dir() / "s1-checkpoints-ranks";
+  std::atomic<bool> cancel{false};
+  RunOptions stop = options_for("s1-ranks-stop");
+  stop.checkpoint_dir = ranks_dir;
+  stop.progress_interval_s = 0.0;
+  stop.cancel = &cancel;
+  stop.on_progress = stop_at(cancel);
+  const auto stopped = run_job_on_ranks(MPI_COMM_WORLD, tiny_s1(1), stop);
+  RunOptions from_one = options_for("s1-resumed-ranks");
+  from_one.checkpoint_dir = one_dir;
+  from_one.resume = true;
+  const auto resumed_on_ranks = run_job_on_ranks(MPI_COMM_WORLD, tiny_s1(1), from_one);
+  on_root([&] {
+    ASSERT_EQ(seeds.size(), 2U);
+    ASSERT_TRUE(whole && stopped && resumed_on_ranks);
+    EXPECT_EQ(whole->status, "succeeded");
+    EXPECT_EQ(whole->ranks.ranks, 2);
+    EXPECT_EQ(stopped->status, "cancelled");
+    EXPECT_EQ(resumed_on_ranks->status, "succeeded");
+    EXPECT_GE(resumed_on_ranks->resumed_from_T, 0.75);
+    RunOptions o = options_for("s1-resumed-one");
+    o.checkpoint_dir = ranks_dir;
+    o.resume = true;
+    const RunSummary resumed_on_one = run_job(tiny_s1(1), o);
+    EXPECT_EQ(resumed_on_one.status, "succeeded");
+    EXPECT_GE(resumed_on_one.resumed_from_T, 0.75);
+
+    const Series& one = seeds[0];
+    const Series ranks = read_series(work_dir() / "s1-ranks.h5");
+    ASSERT_EQ(ranks.T, one.T);
+    const double spread = seed_spread(seeds, &Series::front);
+    const double diff = max_difference(ranks.front, one.front);
+    double early = 0.0;
+    for (std::size_t i = 0; i < one.T.size() && one.T[i] <= 0.3 + 1e-9; ++i)
+      early = std::max(early, std::abs(ranks.front[i] - one.front[i]));
+    const double d = tiny_s1(1).grains.diameter;
+    std::printf(
+        "[ S1 tiny on 2 ranks ] front: max |ranks - one| %.3e m (%.3g d; T <= 0.3: %.3g d), spread of 2 "
+        "seeds "
+        "%.3e m; final front %.4f / %.4f m\n",
+        diff, diff / d, early / d, spread, ranks.front.back(), one.front.back());
+    EXPECT_GT(spread, 0.0);
+    EXPECT_LE(diff, spread);
+    EXPECT_LE(early, 1e-6 * d);
+    // Each resumed run keeps the rows its stopped run wrote bitwise, and ends within the seeds' spread of the
+    // uninterrupted one-process run.
+    const std::pair<const char*, const char*> pairs[] = {{"s1-one-stop", "s1-resumed-ranks"},
+                                                         {"s1-ranks-stop", "s1-resumed-one"}};
+    for (const auto& [before, after] : pairs) {
+      const Series a = read_series(work_dir() / (std::string(before) + ".h5"));
+      const Series b = read_series(work_dir() / (std::string(after) + ".h5"));
+      ASSERT_EQ(b.T, one.T) << after;
+      ASSERT_LE(a.front.size(), b.front.size());
+      for (std::size_t i = 0; i < a.front.size(); ++i)
+        EXPECT_EQ(b.front[i], a.front[i]) << after << " row " << i;
+      EXPECT_LE(max_difference(b.front, one.front), spread) << after;
+    }
+  });
+}
+
+// What runs on one process only (the settling grain) is refused on every rank, before any rank starts (so
+// none waits for another).
 TEST(RunOnRanks, ScenariosThatRunOnOneProcessAreRefusedOnEveryRank) {
   if (world_size() < 2) GTEST_SKIP() << "one rank runs every scenario";
-  for (const char* preset : {"settling", "S1"}) {
+  for (const char* preset : {"settling"}) {
     api::SpecRequest request{preset, "tiny", nullptr, {}, nullptr};
     api::JobSpec spec;
     ASSERT_TRUE(api::build_spec(request, spec).ok());
@@ -481,7 +591,7 @@ TEST(RunOnRanks, ScenariosThatRunOnOneProcessAreRefusedOnEveryRank) {
       run_job_on_ranks(MPI_COMM_WORLD, spec, options_for(std::string("refused-") + preset));
       ADD_FAILURE() << preset << " ran on " << world_size() << " ranks";
     } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find("only the dry collapse and the dam break run on several ranks"),
+      EXPECT_NE(std::string(e.what()).find("only the collapse and the dam break run on several ranks"),
                 std::string::npos)
           << e.what();
     }

@@ -124,4 +124,12 @@ class CfdDemCoupling {
   MomentumLedger ledger_;
 };
 
+// CfdDemCoupling::warnings() for grains `p` on the whole grid `grid` of fluid `fluid` with DEM step dt (a run
+// on ranks asks it of the grains gathered on one rank).
+std::vector<std::string> coupling_warnings(const dem::ParticleStore& p, const fluid::Grid& grid,
+                                           const fluid::FluidConfig& fluid, const CouplingConfig& cfg,
+                                           double dt);
+// rho_p d^2 / (18 mu) of the smallest relaxation time among `p` [s].
+double relaxation_time(const dem::ParticleStore& p, double mu);
+
 }  // namespace grainflow::coupling

@@ -121,8 +121,11 @@ class FluidSolver {
   Vec3 cell_velocity(int i, int j, int k) const;           // face average [m/s]
   Vec3 cell_pressure_gradient(int i, int j, int k) const;  // total ∇P = ∇P_m + (g·X)∇ρ + ρ g [Pa/m]
   double cell_pressure(int i, int j, int k) const;         // P = P_m + ρ g·X [Pa]
-  // Point probes (x inside the domain; clamped otherwise). Velocity: trilinear from the staggered faces;
-  // α_1, ρ_f, μ_f: trilinear from cell centres; ∇P: value of the containing cell.
+  // Point probes (x inside the whole grid; clamped to it otherwise). Velocity: trilinear from the staggered
+  // faces; α_1, ρ_f, μ_f: trilinear from cell centres; ∇P: value of the containing cell. On a box the
+  // trilinear probes also read the halo on sides facing another box, so a point within a cell of the box
+  // (a grain owned by the box whose centre lies near or just beyond its cut) gets the whole grid's value;
+  // the state's ghosts must be current (they are after every step and set-up call).
   Vec3 velocity_at(const Vec3& x) const;
   double alpha1_at(const Vec3& x) const;
   double density_at(const Vec3& x) const;
@@ -137,6 +140,10 @@ class FluidSolver {
 
  private:
   void allocate();
+  void set_domain(const Grid& whole);  // domain_lo_, domain_hi_
+  // The trilinear probes' range of the lower corner's index: [lo, hi - 1] per direction (face_component:
+  // the component of a face field, -1 for a cell field).
+  std::array<std::array<int, 3>, 2> probe_range(int face_component) const;
   void update_properties();
   double gx(const std::array<int, 3>& P, int d) const;  // g·X at face P of direction d
   void build_h(const FaceVector& u, double dt);
@@ -147,7 +154,8 @@ class FluidSolver {
   void compute_curvature();
   double open_face_pressure(const std::array<int, 3>& face, int d, const std::array<int, 3>& inside) const;
 
-  FluidConfig cfg_;  // grid and bc: the box's
+  FluidConfig cfg_;                               // grid and bc: the box's
+  Vec3 domain_lo_{0, 0, 0}, domain_hi_{0, 0, 0};  // the whole grid's extent
   std::unique_ptr<FluidDecomposition> own_dec_;
   FluidDecomposition* dec_ = nullptr;
   double time_ = 0.0, dt_old_ = 0.0;

@@ -9,6 +9,7 @@
 #include <mpi.h>
 
 #include <array>
+#include <vector>
 
 #include "grainflow/solver/parallel/rank_grid.hpp"
 
@@ -21,6 +22,12 @@ class CartesianDecomposition {
   // message space), freed with it.
   CartesianDecomposition(MPI_Comm comm, std::array<int, 3> cells, std::array<bool, 3> periodic,
                          RankGrid grid = {0, 0});
+  // The same with the boxes' cell planes given along x and y (splits[d]: 0 = s[0] < s[1] < ... < s[p] =
+  // cells[d], p the ranks along d; the rank grid is their count): uneven boxes, e.g. following the grains'
+  // work in a coupled run. Throws std::invalid_argument for planes that are not increasing from 0 to the
+  // cell count, or whose counts do not multiply to the communicator's size.
+  CartesianDecomposition(MPI_Comm comm, std::array<int, 3> cells, std::array<bool, 3> periodic,
+                         const std::array<std::vector<int>, 2>& splits);
   ~CartesianDecomposition();
   CartesianDecomposition(const CartesianDecomposition&) = delete;
   CartesianDecomposition& operator=(const CartesianDecomposition&) = delete;
@@ -35,6 +42,9 @@ class CartesianDecomposition {
   // Owned box in global cell indices: [lo, hi).
   const std::array<int, 3>& lo() const { return lo_; }
   const std::array<int, 3>& hi() const { return hi_; }
+  // The cell planes of every box along x (d = 0) and y (d = 1): splits(d)[r] .. splits(d)[r + 1] for rank
+  // coordinate r.
+  const std::vector<int>& splits(int d) const { return splits_[static_cast<std::size_t>(d)]; }
   std::array<int, 3> local_cells() const { return {hi_[0] - lo_[0], hi_[1] - lo_[1], hi_[2] - lo_[2]}; }
   // Rank of the neighbour on side (0 low, 1 high) along d (0 = x, 1 = y); MPI_PROC_NULL at a non-periodic
   // edge of the grid; this rank itself along a periodic direction with one rank.
@@ -50,6 +60,8 @@ class CartesianDecomposition {
   std::array<int, 3> cells_{1, 1, 1};
   std::array<bool, 3> periodic_{false, false, false};
   std::array<int, 3> lo_{0, 0, 0}, hi_{1, 1, 1};
+  std::array<std::vector<int>, 2> splits_;
+  void set_up(MPI_Comm comm);  // the topology, coordinates, box and neighbours from grid_ and splits_
   std::array<int, 4> nb_{MPI_PROC_NULL, MPI_PROC_NULL, MPI_PROC_NULL, MPI_PROC_NULL};
 };
 

@@ -20,8 +20,10 @@
 //   distance of an owned grain is in the rank's engine (G − 2 · skin / 2 = 2 r_max).
 // - Load balance: at every `recut_every`-th migration the cut planes are re-placed at the weighted quantiles
 //   of the grains' work (dem::balanced_cuts: 1 + the entries of the grain's list row), from every rank's
-//   owned grains gathered on all ranks. The imbalance (max / mean of the ranks' work) is measured at each
-//   migration over the grains each rank owned during the period that ends.
+//   owned grains gathered on all ranks. A coupled run instead fixes the cuts on the fluid boxes' faces
+//   (DistributedDemOptions::fixed_cuts_x/y) and moves them with the boxes (set_fixed_cuts). The imbalance
+//   (max / mean of the ranks' work) is measured at each migration over the grains each rank owned during the
+//   period that ends.
 // - Rank of box (ix, iy): ix py + iy, the fluid's Cartesian order (cartesian_decomposition.hpp).
 //
 // Determinism: for a fixed rank grid and thread count the run is bitwise reproducible (the exchanges are
@@ -45,6 +47,14 @@ namespace grainflow::parallel {
 struct DistributedDemOptions {
   int px = 0, py = 0;   // boxes along x and y; 0, 0: chosen from the rank count (least cut area)
   int recut_every = 1;  // re-place the cuts at every n-th migration (0: keep the first cuts)
+  // Fixed cut planes (x: 0 = x[0] < ... < x[px] = tank length; y likewise over the width), kept for the whole
+  // run: the boxes of the fluid grid in a coupled run (the grains and the cells then share the cuts). Empty:
+  // the cuts follow the work (above). px, py and recut_every are then ignored.
+  std::vector<double> fixed_cuts_x, fixed_cuts_y;
+  // Every grain carries the held force (dem::ParticleStore::enable_held_force) from the start, whether or
+  // not the grains given to the constructor do: the coupling's drag and pressure forces, set per owned grain
+  // between runs and migrating with it.
+  bool held_force = false;
 };
 
 struct DistributedDemStats {
@@ -91,6 +101,11 @@ class DistributedDem {
   std::size_t ghosts() const;
   // This rank's engine (null while it holds no grain): its owned grains and its ghosts.
   const dem::Engine* local_engine() const { return engine_.get(); }
+  // The same for a caller that sets the owned grains' held forces between two run() calls (the coupling on
+  // ranks); positions, velocities and the grain count are the engine's own.
+  dem::Engine* local_engine() { return engine_.get(); }
+  // The engine slots of the owned grains (in id order), valid until the next run().
+  const std::vector<std::uint32_t>& owned_slots() const { return owned_slot_; }
 
   // The owned grains of every rank, in id order, on rank 0 (an empty store elsewhere). Collective. The
   // second form refills `out`, reusing its memory (an output's gather at 1M grains is mostly first-touch
@@ -106,6 +121,17 @@ class DistributedDem {
   dem::Vec3 momentum() const;
   // The largest grain speed over all ranks (exact in any order). Collective.
   double max_speed() const;
+  // Max / mean over the ranks of the work (1 + list entries per grain, dem::grain_work) of the grains each
+  // owns now. Collective.
+  double work_imbalance() const;
+  // Cuts whose boxes would hold equal shares of the owned grains' work now (dem::balanced_cuts), every box at
+  // least max(min_width, ghost width) wide and every plane on a multiple of snap (when > 0); the same on
+  // every rank. Collective.
+  dem::DomainCuts balanced_cuts_now(double min_width, double snap) const;
+  // A run on fixed cuts (DistributedDemOptions::fixed_cuts_x/y) moves them: the planes from now on, the
+  // grains redistributed at once (a migration). Collective; throws std::invalid_argument for planes that do
+  // not fit (as the constructor) and std::logic_error on cuts that follow the work.
+  void set_fixed_cuts(std::vector<double> x, std::vector<double> y);
   // The grains' materials from now on (every rank calls it with the same set; no communication).
   void set_materials(const dem::MaterialSet& mats);
   // Every grain at rest: the velocities and spins of this rank's grains, owned and ghosts, set to zero
@@ -114,6 +140,8 @@ class DistributedDem {
 
  private:
   void join(MPI_Comm comm);  // comm_ (a duplicate of comm), rank_, size_
+  bool fixed_cuts() const;
+  void use_fixed_cuts();  // cuts_ and cut_opt_ from the options' fixed planes, checked
   void set_up(const dem::EngineConfig& cfg, const dem::MaterialSet& mats, const dem::ParticleStore* root);
   void owned_set(GrainSet& out) const;  // the owned grains and the contacts this rank sends
   // Sends `owned` (this rank's grains and the contacts whose lower id it owns; `positions` holds every grain
@@ -122,6 +150,9 @@ class DistributedDem {
   void distribute(const GrainSet& owned, const dem::ParticleStore& positions, bool fresh);
   void migrate();
   void recut(const std::vector<double>& xyw);  // x, y, id, work of every owned grain
+  // balanced_cuts over every rank's xyw (gathered on all ranks) under `opt`. Collective.
+  dem::DomainCuts gathered_balanced_cuts(const std::vector<double>& xyw,
+                                         const dem::DomainCutOptions& opt) const;
   void measure_imbalance(const std::vector<double>& owned_work);
   std::vector<double> owned_work() const;
   void destinations(double x, double y, std::vector<int>& out) const;  // owner first, then ghost ranks
@@ -168,6 +199,7 @@ class DistributedDem {
   std::uint64_t reorders_seen_ = ~std::uint64_t{0};
   std::uint64_t migrations_since_recut_ = 0;
   bool migrate_next_ = false;
+  std::uint64_t steps_at_migration_ = 0;  // stats_.steps at the last migration
   DistributedDemStats stats_;
 };
 

@@ -12,6 +12,7 @@
 #include "grainflow/api/job_spec.hpp"
 #include "grainflow/solver/dem/engine.hpp"
 #include "grainflow/solver/dem/engine_state.hpp"
+#include "grainflow/solver/run/coupled_on_ranks.hpp"
 
 namespace grainflow::run {
 
@@ -34,6 +35,9 @@ class CollapseDem {
   virtual std::vector<std::string> warnings() const = 0;
   // One process's engine (the coupling of a run with water or air needs it); null for grains on ranks.
   virtual dem::Engine* engine() = 0;
+  // The coupling of grains on ranks with the fluid on the same ranks' boxes (a collapse with water or air on
+  // ranks); null on one process, and for a dry collapse on ranks.
+  virtual CoupledOnRanks* coupled() { return nullptr; }
   // How the grains are spread over ranks, for the progress reports, the summary and the result's
   // attributes: ranks, rank grid, migrations, the imbalance (max / mean work of the ranks) over the period
   // ending at the last migration and the worst one so far with its T. One process: ranks 1.
