@@ -10,6 +10,7 @@
 
 #include <omp.h>
 
+#include "grainflow/solver/coupling/coupling_step.hpp"
 #include "grainflow/solver/coupling/drag_models.hpp"
 
 namespace grainflow::coupling {
@@ -18,11 +19,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// A whole number of DEM sub-steps held in a double (>= 0) as a long. Counts of 1e15 and more (far past any
-// run) give `cap` instead of an overflowing conversion.
-long whole_steps(double n, long cap) {
-  return n >= 1e15 ? cap : static_cast<long>(n);
-}
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
@@ -112,56 +108,15 @@ void CfdDemCoupling::update_grain_forces() {
         const fluid::Vec3& gc = grad[map_.cell[e]];
         for (int d = 0; d < 3; ++d) gp[d] += w * gc[d];
       }
-      const fluid::Vec3 x{p.x[i], p.y[i], p.z[i]};
-      const fluid::Vec3 u = fluid_.velocity_at(x);
-      const double rho = fluid_.density_at(x), mu = fluid_.viscosity_at(x);
-      const double du[3] = {u[0] - p.vx[i], u[1] - p.vy[i], u[2] - p.vz[i]};
-      const double slip = std::sqrt(du[0] * du[0] + du[1] * du[1] + du[2] * du[2]);
-      const double r = p.radius[i];
-      const DragCoefficient c = law.coefficient(2.0 * r, rho, mu, std::min(alpha, 1.0), slip);
-      // The drag, held by the engine as the linear relaxation beta (u_f - v) towards the fluid velocity.
-      p.held_beta[i] = c.beta;
-      p.held_ux[i] = u[0];
-      p.held_uy[i] = u[1];
-      p.held_uz[i] = u[2];
-      // Pressure-gradient force -V_p grad P (model A; includes the buoyancy through the hydrostatic part).
-      const double vp = sphere_volume(r);
-      p.ex[i] = -vp * gp[0];
-      p.ey[i] = -vp * gp[1];
-      p.ez[i] = -vp * gp[2];
+      set_held_fluid_force(law, p, i, alpha, gp, fluid_);
     }
   });
 }
 
 long CfdDemCoupling::choose_substeps(double max_dt) const {
-  const double dt_dem = engine_.config().dt;
-  double target = cfg_.coupling_interval;
-  long growth_cap = std::numeric_limits<long>::max();
-  if (target <= 0.0) {
-    const fluid::TimeStepLimits lim = fluid_.suggest_time_step();
-    target = std::min({lim.courant, lim.alpha, lim.viscous, lim.capillary, fluid_.config().dt.max_dt});
-    // The growth limit dt <= growth dt_old counts whole sub-steps: n <= max(n_old + 1, floor(growth n_old)).
-    // Rounding growth x dt_old down to whole sub-steps instead would keep a step of one sub-step at one
-    // sub-step for ever (1.2 x 1 floors to 1).
-    const double growth = fluid_.config().dt.max_growth;
-    if (fluid_.last_dt() > 0.0) {
-      const long n_old = std::max(1L, std::lround(fluid_.last_dt() / dt_dem));
-      growth_cap = std::max(n_old + (growth > 1.0 ? 1 : 0),
-                            static_cast<long>(std::floor(growth * static_cast<double>(n_old))));
-    } else {
-      target = std::min(target, lim.growth);  // first step: the fluid's initial_dt
-    }
-    // Grains move at most half a cell per coupling step, so the void fraction changes smoothly.
-    const fluid::Grid& g = fluid_.grid();
-    double hmin = INFINITY;
-    for (int d = 0; d < 3; ++d)
-      if (g.n[static_cast<std::size_t>(d)] > 1) hmin = std::min(hmin, g.h[static_cast<std::size_t>(d)]);
-    const double vmax = engine_.max_speed();
-    if (vmax > 0.0 && std::isfinite(hmin)) target = std::min(target, 0.5 * hmin / vmax);
-  }
-  if (max_dt > 0.0) target = std::min(target, max_dt);
-  const double n = std::max(1.0, std::floor(target / dt_dem * (1.0 + 1e-12)));
-  return std::min(growth_cap, whole_steps(n, growth_cap));
+  const bool adaptive = cfg_.coupling_interval <= 0.0;
+  return coupling::choose_substeps(fluid_, cfg_, engine_.config().dt, adaptive ? engine_.max_speed() : 0.0,
+                                   max_dt);
 }
 
 CouplingStepReport CfdDemCoupling::step(double max_dt) {
@@ -200,9 +155,7 @@ CouplingStepReport CfdDemCoupling::step_substeps(long substeps) {
   cost_.void_fraction_s += seconds_since(t0);
 
   t0 = Clock::now();
-  const fluid::Grid& g = fluid_.grid();
-  const double vc = g.cell_volume();
-  const std::size_t cells = static_cast<std::size_t>(g.cells());
+  const auto cells = static_cast<std::size_t>(fluid_.grid().cells());
   std::vector<double> ksum(cells, 0.0);
   std::vector<fluid::Vec3> fsum(cells, fluid::Vec3{0.0, 0.0, 0.0});
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -216,26 +169,12 @@ CouplingStepReport CfdDemCoupling::step_substeps(long substeps) {
     }
     p.held_impulse_x[i] = p.held_impulse_y[i] = p.held_impulse_z[i] = 0.0;
   }
-  fluid::Array3& K = fluid_.particle_implicit_coefficient();
-  auto& S = fluid_.particle_explicit_source();
-  std::vector<fluid::Vec3> u_before(cells);
-  {
-    std::size_t c = 0;
-    for (int k = 0; k < g.n[2]; ++k)
-      for (int j = 0; j < g.n[1]; ++j)
-        for (int i = 0; i < g.n[0]; ++i, ++c) {
-          const fluid::Vec3 u = fluid_.cell_velocity(i, j, k);
-          u_before[c] = u;
-          const double kc = ksum[c] / vc;
-          K(i, j, k) = kc;
-          for (int d = 0; d < 3; ++d) {
-            const double source = -fsum[c][d] / (rep.dt * vc);  // minus the drag the grains received
-            ledger_.drag_source_on_fluid[d] += source * vc * rep.dt;
-            S[static_cast<std::size_t>(d)](i, j, k) =
-                source + kc * u[d] - alpha_f_[c] * cfg_.imposed_pressure_gradient[d];
-          }
-        }
-  }
+  std::vector<fluid::Vec3> u_before;
+  const auto k_of = [&](std::size_t c, int, int, int) { return ksum[c]; };
+  set_particle_sources(
+      fluid_, cfg_, rep.dt, alpha_f_, k_of,
+      [&](std::size_t c, int, int, int, int d) { return fsum[c][static_cast<std::size_t>(d)]; }, u_before,
+      ledger_);
   cost_.forces_s += seconds_since(t0);
 
   // 3. VOF + PISO with alpha_f^{n+1}.
@@ -246,44 +185,16 @@ CouplingStepReport CfdDemCoupling::step_substeps(long substeps) {
 
   // 4. Fluid -> grains.
   t0 = Clock::now();
-  {
-    std::size_t c = 0;
-    for (int k = 0; k < g.n[2]; ++k)
-      for (int j = 0; j < g.n[1]; ++j)
-        for (int i = 0; i < g.n[0]; ++i, ++c) {
-          const fluid::Vec3 u = fluid_.cell_velocity(i, j, k);
-          for (int d = 0; d < 3; ++d)
-            ledger_.implicit_correction[d] += -(ksum[c] / vc) * (u[d] - u_before[c][d]) * vc * rep.dt;
-        }
-  }
+  add_implicit_correction(fluid_, rep.dt, k_of, u_before, ledger_);
   update_grain_forces();
   cost_.forces_s += seconds_since(t0);
   return rep;
 }
 
 int CfdDemCoupling::advance_to(double t_end, double max_dt, const std::function<bool()>& keep_going) {
-  int steps = 0;
-  const double dt_dem = engine_.config().dt;
-  for (;;) {
-    const double left_steps = std::round((t_end - time()) / dt_dem);
-    if (left_steps < 1.0) break;
-    if (keep_going && !keep_going()) break;
-    const long chosen = choose_substeps(max_dt);
-    const long left = whole_steps(left_steps, std::numeric_limits<long>::max());
-    // Land on t_end in one step, or in two near-equal ones, never with a sliver: a step much shorter than
-    // the one before it makes the pressure absorb the jump of the flux in 1/dt (the pressure-correction
-    // scale is rho_f / dt), and the grains then hold that spike as their force for the whole next step. On
-    // the tiny S1 a one-sub-step landing step raised the largest pressure force from 1 to 18 m g and the
-    // run blew up within four such landings.
-    const long n = chosen >= left ? left : (2 * chosen > left ? (left + 1) / 2 : chosen);
-    const double growth_reference = fluid_.last_dt();
-    step_substeps(n);
-    // A step shortened to land does not shrink the next one (as FluidSolver::advance_to).
-    if (n < chosen && growth_reference > 0.0)
-      fluid_.set_growth_reference(std::max(fluid_.last_dt(), growth_reference));
-    ++steps;
-  }
-  return steps;
+  return advance_coupled_to(
+      fluid_, engine_.config().dt, t_end, [&] { return choose_substeps(max_dt); },
+      [&](long n) { step_substeps(n); }, keep_going);
 }
 
 double relaxation_time(const dem::ParticleStore& p, double mu) {

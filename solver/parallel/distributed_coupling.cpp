@@ -11,6 +11,7 @@
 
 #include <omp.h>
 
+#include "grainflow/solver/coupling/coupling_step.hpp"
 #include "grainflow/solver/coupling/drag_models.hpp"
 #include "grainflow/solver/fluid/boundary.hpp"
 #include "grainflow/solver/mapping/sphere_volume_split.hpp"
@@ -28,9 +29,6 @@ double seconds_since(Clock::time_point t0) {
 }
 double sphere_volume(double r) {
   return 4.0 / 3.0 * std::numbers::pi * r * r * r;
-}
-long whole_steps(double n, long cap) {
-  return n >= 1e15 ? cap : static_cast<long>(n);
 }
 
 // Every rank's `values` added in rank order (the same on every rank, run to run).
@@ -258,50 +256,15 @@ void DistributedCoupling::update_grain_forces() {
         gp[1] += w * gy[q];
         gp[2] += w * gz[q];
       }
-      const fluid::Vec3 x{p.x[i], p.y[i], p.z[i]};
-      const fluid::Vec3 u = fluid_.velocity_at(x);
-      const double rho = fluid_.density_at(x), mu = fluid_.viscosity_at(x);
-      const double du[3] = {u[0] - p.vx[i], u[1] - p.vy[i], u[2] - p.vz[i]};
-      const double slip = std::sqrt(du[0] * du[0] + du[1] * du[1] + du[2] * du[2]);
-      const double r = p.radius[i];
-      const coupling::DragCoefficient c = law.coefficient(2.0 * r, rho, mu, std::min(alpha, 1.0), slip);
-      p.held_beta[i] = c.beta;
-      p.held_ux[i] = u[0];
-      p.held_uy[i] = u[1];
-      p.held_uz[i] = u[2];
-      const double vp = sphere_volume(r);
-      p.ex[i] = -vp * gp[0];
-      p.ey[i] = -vp * gp[1];
-      p.ez[i] = -vp * gp[2];
+      coupling::set_held_fluid_force(law, p, i, alpha, gp, fluid_);
     }
   });
 }
 
 long DistributedCoupling::choose_substeps(double max_dt) {
-  const double dt_dem = dem_.dt();
-  double target = cfg_.coupling_interval;
-  long growth_cap = std::numeric_limits<long>::max();
-  if (target <= 0.0) {
-    const fluid::TimeStepLimits lim = fluid_.suggest_time_step();  // over all boxes
-    target = std::min({lim.courant, lim.alpha, lim.viscous, lim.capillary, fluid_.config().dt.max_dt});
-    const double growth = fluid_.config().dt.max_growth;
-    if (fluid_.last_dt() > 0.0) {
-      const long n_old = std::max(1L, std::lround(fluid_.last_dt() / dt_dem));
-      growth_cap = std::max(n_old + (growth > 1.0 ? 1 : 0),
-                            static_cast<long>(std::floor(growth * static_cast<double>(n_old))));
-    } else {
-      target = std::min(target, lim.growth);
-    }
-    double hmin = INFINITY;
-    for (int d = 0; d < 3; ++d)
-      if (whole_.n[static_cast<std::size_t>(d)] > 1)
-        hmin = std::min(hmin, whole_.h[static_cast<std::size_t>(d)]);
-    const double vmax = dem_.max_speed();  // over all ranks
-    if (vmax > 0.0 && std::isfinite(hmin)) target = std::min(target, 0.5 * hmin / vmax);
-  }
-  if (max_dt > 0.0) target = std::min(target, max_dt);
-  const double n = std::max(1.0, std::floor(target / dt_dem * (1.0 + 1e-12)));
-  return std::min(growth_cap, whole_steps(n, growth_cap));
+  const bool adaptive = cfg_.coupling_interval <= 0.0;
+  // The fluid's limits are over all boxes (FluidSolver's reductions), the speed over all ranks.
+  return coupling::choose_substeps(fluid_, cfg_, dem_.dt(), adaptive ? dem_.max_speed() : 0.0, max_dt);
 }
 
 coupling::CouplingStepReport DistributedCoupling::step(double max_dt) {
@@ -353,28 +316,12 @@ coupling::CouplingStepReport DistributedCoupling::step_substeps(long substeps) {
   }
   halo_.accumulate_cells(ksum_);
   for (auto& f : fsum_) halo_.accumulate_cells(f);
-  const fluid::Grid& g = fluid_.grid();
-  const double vc = g.cell_volume();
-  const std::size_t cells = static_cast<std::size_t>(g.cells());
-  fluid::Array3& K = fluid_.particle_implicit_coefficient();
-  auto& S = fluid_.particle_explicit_source();
-  std::vector<fluid::Vec3> u_before(cells);
-  {
-    std::size_t c = 0;
-    for (int k = 0; k < g.n[2]; ++k)
-      for (int j = 0; j < g.n[1]; ++j)
-        for (int i = 0; i < g.n[0]; ++i, ++c) {
-          const fluid::Vec3 u = fluid_.cell_velocity(i, j, k);
-          u_before[c] = u;
-          const double kc = ksum_(i, j, k) / vc;
-          K(i, j, k) = kc;
-          for (std::size_t d = 0; d < 3; ++d) {
-            const double source = -fsum_[d](i, j, k) / (rep.dt * vc);
-            ledger_.drag_source_on_fluid[d] += source * vc * rep.dt;
-            S[d](i, j, k) = source + kc * u[d] - alpha_f_[c] * cfg_.imposed_pressure_gradient[d];
-          }
-        }
-  }
+  std::vector<fluid::Vec3> u_before;
+  const auto k_of = [&](std::size_t, int i, int j, int k) { return ksum_(i, j, k); };
+  coupling::set_particle_sources(
+      fluid_, cfg_, rep.dt, alpha_f_, k_of,
+      [&](std::size_t, int i, int j, int k, int d) { return fsum_[static_cast<std::size_t>(d)](i, j, k); },
+      u_before, ledger_);
   cost_.forces_s += seconds_since(t0);
 
   // 3. VOF + PISO on the boxes.
@@ -385,44 +332,23 @@ coupling::CouplingStepReport DistributedCoupling::step_substeps(long substeps) {
 
   // 4. Fluid -> grains.
   t0 = Clock::now();
-  {
-    std::size_t c = 0;
-    for (int k = 0; k < g.n[2]; ++k)
-      for (int j = 0; j < g.n[1]; ++j)
-        for (int i = 0; i < g.n[0]; ++i, ++c) {
-          const fluid::Vec3 u = fluid_.cell_velocity(i, j, k);
-          const double kc = ksum_(i, j, k) / vc;
-          for (std::size_t d = 0; d < 3; ++d)
-            ledger_.implicit_correction[d] += -kc * (u[d] - u_before[c][d]) * vc * rep.dt;
-        }
-  }
+  coupling::add_implicit_correction(fluid_, rep.dt, k_of, u_before, ledger_);
   update_grain_forces();
   cost_.forces_s += seconds_since(t0);
   return rep;
 }
 
 int DistributedCoupling::advance_to(double t_end, double max_dt, const std::function<bool()>& keep_going) {
-  int steps = 0;
-  const double dt_dem = dem_.dt();
-  for (;;) {
-    const double left_steps = std::round((t_end - time()) / dt_dem);
-    if (left_steps < 1.0) break;
-    if (keep_going) {
+  std::function<bool()> shared;  // rank 0's answer on every rank
+  if (keep_going)
+    shared = [&] {
       int go = dec_.rank() == 0 ? (keep_going() ? 1 : 0) : 0;
       MPI_Bcast(&go, 1, MPI_INT, 0, dec_.comm());
-      if (go == 0) break;
-    }
-    const long chosen = choose_substeps(max_dt);
-    const long left = whole_steps(left_steps, std::numeric_limits<long>::max());
-    // Land on t_end in one step or two near-equal ones (cfd_dem_coupling.cpp says why).
-    const long n = chosen >= left ? left : (2 * chosen > left ? (left + 1) / 2 : chosen);
-    const double growth_reference = fluid_.last_dt();
-    step_substeps(n);
-    if (n < chosen && growth_reference > 0.0)
-      fluid_.set_growth_reference(std::max(fluid_.last_dt(), growth_reference));
-    ++steps;
-  }
-  return steps;
+      return go != 0;
+    };
+  return coupling::advance_coupled_to(
+      fluid_, dem_.dt(), t_end, [&] { return choose_substeps(max_dt); }, [&](long n) { step_substeps(n); },
+      shared);
 }
 
 coupling::MomentumLedger DistributedCoupling::ledger() const {
