@@ -25,14 +25,7 @@ int axis_cells(double c, double r, double origin, double h, int n, bool periodic
       i = ((i % n) + n) % n;
     else
       i = std::clamp<long>(i, 0, n - 1);
-    int slot = 0;
-    while (slot < distinct && index[slot] != i) ++slot;
-    if (slot == distinct) {
-      index[distinct] = i;
-      frac[distinct] = 0.0;
-      ++distinct;
-    }
-    frac[slot] += raw[a];
+    distinct = add_axis_cell(i, raw[a], index, frac, distinct);
   }
   return distinct;
 }

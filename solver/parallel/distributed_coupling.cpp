@@ -130,14 +130,7 @@ int DistributedCoupling::axis_cells(int d, double c, double r, long* index, doub
         << ", beyond the halo of the box of cells [" << lo << ", " << lo + n_box << ")";
       throw std::logic_error(s.str());
     }
-    int slot = 0;
-    while (slot < distinct && index[slot] != i) ++slot;
-    if (slot == distinct) {
-      index[distinct] = i;
-      fraction[distinct] = 0.0;
-      ++distinct;
-    }
-    fraction[slot] += raw[a];
+    distinct = coupling::add_axis_cell(i, raw[a], index, fraction, distinct);
   }
   return distinct;
 }

@@ -2,14 +2,27 @@
 // Helpers of the MPI tests: the global field gathered from every rank's box.
 #include <mpi.h>
 
+#include <algorithm>
 #include <array>
+#include <cstdint>
+#include <numeric>
 #include <vector>
 
+#include "grainflow/solver/dem/particles.hpp"
 #include "grainflow/solver/fluid/cases.hpp"
 #include "grainflow/solver/fluid/fluid_solver.hpp"
 #include "grainflow/solver/parallel/cartesian_decomposition.hpp"
 
 namespace grainflow::parallel::testing {
+
+// The grains of `p` in the order of their permanent ids (how DistributedDem gathers them).
+inline dem::ParticleStore in_id_order(dem::ParticleStore p) {
+  std::vector<std::uint32_t> order(p.size());
+  std::iota(order.begin(), order.end(), 0U);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
+  p.permute(order);
+  return p;
+}
 
 // The 3-D dam break of the fluid tests on ranks: the Martin & Moyce column (width a, height 2a at the left
 // wall) over half the tank's width, in a 0.6 × 0.15 × 0.3 m tank of 24 × 12 × 12 cells (walls at x and the

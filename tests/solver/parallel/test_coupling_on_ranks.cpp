@@ -36,6 +36,7 @@ using grainflow::parallel::DistributedDem;
 using grainflow::parallel::FluidTransfer;
 using grainflow::parallel::MpiFluidDecomposition;
 using grainflow::parallel::RankGrid;
+using grainflow::parallel::testing::in_id_order;
 using grainflow::parallel::testing::world_size;
 
 namespace {
@@ -104,14 +105,6 @@ dem::ParticleStore cloud(const Case& c) {
               {0.004 + (i + 0.5) * s + jitter(rng), (j + 0.5) * (c.width / ny) + jitter(rng),
                0.001 + (k + 0.5) * s + jitter(rng)},
               radius(rng), 2500.0);
-  return p;
-}
-
-dem::ParticleStore in_id_order(dem::ParticleStore p) {
-  std::vector<std::uint32_t> order(p.size());
-  std::iota(order.begin(), order.end(), 0U);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
-  p.permute(order);
   return p;
 }
 

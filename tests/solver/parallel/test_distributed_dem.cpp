@@ -22,6 +22,7 @@ using namespace grainflow;
 using grainflow::parallel::DistributedDem;
 using grainflow::parallel::DistributedDemOptions;
 using grainflow::parallel::DistributedDemStats;
+using grainflow::parallel::testing::in_id_order;
 
 namespace {
 
@@ -83,14 +84,6 @@ dem::EngineState settled_column(const dem::EngineConfig& cfg, const dem::Materia
   dem::Engine e(cfg, mats, column(width, seed));
   e.run(static_cast<std::uint64_t>(kLiftStart / e.config().dt));
   return e.capture_state();
-}
-
-dem::ParticleStore in_id_order(dem::ParticleStore p) {
-  std::vector<std::uint32_t> order(p.size());
-  std::iota(order.begin(), order.end(), 0U);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
-  p.permute(order);
-  return p;
 }
 
 struct Difference {

@@ -30,6 +30,21 @@ struct GrainCellMap {
 GrainCellMap map_grains_to_cells(const fluid::Grid& grid, const fluid::Boundaries& bc,
                                  const dem::ParticleStore& grains);
 
+// One axis of the kernel: adds `fraction` of a grain to cell `cell` in the list of its distinct cells
+// (cells[0, count), fractions[0, count)), merging a cell met twice (a periodic wrap, a clamp at a wall).
+// Returns the new count.
+inline int add_axis_cell(long cell, double fraction, long* cells, double* fractions, int count) {
+  int slot = 0;
+  while (slot < count && cells[slot] != cell) ++slot;
+  if (slot == count) {
+    cells[count] = cell;
+    fractions[count] = 0.0;
+    ++count;
+  }
+  fractions[slot] += fraction;
+  return count;
+}
+
 struct VoidFractionStats {
   double grain_volume = 0.0;    // sum of V_p [m^3]
   double mapped_volume = 0.0;   // sum over cells of (1 - alpha_raw) V_c before clipping [m^3]
