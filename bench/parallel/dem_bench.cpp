@@ -1,17 +1,20 @@
 // grainflow-bench-parallel-dem: the DEM on MPI ranks (parallel::DistributedDem) on the reference case, for
 // comparing R ranks × 1 thread with 1 rank × T threads. Prints CSV rows (header first) on rank 0:
-//   case,runner,grains,ranks,threads,grid,steps,rate,migrations,ghosts_mean,ghost_values_per_step,imbalance,
-//   migration_s,exchange_s,gather_grains_s,gather_state_s
+//   case,runner,grains,ranks,threads,grid,chunks,steps,rate,migrations,ghosts_mean,ghost_values_per_step,
+//   imbalance,migration_s,exchange_s,gather_grains_s,gather_state_s
 // rate: particle-steps per second over --steps steps after 10 untimed ones (the slowest rank's wall time);
 // runner: `engine` (dem::Engine::run on one process, printed with -np 1 only: today's one-process run) or
-// `ranks` (DistributedDem); ghosts_mean: ghost grains per rank at the end; ghost_values_per_step: doubles
-// sent by all ranks per step in the ghost updates (15 per ghost); imbalance: the worst max/mean work;
-// migration_s, exchange_s: the slowest rank's wall time in the timed steps' migrations and in the per-step
-// ghost updates with their reduction (a rank waiting for a slower one counts there); gather_grains_s,
-// gather_state_s: the wall time of one gather of all grains (an output's) and of the whole state (a
-// checkpoint's) on rank 0 after the timed steps, the mean of 3, the slowest rank's (0 on the engine row).
-// Usage: mpirun -np R grainflow-bench-parallel-dem [--case reference|1M] [--threads T] [--steps N]
-//        [--grid PXxPY]
+// `ranks` (DistributedDem); chunks: the force loop's cut, `slices` (the cell grid's x slices: bitwise the
+// same on any rank count, the default of a run on ranks) or `rows` (runs of equal rows, the one-process
+// engine's cut; --chunks both prints a row of each, slices first, to measure what the slices cost);
+// ghosts_mean: ghost grains per rank at the end; ghost_values_per_step: doubles sent by all ranks per step in
+// the ghost updates (15 per ghost); imbalance: the worst max/mean work; migration_s, exchange_s: the slowest
+// rank's wall time in the timed steps' migrations and in the per-step ghost updates with their reduction (a
+// rank waiting for a slower one counts there); gather_grains_s, gather_state_s: the wall time of one gather
+// of all grains (an output's) and of the whole state (a checkpoint's) on rank 0 after the timed steps, the
+// mean of 3, the slowest rank's (0 on the engine row). Usage: mpirun -np R grainflow-bench-parallel-dem
+// [--case reference|1M] [--threads T] [--steps N]
+//        [--grid PXxPY] [--chunks slices|rows|both]
 // The packing is the one `grainflow-bench dem` caches (GRAINFLOW_BENCH_CACHE or next to that binary, passed
 // here as --cache DIR when it is not the current directory); run that once first.
 #include <mpi.h>
@@ -37,6 +40,7 @@ struct Options {
   std::uint64_t steps = 0;
   int px = 0, py = 0;
   std::string cache;
+  std::string chunks = "slices";
 };
 
 double slowest(MPI_Comm comm, double seconds) {
@@ -72,7 +76,8 @@ void run(const Options& o) {
   const dem::MaterialSet mats = bench::reference_materials(0.0);
   if (rank == 0)
     std::printf(
-        "case,runner,grains,ranks,threads,grid,steps,rate,migrations,ghosts_mean,ghost_values_per_step,"
+        "case,runner,grains,ranks,threads,grid,chunks,steps,rate,migrations,ghosts_mean,ghost_values_per_"
+        "step,"
         "imbalance,migration_s,exchange_s,gather_grains_s,gather_state_s\n");
   if (ranks == 1) {
     dem::Engine e(cfg, mats, grains);
@@ -80,50 +85,54 @@ void run(const Options& o) {
     const auto t0 = Clock::now();
     e.run(steps);
     const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-    std::printf("%s,engine,%zu,1,%d,1x1,%llu,%.6g,%llu,0,0,1,0,0,0,0\n", o.which.c_str(), n, o.threads,
+    std::printf("%s,engine,%zu,1,%d,1x1,rows,%llu,%.6g,%llu,0,0,1,0,0,0,0\n", o.which.c_str(), n, o.threads,
                 static_cast<unsigned long long>(steps),
                 static_cast<double>(n) * static_cast<double>(steps) / s,
                 static_cast<unsigned long long>(e.stats().rebuilds));
     std::fflush(stdout);
   }
-  parallel::DistributedDemOptions opt;
-  opt.px = o.px;
-  opt.py = o.py;
-  parallel::DistributedDem d(MPI_COMM_WORLD, cfg, mats, grains, opt);
-  grains = dem::ParticleStore{};
-  d.run(10);
-  const std::uint64_t migrations0 = d.stats().migrations, sent0 = d.stats().ghost_values_sent;
-  const double migration0 = d.stats().migration_s, exchange0 = d.stats().exchange_s;
-  MPI_Barrier(MPI_COMM_WORLD);
-  const auto t0 = Clock::now();
-  d.run(steps);
-  const double s = slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - t0).count());
-  double ghosts = static_cast<double>(d.ghosts());
-  MPI_Allreduce(MPI_IN_PLACE, &ghosts, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
-  double sent = static_cast<double>(d.stats().ghost_values_sent - sent0);
-  MPI_Allreduce(MPI_IN_PLACE, &sent, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
-  const double migration_s = slowest(MPI_COMM_WORLD, d.stats().migration_s - migration0);
-  const double exchange_s = slowest(MPI_COMM_WORLD, d.stats().exchange_s - exchange0);
-  constexpr int gathers = 3;
-  MPI_Barrier(MPI_COMM_WORLD);
-  auto g0 = Clock::now();
-  dem::ParticleStore gathered;  // refilled, as a run on ranks does for its outputs
-  for (int k = 0; k < gathers; ++k) d.gather_grains(gathered);
-  const double gather_grains_s =
-      slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - g0).count()) / gathers;
-  MPI_Barrier(MPI_COMM_WORLD);
-  g0 = Clock::now();
-  for (int k = 0; k < gathers; ++k) (void)d.gather_state();
-  const double gather_state_s =
-      slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - g0).count()) / gathers;
-  if (rank == 0) {
-    std::printf("%s,ranks,%zu,%d,%d,%dx%d,%llu,%.6g,%llu,%.0f,%.0f,%.3f,%.3f,%.3f,%.4f,%.4f\n",
-                o.which.c_str(), n, ranks, o.threads, d.px(), d.py(), static_cast<unsigned long long>(steps),
-                static_cast<double>(n) * static_cast<double>(steps) / s,
-                static_cast<unsigned long long>(d.stats().migrations - migrations0), ghosts / ranks,
-                sent / static_cast<double>(steps), d.stats().worst_imbalance, migration_s, exchange_s,
-                gather_grains_s, gather_state_s);
-    std::fflush(stdout);
+  for (const bool slices : {true, false}) {
+    if (o.chunks != "both" && slices != (o.chunks == "slices")) continue;
+    parallel::DistributedDemOptions opt;
+    opt.chunks_on_cell_slices = slices;
+    opt.px = o.px;
+    opt.py = o.py;
+    parallel::DistributedDem d(MPI_COMM_WORLD, cfg, mats, grains, opt);
+    d.run(10);
+    const std::uint64_t migrations0 = d.stats().migrations, sent0 = d.stats().ghost_values_sent;
+    const double migration0 = d.stats().migration_s, exchange0 = d.stats().exchange_s;
+    MPI_Barrier(MPI_COMM_WORLD);
+    const auto t0 = Clock::now();
+    d.run(steps);
+    const double s = slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - t0).count());
+    double ghosts = static_cast<double>(d.ghosts());
+    MPI_Allreduce(MPI_IN_PLACE, &ghosts, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+    double sent = static_cast<double>(d.stats().ghost_values_sent - sent0);
+    MPI_Allreduce(MPI_IN_PLACE, &sent, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+    const double migration_s = slowest(MPI_COMM_WORLD, d.stats().migration_s - migration0);
+    const double exchange_s = slowest(MPI_COMM_WORLD, d.stats().exchange_s - exchange0);
+    constexpr int gathers = 3;
+    MPI_Barrier(MPI_COMM_WORLD);
+    auto g0 = Clock::now();
+    dem::ParticleStore gathered;  // refilled, as a run on ranks does for its outputs
+    for (int k = 0; k < gathers; ++k) d.gather_grains(gathered);
+    const double gather_grains_s =
+        slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - g0).count()) / gathers;
+    MPI_Barrier(MPI_COMM_WORLD);
+    g0 = Clock::now();
+    for (int k = 0; k < gathers; ++k) (void)d.gather_state();
+    const double gather_state_s =
+        slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - g0).count()) / gathers;
+    if (rank == 0) {
+      std::printf("%s,ranks,%zu,%d,%d,%dx%d,%s,%llu,%.6g,%llu,%.0f,%.0f,%.3f,%.3f,%.3f,%.4f,%.4f\n",
+                  o.which.c_str(), n, ranks, o.threads, d.px(), d.py(),
+                  opt.chunks_on_cell_slices ? "slices" : "rows", static_cast<unsigned long long>(steps),
+                  static_cast<double>(n) * static_cast<double>(steps) / s,
+                  static_cast<unsigned long long>(d.stats().migrations - migrations0), ghosts / ranks,
+                  sent / static_cast<double>(steps), d.stats().worst_imbalance, migration_s, exchange_s,
+                  gather_grains_s, gather_state_s);
+      std::fflush(stdout);
+    }
   }
 }
 
@@ -144,11 +153,17 @@ int main(int argc, char** argv) {
       std::sscanf(v.c_str(), "%dx%d", &o.px, &o.py);
     else if (k == "--cache")
       o.cache = v;
+    else if (k == "--chunks")
+      o.chunks = v;
   }
   int code = 0;
   if (o.which != "reference" && o.which != "1M") {
     std::fprintf(stderr, "grainflow-bench-parallel-dem: --case must be reference or 1M, not %s\n",
                  o.which.c_str());
+    code = 2;
+  } else if (o.chunks != "slices" && o.chunks != "rows" && o.chunks != "both") {
+    std::fprintf(stderr, "grainflow-bench-parallel-dem: --chunks must be slices, rows or both, not %s\n",
+                 o.chunks.c_str());
     code = 2;
   } else if (o.threads < 1) {
     std::fprintf(stderr, "grainflow-bench-parallel-dem: --threads must be >= 1\n");

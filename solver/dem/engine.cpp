@@ -115,6 +115,7 @@ Engine::Engine(const EngineConfig& cfg, const MaterialSet& mats, const EngineSta
 }
 
 void Engine::set_up() {
+  nl_.set_chunks_on_cell_slices(cfg_.chunks_on_cell_slices);
   preflight_ = preflight(cfg_, mats_, p_);
   if (!preflight_.errors.empty()) {
     std::string all = "DEM engine: invalid settings:";

@@ -257,7 +257,6 @@ void Engine::apply_state(const EngineState& s) {
   nl_.offsets_ = s.nl_offsets;
   nl_.j_ = s.nl_neighbors;
   nl_.id_ = s.nl_row_ids;
-  nl_.update_chunking();
   // Split the combined records: the tangential springs always, the rolling torques when this engine keeps
   // them (rolling friction on) or the state holds a non-zero one (as the saved engine then kept them).
   nl_.touch_ = s.nl_touching;
@@ -282,6 +281,7 @@ void Engine::apply_state(const EngineState& s) {
   x0_ = s.x0;
   y0_ = s.y0;
   z0_ = s.z0;
+  nl_.update_chunking(grid_, x0_);  // the list's rows were built at the reference positions
   set_gate(s.gate);
   time_ = s.time;
   force_rebuild_ = s.force_rebuild;

@@ -68,13 +68,14 @@ void Engine::compute_forces(bool drift_next, double& max_d2, unsigned& lost) {
   });
 }
 
-// Chunks of K = chunk_rows() rows; chunk c writes only into chunks c and c + 1, so the even chunks run in
-// parallel, then the odd ones. Per chunk: body forces (even pass, for chunks c and c + 1, unless the fused
-// drift of the step before set them), the wall marks, then per block of rows: distance test, constants,
-// gather, law, scatter, walls and held force. After odd chunk c, chunks c and c + 1 are complete: their
-// closing kick and the next step's kick and drift run there (drift_next). schedule(static): a thread takes
-// the same run of chunks each step, so their arrays stay in its core's cache; which thread runs a chunk
-// never changes a result.
+// The list's chunks (NeighborList::chunks(): runs of chunk_rows() rows, or the cell grid's x slices); chunk c
+// writes only into chunks c and c + 1, so the even chunks run in parallel, then the odd ones. Per chunk: body
+// forces (even pass, for chunks c and c + 1, unless the fused drift of the step before set them), the wall
+// marks, then per block of rows: distance test, constants, gather, law, scatter, walls and held force. After
+// odd chunk c, chunks c and c + 1 are complete: their closing kick and the next step's kick and drift run
+// there (drift_next). Each thread takes a fixed run of a pass's chunks, cut at equal rows (chunks on slices
+// differ in size), so its arrays stay in its core's cache from step to step; which thread runs a chunk never
+// changes a result.
 template <class Normal, bool kRolling, bool kPeriodic>
 void Engine::compute_forces_impl(bool drift_next, double& max_d2, unsigned& lost) {
   const std::size_t n = p_.size();
@@ -83,35 +84,53 @@ void Engine::compute_forces_impl(bool drift_next, double& max_d2, unsigned& lost
   const force_loop::KickDrift integrate = kick_drift_pass();
   const double dt = cfg_.dt, period = cfg_.tank.width;
   const bool limit = cfg_.limit_normal_force, update = !compute_forces_setup_, body_set = body_forces_set_;
-  const std::size_t chunk = nl_.chunk_rows();
-  const std::size_t nchunks = n == 0 ? 0 : (n + chunk - 1) / chunk;
+  const std::size_t nchunks = n == 0 ? 0 : nl_.chunks();
+  auto begin = [this, nchunks, n](std::size_t c) {
+    return c >= nchunks ? n : std::size_t{nl_.chunk_begin(c)};
+  };
   const bool prefetch = nl_.chunk_rows() >= force_loop::kPrefetchWindow;
   ShearHistory* const shear = nl_.shear_data();
   RollHistory* const roll = kRolling ? nl_.roll_data() : nullptr;
   const int nt = threads();
   if (batches_.size() < static_cast<std::size_t>(nt)) batches_.resize(static_cast<std::size_t>(nt));
   double max_ratio = stats_.max_overlap_ratio;
+  std::vector<std::size_t>& first = chunk_split_;  // thread t runs pass chunks [first[t], first[t + 1])
   for (std::size_t parity = 0; parity < 2; ++parity) {
-#pragma omp parallel for schedule(static) num_threads(nt) reduction(max                              \
-                                                                    : max_ratio, max_d2) reduction(| \
-                                                                                                   : lost)
-    for (std::size_t c = parity; c < nchunks; c += 2) {
-      PairBatch& b = batches_[static_cast<std::size_t>(omp_get_thread_num())];
-      const std::size_t r0 = c * chunk, row_end = std::min(n, (c + 1) * chunk);
-      if (parity == 0 && !body_set)
-        force_loop::set_body_forces(arrays, cfg_.gravity, r0, std::min(n, r0 + 2 * chunk));
-      force_loop::mark_wall_candidates(walls, arrays.grains, r0, row_end);
-      for (std::size_t i0 = r0, i1 = r0; i0 < row_end; i0 = i1) {
-        i1 = force_loop::collect_touching_pairs<kPeriodic>(b, arrays, nl_, period, i0, row_end, prefetch);
-        load_pair_constants(b, table_, arrays.type);
-        gather_pair_fields<kPeriodic>(b, arrays.grains, period, shear, roll);
-        evaluate_pair_batch<Normal>(b, dt, kRolling, limit, update);
-        force_loop::scatter_pair_forces<kRolling>(b, shear, roll, arrays.sums, i0, i1, max_ratio);
-        force_loop::add_wall_and_held_forces<Normal, kRolling>(walls, arrays, i0, i1, max_ratio);
-      }
-      // Chunk 0 is complete after the even pass; odd chunk 1 takes it.
-      if (drift_next && parity == 1)
-        integrate.range<true, kPeriodic, true>(c == 1 ? 0 : r0, std::min(n, r0 + 2 * chunk), max_d2, lost);
+    // The pass's chunks are parity, parity + 2, ...: cut them among the threads at equal rows.
+    const std::size_t m = nchunks > parity ? (nchunks - parity + 1) / 2 : 0;
+    std::size_t rows = 0;
+    for (std::size_t k = 0; k < m; ++k) rows += begin(parity + 2 * k + 1) - begin(parity + 2 * k);
+    first.assign(static_cast<std::size_t>(nt) + 1, m);
+    first[0] = 0;
+    for (std::size_t k = 0, t = 1, seen = 0; k < m && t < static_cast<std::size_t>(nt); ++k) {
+      while (t < static_cast<std::size_t>(nt) && seen >= rows * t / static_cast<std::size_t>(nt))
+        first[t++] = k;
+      seen += begin(parity + 2 * k + 1) - begin(parity + 2 * k);
+    }
+#pragma omp parallel num_threads(nt) reduction(max : max_ratio, max_d2) reduction(| : lost)
+    {
+      // A team smaller than nt (nested or limited) takes the runs of the missing threads in turn.
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const auto tn = static_cast<std::size_t>(omp_get_num_threads());
+      PairBatch& b = batches_[t];
+      for (std::size_t run = t; run < static_cast<std::size_t>(nt); run += tn)
+        for (std::size_t k = first[run]; k < first[run + 1]; ++k) {
+          const std::size_t c = parity + 2 * k;
+          const std::size_t r0 = begin(c), row_end = begin(c + 1);
+          if (parity == 0 && !body_set) force_loop::set_body_forces(arrays, cfg_.gravity, r0, begin(c + 2));
+          force_loop::mark_wall_candidates(walls, arrays.grains, r0, row_end);
+          for (std::size_t i0 = r0, i1 = r0; i0 < row_end; i0 = i1) {
+            i1 = force_loop::collect_touching_pairs<kPeriodic>(b, arrays, nl_, period, i0, row_end, prefetch);
+            load_pair_constants(b, table_, arrays.type);
+            gather_pair_fields<kPeriodic>(b, arrays.grains, period, shear, roll);
+            evaluate_pair_batch<Normal>(b, dt, kRolling, limit, update);
+            force_loop::scatter_pair_forces<kRolling>(b, shear, roll, arrays.sums, i0, i1, max_ratio);
+            force_loop::add_wall_and_held_forces<Normal, kRolling>(walls, arrays, i0, i1, max_ratio);
+          }
+          // Chunk 0 is complete after the even pass; odd chunk 1 takes it.
+          if (drift_next && parity == 1)
+            integrate.range<true, kPeriodic, true>(c == 1 ? 0 : r0, begin(c + 2), max_d2, lost);
+        }
     }
   }
   if (drift_next && nchunks == 1) integrate.range<true, kPeriodic, true>(0, n, max_d2, lost);

@@ -95,7 +95,7 @@ void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const C
   lay_out_rows(n, nt);
   if (have_old) carry_in_histories(p, nt, old_slot_of_new);
   id_ = p.id;
-  update_chunking();
+  update_chunking(grid, p.x);
 }
 
 // Carry-over, step 1: copy the non-empty histories of the old list (the touching pairs, about half of the
@@ -277,12 +277,12 @@ void NeighborList::carry_in_histories(const ParticleStore& p, int nt,
   }
 }
 
-void NeighborList::update_chunking() {
-  // The force loop (Engine::compute_forces_impl) writes a pair's reaction into the partner's row. Rows are
-  // cut into chunks of chunk_ rows; with every partner at most chunk_ - 1 slots after its row, a chunk writes
-  // only into itself and the next one, so the even chunks run in parallel, then the odd ones. The cut
-  // depends on the list only (never on the thread count): the forces are the same sums in the same order
-  // for any number of threads.
+void NeighborList::update_chunking(const CellGrid& grid, const std::vector<double>& x_at_build) {
+  // The force loop (force_schedule.cpp) writes a pair's reaction into the partner's row; with every partner
+  // in the row's chunk or the next, a chunk writes only into itself and the next one, so the even chunks run
+  // in parallel, then the odd ones. The cut depends on the list (and on the slice positions of its rows)
+  // only, never on the thread count: the forces are the same sums in the same order for any number of
+  // threads.
   const std::size_t n = rows();
   std::uint32_t span = 0;
   for (std::size_t i = 0; i < n; ++i)
@@ -290,6 +290,34 @@ void NeighborList::update_chunking() {
       span = std::max(span, static_cast<std::uint32_t>(j_[k] - i));
   constexpr std::uint32_t kMinChunk = 256;  // amortises the per-chunk scheduling; any value is exact
   chunk_ = std::max<std::uint32_t>(kMinChunk, span + 1);
+  chunk_begin_.assign(1, 0);
+  slices_used_ = false;
+  if (slice_chunks_ && n > 0 && x_at_build.size() == n) {
+    // Cell order (x-major) puts the rows of slice s before those of s + 1; a partner of row i lies in the
+    // cells around i's with a later slot, so in i's slice or the next: slices are valid chunks.
+    bool ordered = true;
+    int prev = grid.slice_of(x_at_build[0]);
+    for (std::size_t i = 1; i < n && ordered; ++i) {
+      const int s = grid.slice_of(x_at_build[i]);
+      ordered = s >= prev;
+      prev = s;
+    }
+    if (ordered) {
+      const int s0 = grid.slice_of(x_at_build[0]) / 2 * 2;  // even, so that local and global parity agree
+      const int s1 = grid.slice_of(x_at_build[n - 1]);
+      chunk_begin_.assign(static_cast<std::size_t>(s1 - s0) + 2, static_cast<std::uint32_t>(n));
+      chunk_begin_[0] = 0;
+      std::size_t i = 0;
+      for (int s = s0 + 1; s <= s1; ++s) {
+        while (i < n && grid.slice_of(x_at_build[i]) < s) ++i;
+        chunk_begin_[static_cast<std::size_t>(s - s0)] = static_cast<std::uint32_t>(i);
+      }
+      slices_used_ = true;
+      return;
+    }
+  }
+  for (std::size_t r = chunk_; r < n; r += chunk_) chunk_begin_.push_back(static_cast<std::uint32_t>(r));
+  if (n > 0) chunk_begin_.push_back(static_cast<std::uint32_t>(n));
 }
 
 }  // namespace grainflow::dem

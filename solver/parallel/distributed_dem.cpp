@@ -191,6 +191,7 @@ void DistributedDem::set_up(const dem::EngineConfig& cfg, const dem::MaterialSet
   wall_slots_ = dem::tank_planes(cfg_.tank).size() + 1;
   ghost_width_ = 2.0 * values[1] + cfg_.skin;
   cfg_.min_cell_size = ghost_width_;  // every rank's cells those of one rank (engine.hpp)
+  cfg_.chunks_on_cell_slices = opt_.chunks_on_cell_slices;
   gate_ = cfg_.gate;
   // The rank grid: requested, or the least cut area over the grains' extent (the cuts follow the grains, so
   // their boxes split that extent, not the tank), both measured in ghost widths; over the tank where the

@@ -16,12 +16,13 @@ namespace {
 // A small jittered lattice column (1296 grains, l0 = 15.1 mm), gate released at t = 0, thrown towards +x at
 // ~0.3 m/s under gravity: a dense, collisional, rebuilding run. Returns the engine after `steps`, taken as
 // one run() unless `single_steps` (then step() after step()).
-Engine column_run(int threads, int steps, bool single_steps = false) {
+Engine column_run(int threads, int steps, bool single_steps = false, bool slices = false) {
   EngineConfig cfg;
   cfg.dt = 2e-6;
   cfg.skin = 2e-4;
   cfg.threads = threads;
-  cfg.reorder_every = 5;
+  cfg.reorder_every = slices ? 1 : 5;  // on slices: every list built in cell order (as on ranks)
+  cfg.chunks_on_cell_slices = slices;
   cfg.tank = TankConfig{0.06, 0.004, 0.05, true, true, true};
   cfg.gate = GateConfig{GateMode::instant, 0.0152, 0.002, 1.0, 0.0};
   ParticleStore p;
@@ -95,6 +96,21 @@ TEST(DemThreads, RunOfManyStepsIsBitwiseTheSameAsSingleSteps) {
     EXPECT_EQ(whole.time(), single.time());
     EXPECT_TRUE(bitwise_equal(whole, single)) << threads << " thread(s): run(N) and N step() calls differ";
   }
+}
+
+// The force loop cut on the cell grid's x slices (a run on ranks; neighbor_list.hpp, chunks()): chunks of
+// unequal sizes, the threads' runs cut at equal rows. 1 and 2 threads, and run(N) against N step() calls
+// (the fused drift over uneven chunks), give the bitwise same state.
+TEST(DemThreads, ChunksOnCellSlicesAreBitwiseTheSameOnAnyThreadCountAndInOneRun) {
+  const int steps = 1500;
+  const Engine one = column_run(1, steps, false, true);
+  const Engine two = column_run(2, steps, false, true);
+  const Engine two_single = column_run(2, steps, true, true);
+  ASSERT_TRUE(one.neighbors().chunks_follow_slices());
+  ASSERT_GT(one.neighbors().chunks(), 8U) << "the column should span many slices";
+  EXPECT_GT(one.stats().rebuilds, 2u);
+  EXPECT_TRUE(bitwise_equal(one, two)) << "1 and 2 threads differ bitwise on slices";
+  EXPECT_TRUE(bitwise_equal(two, two_single)) << "run(N) and N step() calls differ on slices";
 }
 
 // A slab wide enough that the partner window is at least 1024 rows (the force loop's per-row partner

@@ -85,6 +85,53 @@ TEST(DemNeighborList, MatchesBruteForceWithPeriodicY) {
   }
 }
 
+// Chunks on the cell grid's x slices: with the rows in cell order, chunk c is exactly the rows of slice
+// s0 + c (s0 even), and every partner lies in its row's chunk or the next one; rows out of cell order fall
+// back to runs of chunk_rows() rows.
+TEST(DemNeighborList, ChunksOnCellSlicesFollowTheSlicesOfSortedRows) {
+  TankConfig tank;
+  tank.length = 0.02;
+  tank.width = 0.004;
+  tank.height = 0.01;
+  tank.periodic_y = true;
+  ParticleStore p;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> ux(0.003, 0.017), uy(0.0, 0.004), uz(0.0, 0.01), ur(3e-4, 5e-4);
+  for (std::uint32_t i = 0; i < 1500; ++i) p.add(i, {ux(rng), uy(rng), uz(rng)}, ur(rng), 2500.0);
+  const double skin = 2e-4;
+  const CellGrid grid(tank, 2 * 5e-4 + skin);
+  p.permute(grid.sorted_order(p));
+  NeighborList nl;
+  nl.set_chunks_on_cell_slices(true);
+  nl.build(p, tank, grid, skin, 2);
+  ASSERT_TRUE(nl.chunks_follow_slices());
+  const int s0 = grid.slice_of(p.x[0]) / 2 * 2;
+  EXPECT_EQ(nl.chunks(), static_cast<std::size_t>(grid.slice_of(p.x[p.size() - 1]) - s0 + 1));
+  EXPECT_GT(nl.chunks(), 8U);
+  std::vector<std::size_t> chunk_of(p.size());
+  for (std::size_t c = 0; c < nl.chunks(); ++c)
+    for (std::uint32_t i = nl.chunk_begin(c); i < nl.chunk_begin(c + 1); ++i) {
+      chunk_of[i] = c;
+      EXPECT_EQ(grid.slice_of(p.x[i]), s0 + static_cast<int>(c)) << "row " << i;
+    }
+  EXPECT_EQ(nl.chunk_begin(nl.chunks()), p.size());
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (auto k = nl.begin(i); k < nl.end(i); ++k) {
+      const std::size_t cj = chunk_of[nl.neighbor(k)];
+      EXPECT_TRUE(cj == chunk_of[i] || cj == chunk_of[i] + 1) << "partner beyond the next chunk";
+    }
+  // Out of cell order: runs of chunk_rows() rows.
+  std::vector<std::uint32_t> reversed(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) reversed[i] = static_cast<std::uint32_t>(p.size() - 1 - i);
+  p.permute(reversed);
+  NeighborList unsorted;
+  unsorted.set_chunks_on_cell_slices(true);
+  unsorted.build(p, tank, grid, skin, 1);
+  EXPECT_FALSE(unsorted.chunks_follow_slices());
+  for (std::size_t c = 0; c + 1 < unsorted.chunks(); ++c)
+    EXPECT_EQ(unsorted.chunk_begin(c + 1) - unsorted.chunk_begin(c), unsorted.chunk_rows());
+}
+
 TEST(DemNeighborList, SortedOrderIsAPermutationGroupedByCell) {
   TankConfig tank;
   tank.length = 0.01;

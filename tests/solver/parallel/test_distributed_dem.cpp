@@ -332,15 +332,18 @@ TEST(DistributedDem, CutsAcrossTheTankAgreeWithOneProcess) {
 
 // The ranks against the same run on one rank (MPI_COMM_SELF on rank 0), through the collapse until long
 // after the one-process engine's rounding differences have grown to O(1). Every rank's engine holds its
-// grains in the global (cell, id) order's subsequence after each migration. A grain's sums follow the
-// order of its rows in the force loop's chunks (neighbor_list.hpp, chunk_rows()), so they are those of one
-// rank while every engine's list is at most two chunks (two x 256 rows, checked below): these small runs are
-// then bitwise the same on any rank count, which makes the test sensitive to one wrong bit of a ghost's state
-// or of a migrated history. Larger runs sum in chunk orders that depend on the rank's grain count and agree
-// to rounding only (docs/parallel.md; the slow test's collapse).
-dem::ParticleStore bitwise_case(MPI_Comm comm, const Case& c, std::uint64_t steps,
-                                const DistributedDemOptions& opt, DistributedDemStats* stats,
-                                std::size_t* chunks = nullptr) {
+// grains in the global (cell, id) order's subsequence after each migration, and cuts its force loop on the
+// cell grid's x slices (neighbor_list.hpp, chunks()): a grain's sums come in the same order on every rank
+// count, so the runs are bitwise the same, which makes the test sensitive to one wrong bit of a ghost's
+// state or of a migrated history.
+struct BitwiseRun {
+  dem::ParticleStore grains;  // gathered on rank 0
+  std::size_t chunks = 0;     // the local engine's force-loop chunks at the end
+  bool on_slices = false;     // ... cut on the cell slices
+};
+
+BitwiseRun bitwise_case(MPI_Comm comm, const Case& c, std::uint64_t steps, const DistributedDemOptions& opt,
+                        DistributedDemStats* stats) {
   const dem::EngineConfig cfg = collapse_config(c.width, c.periodic);
   const dem::MaterialSet mats = materials(c.mu_r);
   int rank = 0;
@@ -352,32 +355,34 @@ dem::ParticleStore bitwise_case(MPI_Comm comm, const Case& c, std::uint64_t step
           : DistributedDem(comm, cfg, mats, rank == 0 ? column(c.width, 41) : dem::ParticleStore{}, opt);
   run.run(steps);
   if (stats) *stats = run.stats();
-  if (chunks && run.local_engine()) {
-    const dem::Engine& e = *run.local_engine();
-    *chunks = (e.particles().size() + e.neighbors().chunk_rows() - 1) / e.neighbors().chunk_rows();
+  BitwiseRun out;
+  if (run.local_engine()) {
+    out.chunks = run.local_engine()->neighbors().chunks();
+    out.on_slices = run.local_engine()->neighbors().chunks_follow_slices();
   }
-  return run.gather_grains();
+  out.grains = run.gather_grains();
+  return out;
 }
 
-void expect_bitwise_across_rank_counts(const Case& c, std::uint64_t steps, const DistributedDemOptions& opt) {
+// Returns the one-rank engine's chunk count (0 on the other ranks).
+std::size_t expect_bitwise_across_rank_counts(const Case& c, std::uint64_t steps,
+                                              const DistributedDemOptions& opt) {
   DistributedDemStats stats;
-  const dem::ParticleStore many = bitwise_case(MPI_COMM_WORLD, c, steps, opt, &stats);
-  if (world_rank() != 0) return;
-  std::size_t chunks = 0;
-  const dem::ParticleStore one = bitwise_case(MPI_COMM_SELF, c, steps, {}, nullptr, &chunks);
-  ASSERT_LE(chunks, 2U) << "the bitwise comparison needs engines of at most two chunks";
+  const BitwiseRun many = bitwise_case(MPI_COMM_WORLD, c, steps, opt, &stats);
+  if (world_rank() != 0) return 0;
+  const BitwiseRun one = bitwise_case(MPI_COMM_SELF, c, steps, {}, nullptr);
+  EXPECT_TRUE(one.on_slices) << "the one-rank engine's chunks are not the cell slices";
   std::size_t differ = 0;
-  for (std::size_t i = 0; i < one.size(); ++i)
-    differ +=
-        one.x[i] != many.x[i] || one.vz[i] != many.vz[i] || one.fx[i] != many.fx[i] || one.wy[i] != many.wy[i]
-            ? 1
-            : 0;
+  const dem::ParticleStore &a = one.grains, &b = many.grains;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    differ += a.x[i] != b.x[i] || a.vz[i] != b.vz[i] || a.fx[i] != b.fx[i] || a.wy[i] != b.wy[i] ? 1 : 0;
   std::printf(
       "%s, %llu steps on %d ranks against 1: %llu migrations, worst imbalance %.3f, %zu of %zu grains "
-      "differ\n",
+      "differ (one rank's force loop: %zu chunks)\n",
       c.name, static_cast<unsigned long long>(steps), parallel::testing::world_size(),
-      static_cast<unsigned long long>(stats.migrations), stats.worst_imbalance, differ, one.size());
+      static_cast<unsigned long long>(stats.migrations), stats.worst_imbalance, differ, a.size(), one.chunks);
   EXPECT_EQ(differ, 0U);
+  return one.chunks;
 }
 
 TEST(DistributedDem, ASmallWalledCollapseIsBitwiseTheSameOnAnyRankCount) {
@@ -389,6 +394,17 @@ TEST(DistributedDem, SmallRunsWithCutsAcrossAWalledTankAreBitwiseTheSameAsOneRan
   if (!cuts_across(opt)) GTEST_SKIP() << "needs 2 or 4 ranks";
   expect_bitwise_across_rank_counts({"collapse, side walls, cuts across", 0.005, false, 0.1, true}, 5000,
                                     opt);
+}
+
+// A column four times as wide (1768 grains), whose engines hold many chunks of unequal sizes on every rank
+// count: with runs of equal rows instead of the slices (DistributedDemOptions::chunks_on_cell_slices = false)
+// the ranks' sums come in other orders and most grains differ within these steps.
+TEST(DistributedDem, AWiderWalledCollapseIsBitwiseTheSameOnAnyRankCount) {
+  const std::size_t chunks = expect_bitwise_across_rank_counts(
+      {"collapse, side walls, 1768 grains", 0.02, false, 0.1, true}, 3000, {});
+  if (world_rank() == 0) {
+    EXPECT_GT(chunks, 4U) << "the case no longer spans many chunks";
+  }
 }
 
 TEST(DistributedDem, ASmallFallingLatticeIsBitwiseTheSameOnAnyRankCount) {

@@ -1,11 +1,11 @@
 // (slow label) The DEM on 4 ranks through a whole D1-like column collapse (a = h0/l0 = 0.5, ~1800 grains of
 // 0.8 mm +- 10 %, periodic slab, the gate lifted at 1 m/s, to T = t / sqrt(h0 / g) = 8 in an 80 mm tank):
 // the imbalance of the ranks' work with the cuts re-placed at every migration, against the goal of a
-// distributed run (max / mean <= 1.15 throughout), and the deposit against the same run on one rank. At
-// this size the ranks' engines sum in other chunk orders than one rank's (docs/parallel.md), so the runs
-// agree to rounding at first and then diverge as any chaotic flow does: the deposits are compared with the
-// spread of two one-rank runs whose start differs by 1e-12 m in one grain's position. Oversubscribed runs
-// give the work counts, not the times.
+// distributed run (max / mean <= 1.15 throughout), and the deposit against the same run on one rank. The
+// ranks' engines cut their force loops on the cell grid's slices (docs/parallel.md, "Determinism"), so every
+// grain is bitwise the one-rank run's at the end, 85 000 steps into a chaotic flow: the spread that rounding
+// alone makes is printed beside it (a one-rank run whose start differs by 1e-12 m in one grain's position).
+// Oversubscribed runs give the work counts, not the times.
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -72,10 +72,12 @@ TEST(DistributedDemSlow, ImbalanceThroughAColumnCollapseOnFourRanks) {
   const auto steps = static_cast<std::uint64_t>(8.0 * time_scale / e.dt);
   // One rank, and one rank from a start perturbed by 1e-12 m: the spread rounding alone makes.
   Deposit one, perturbed;
+  dem::ParticleStore one_grains;
   if (rank == 0) {
     parallel::DistributedDem a(MPI_COMM_SELF, e, mats, grains);
     a.run(steps);
-    one = deposit(a.gather_grains());
+    one_grains = a.gather_grains();
+    one = deposit(one_grains);
     dem::ParticleStore shifted = grains;
     shifted.x[0] += 1e-12;
     parallel::DistributedDem b(MPI_COMM_SELF, e, mats, shifted);
@@ -101,12 +103,15 @@ TEST(DistributedDemSlow, ImbalanceThroughAColumnCollapseOnFourRanks) {
           static_cast<unsigned long long>(run.stats().migrations), run.stats().worst_imbalance,
           run.stats().worst_imbalance_time / time_scale, run.stats().imbalance, 1e3 * d.x99, 1e3 * d.z99);
       EXPECT_LE(run.stats().worst_imbalance, 1.15) << grid.px << " x " << grid.py;
-      // Equivalence: within two grain diameters of the one-rank deposit, or within twice the spread of the
-      // perturbed one-rank run where that is larger.
-      const double tol_x = std::max(2.0 * pc.diameter, 2.0 * std::fabs(perturbed.x99 - one.x99));
-      const double tol_z = std::max(2.0 * pc.diameter, 2.0 * std::fabs(perturbed.z99 - one.z99));
-      EXPECT_NEAR(d.x99, one.x99, tol_x);
-      EXPECT_NEAR(d.z99, one.z99, tol_z);
+      std::size_t differ = 0;
+      for (std::size_t i = 0; i < many.size(); ++i)
+        differ += many.x[i] != one_grains.x[i] || many.z[i] != one_grains.z[i] ||
+                          many.vx[i] != one_grains.vx[i] || many.fz[i] != one_grains.fz[i] ||
+                          many.wy[i] != one_grains.wy[i]
+                      ? 1
+                      : 0;
+      std::printf("%zu of %zu grains differ from the one-rank run\n", differ, many.size());
+      EXPECT_EQ(differ, 0U) << grid.px << " x " << grid.py;
     }
     MPI_Barrier(MPI_COMM_WORLD);
   }

@@ -34,6 +34,11 @@ struct EngineConfig {
   // run on ranks gives every rank's engine the cut-off of all grains, so that their cells, hence their slot
   // orders, are those of one rank.
   double min_cell_size = 0.0;
+  // The force loop's chunks on the cell grid's x slices instead of runs of equal rows (neighbor_list.hpp,
+  // chunks()): a grain's sums then come in an order fixed by the cell grid, not by the engine's grain count,
+  // so engines over the same cells (a run on ranks, min_cell_size) sum a grain shared with another engine
+  // alike. Off: the one-process engine's order.
+  bool chunks_on_cell_slices = false;
   TankConfig tank;
   GateConfig gate;
 };
@@ -188,9 +193,10 @@ class Engine {
   // force loop reads a slot's history only where its bit is set, not the 4-6 slots of 24-48 B of every
   // grain every step. A set bit is always safe (the slot is then tested as before).
   std::vector<std::uint8_t> wall_held_;
-  std::vector<std::uint8_t> wall_near_;  // the force loop's scratch: grains that need the wall law this step
-  void mark_held_walls();                // recomputes wall_held_ from the histories (after a restore)
-  std::vector<PairBatch> batches_;       // one per OpenMP thread: the force loop's scratch (pair_batch.hpp)
+  std::vector<std::uint8_t> wall_near_;   // the force loop's scratch: grains that need the wall law this step
+  void mark_held_walls();                 // recomputes wall_held_ from the histories (after a restore)
+  std::vector<PairBatch> batches_;        // one per OpenMP thread: the force loop's scratch (pair_batch.hpp)
+  std::vector<std::size_t> chunk_split_;  // the force loop's cut of a pass's chunks among the threads
   double time_ = 0.0;
   double max_displacement_sq_ = 0.0;  // since the last build, from the last kick_drift()
   bool force_rebuild_ = false;

@@ -6,6 +6,8 @@
 // (chunk_rows()). Each entry carries its contact history (tangential spring, seen from the row's grain;
 // rolling torque only when enabled); on a rebuild the history of every surviving pair is carried over by
 // permanent id, across spatial reordering too (negated when the pair changes rows).
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -21,6 +23,8 @@ class CellGrid {
   CellGrid() = default;
   CellGrid(const TankConfig& tank, double cutoff);
   std::uint32_t cell_of(double x, double y, double z) const;
+  // The x slice (cell column index ix) of a point: cell_of(x, y, z) / (ny nz).
+  int slice_of(double x) const { return std::clamp(static_cast<int>(std::floor(x / hx_)), 0, nx_ - 1); }
   int nx() const { return nx_; }
   int ny() const { return ny_; }
   int nz() const { return nz_; }
@@ -82,11 +86,28 @@ class NeighborList {
   std::uint8_t* touching_data() { return touch_.data(); }
   ShearHistory* shear_data() { return shear_.data(); }
   RollHistory* roll_data() { return roll_.data(); }  // null without a rolling history
-  // Rows per chunk of the force loop: every partner slot j of row i satisfies i < j < i + chunk_rows(), so
-  // chunk c (rows [c K, (c + 1) K)) writes only into chunks c and c + 1. Derived from the list alone.
+  // The partner window: every partner slot j of row i satisfies i < j < i + chunk_rows() (at least 256).
+  // Derived from the list alone; the uniform chunks have this many rows.
   std::uint32_t chunk_rows() const { return chunk_; }
-  // Recomputes chunk_rows() from the list (after build() and after a restored state).
-  void update_chunking();
+  // The force loop's chunks: chunk c holds rows [chunk_begin(c), chunk_begin(c + 1)), c < chunks(). Every
+  // partner of a row lies in the row's chunk or the next one, so chunk c writes only into chunks c and c + 1:
+  // the even chunks run in parallel, then the odd ones. A grain's sums follow the chunks' parity and its
+  // rows' order, never the thread count. Two cuts:
+  // - uniform (the default): chunks of chunk_rows() rows, a cut that follows the engine's own grain count;
+  // - on cell slices (set_chunks_on_cell_slices): chunk c holds the rows whose cell lies in the grid's x
+  // slice
+  //   s0 + c, with s0 the first slice holding a row rounded down to even. A chunk's parity is then its
+  //   slice's, the same in every engine over the same cell grid: two engines holding the same grain and its
+  //   partners (a run on ranks and the same run on one rank) add its terms in the same order. Needs the rows
+  //   in cell order (a build right after a spatial sort); a list whose rows are not falls back to uniform
+  //   chunks (chunks_follow_slices() false).
+  std::size_t chunks() const { return chunk_begin_.size() - 1; }
+  std::uint32_t chunk_begin(std::size_t c) const { return chunk_begin_[c]; }
+  void set_chunks_on_cell_slices(bool on) { slice_chunks_ = on; }
+  bool chunks_follow_slices() const { return slices_used_; }
+  // Recomputes the window and the chunks from the list (after build() and after a restored state). The cut on
+  // cell slices reads the rows' x at the list's build (`x_at_build`, one per row) in `grid`.
+  void update_chunking(const CellGrid& grid, const std::vector<double>& x_at_build);
   std::size_t bytes() const;
 
  private:
@@ -109,6 +130,9 @@ class NeighborList {
   void carry_in_histories(const ParticleStore& p, int nt, const std::vector<std::uint32_t>& old_slot_of_new);
   bool rolling_ = false;
   std::uint32_t chunk_ = 256;
+  std::vector<std::uint32_t> chunk_begin_{0};  // chunks() + 1 row boundaries
+  bool slice_chunks_ = false;                  // cut on cell slices where the rows allow it
+  bool slices_used_ = false;                   // the current chunks are the cell slices
   // Rebuild scratch, kept between builds: reusing the same buffers (and the list's own arrays) instead of
   // freeing and reallocating them every rebuild keeps the heap from growing with freed, still-resident
   // blocks. carry_*: the compact copy of the carried histories (build(), step 1).

@@ -55,6 +55,11 @@ struct DistributedDemOptions {
   // not the grains given to the constructor do: the coupling's drag and pressure forces, set per owned grain
   // between runs and migrating with it.
   bool held_force = false;
+  // Every rank's engine cuts its force loop on the cell grid's x slices (dem::EngineConfig
+  // ::chunks_on_cell_slices): a grain's sums are then in the same order on any rank count, and a run is
+  // bitwise the same as on one rank. false: runs of equal rows, the one-process engine's cut (the benchmark
+  // measures the slices' cost against it).
+  bool chunks_on_cell_slices = true;
 };
 
 struct DistributedDemStats {
