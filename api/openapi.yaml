@@ -689,7 +689,7 @@ components:
         memory_per_rank_bytes:
           type: number
           minimum: 0
-          description: 'memory of rank 0 of a run on ranks, the most of any rank (its share of the grains at 4 KiB each, every grain once more for the gathers, the whole fluid grid of a dam break); memory_bytes when ranks = 1'
+          description: 'memory of rank 0 of a run on ranks, the most of any rank (its share of the grains at 3 KiB each, every grain once more for the gathers, the whole fluid grid of a dam break); memory_bytes when ranks = 1'
         particle_steps: {type: number, minimum: 0, description: 'grains x dem_steps'}
         projected_cores: {type: integer, minimum: 1, description: 'numerics.ranks x numerics.threads (threads 0 counts as 1)'}
         projected_wall_s:

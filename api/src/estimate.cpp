@@ -14,11 +14,11 @@ namespace {
 // Per CFD cell ~40 doubles (velocities, fluxes, pressure, VOF fields, solver work vectors).
 constexpr double bytes_per_grain = 1024.0;
 // A grain held by a rank of a run on ranks (owned or ghost): the engine's ~1 KiB plus the buffers the DEM on
-// ranks keeps between migrations and gathers (its grains and contacts in three more forms, reused rather
-// than faulted in again). Measured: the full-width D1 packing (1.09 M grains) on 2 ranks held 2.03 GB on
-// rank 1 and 2.18 GB on rank 0, against 0.66 GB as one process: 3.7 KB per held grain; rounded up to 4 KiB.
-// Rank 0 also holds every grain once more (the gathered grains of an output: 26-33 doubles, 256 bytes).
-constexpr double bytes_per_grain_on_ranks = 4096.0;
+// ranks keeps between migrations (its grains and contacts as the owned set, the packed records sent and
+// received, the received set and the engine state built from it, reused rather than faulted in again; the
+// gathers share them). Measured: the full-width D1 packing (1.09 M grains) on 2 ranks after 4 min of its fill
+// held 1.55 GB on rank 1 and 1.81 GB on rank 0 (peak RSS), 2.8 KB per held grain; rounded up to 3 KiB.
+constexpr double bytes_per_grain_on_ranks = 3072.0;
 constexpr double gathered_bytes_per_grain = 256.0;
 constexpr double bytes_per_cell = 40.0 * 8.0;
 // Result file: a snapshot stores per grain position, velocity, radius and strip (8 doubles) and per cell

@@ -1,19 +1,26 @@
 // grainflow-bench-parallel-dem: the DEM on MPI ranks (parallel::DistributedDem) on the reference case, for
 // comparing R ranks × 1 thread with 1 rank × T threads. Prints CSV rows (header first) on rank 0:
 //   case,runner,grains,ranks,threads,grid,chunks,steps,rate,migrations,ghosts_mean,ghost_values_per_step,
-//   imbalance,migration_s,exchange_s,gather_grains_s,gather_state_s
-// rate: particle-steps per second over --steps steps after 10 untimed ones (the slowest rank's wall time);
-// runner: `engine` (dem::Engine::run on one process, printed with -np 1 only: today's one-process run) or
-// `ranks` (DistributedDem); chunks: the force loop's cut, `slices` (the cell grid's x slices: bitwise the
-// same on any rank count, the default of a run on ranks) or `rows` (runs of equal rows, the one-process
-// engine's cut; --chunks both prints a row of each, slices first, to measure what the slices cost);
-// ghosts_mean: ghost grains per rank at the end; ghost_values_per_step: doubles sent by all ranks per step in
-// the ghost updates (15 per ghost); imbalance: the worst max/mean work; migration_s, exchange_s: the slowest
-// rank's wall time in the timed steps' migrations and in the per-step ghost updates with their reduction (a
-// rank waiting for a slower one counts there); gather_grains_s, gather_state_s: the wall time of one gather
-// of all grains (an output's) and of the whole state (a checkpoint's) on rank 0 after the timed steps, the
-// mean of 3, the slowest rank's (0 on the engine row). Usage: mpirun -np R grainflow-bench-parallel-dem
-// [--case reference|1M] [--threads T] [--steps N]
+//   imbalance,migration_s,exchange_s,gather_grains_s,gather_state_s,peak_rss_mb,last_rank_rss_mb,
+//   last_rank_held
+// - rate: particle-steps per second over --steps steps after 10 untimed ones (the slowest rank's wall time);
+// - runner: `engine` (dem::Engine::run on one process, printed with -np 1 only: today's one-process run) or
+//   `ranks` (DistributedDem);
+// - chunks: the force loop's cut, `slices` (the cell grid's x slices: bitwise the same on any rank count, the
+//   default of a run on ranks) or `rows` (runs of equal rows, the one-process engine's cut); --chunks both
+//   prints a row of each, slices first, to measure what the slices cost;
+// - ghosts_mean: ghost grains per rank at the end; ghost_values_per_step: doubles sent by all ranks per step
+//   in the ghost updates (15 per ghost); imbalance: the worst max/mean work;
+// - migration_s, exchange_s: the slowest rank's wall time in the timed steps' migrations and in the per-step
+//   ghost updates with their reduction (a rank waiting for a slower one counts there);
+// - gather_grains_s, gather_state_s: the wall time of one gather of all grains (an output's) and of the whole
+//   state (a checkpoint's) on rank 0 after the timed steps, the mean of 3, the slowest rank's (0 on the
+//   engine row);
+// - peak_rss_mb: the largest peak resident memory of a rank (VmHWM, the process's peak so far: rank 0's
+//   includes the packing it read, and with --chunks both the second row's includes the first run);
+//   last_rank_rss_mb, last_rank_held: the last rank's peak and the grains it holds (owned and ghosts), for
+//   the memory per held grain.
+// Usage: mpirun -np R grainflow-bench-parallel-dem [--case reference|1M] [--threads T] [--steps N]
 //        [--grid PXxPY] [--chunks slices|rows|both]
 // The packing is the one `grainflow-bench dem` caches (GRAINFLOW_BENCH_CACHE or next to that binary, passed
 // here as --cache DIR when it is not the current directory); run that once first.
@@ -42,6 +49,18 @@ struct Options {
   std::string cache;
   std::string chunks = "slices";
 };
+
+// This process's peak resident memory so far (VmHWM), in MB; 0 where /proc is not there.
+double peak_rss_mb() {
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (!f) return 0.0;
+  char line[256];
+  double kb = 0.0;
+  while (std::fgets(line, sizeof line, f))
+    if (std::sscanf(line, "VmHWM: %lf kB", &kb) == 1) break;
+  std::fclose(f);
+  return kb / 1024.0;
+}
 
 double slowest(MPI_Comm comm, double seconds) {
   MPI_Allreduce(MPI_IN_PLACE, &seconds, 1, MPI_DOUBLE, MPI_MAX, comm);
@@ -78,17 +97,18 @@ void run(const Options& o) {
     std::printf(
         "case,runner,grains,ranks,threads,grid,chunks,steps,rate,migrations,ghosts_mean,ghost_values_per_"
         "step,"
-        "imbalance,migration_s,exchange_s,gather_grains_s,gather_state_s\n");
+        "imbalance,migration_s,exchange_s,gather_grains_s,gather_state_s,peak_rss_mb,last_rank_rss_mb,"
+        "last_rank_held\n");
   if (ranks == 1) {
     dem::Engine e(cfg, mats, grains);
     e.run(10);
     const auto t0 = Clock::now();
     e.run(steps);
     const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-    std::printf("%s,engine,%zu,1,%d,1x1,rows,%llu,%.6g,%llu,0,0,1,0,0,0,0\n", o.which.c_str(), n, o.threads,
-                static_cast<unsigned long long>(steps),
+    std::printf("%s,engine,%zu,1,%d,1x1,rows,%llu,%.6g,%llu,0,0,1,0,0,0,0,%.0f,%.0f,%zu\n", o.which.c_str(),
+                n, o.threads, static_cast<unsigned long long>(steps),
                 static_cast<double>(n) * static_cast<double>(steps) / s,
-                static_cast<unsigned long long>(e.stats().rebuilds));
+                static_cast<unsigned long long>(e.stats().rebuilds), peak_rss_mb(), peak_rss_mb(), n);
     std::fflush(stdout);
   }
   for (const bool slices : {true, false}) {
@@ -98,6 +118,7 @@ void run(const Options& o) {
     opt.px = o.px;
     opt.py = o.py;
     parallel::DistributedDem d(MPI_COMM_WORLD, cfg, mats, grains, opt);
+    if (o.chunks != "both") grains = dem::ParticleStore{};  // as a run does: the packing is not kept
     d.run(10);
     const std::uint64_t migrations0 = d.stats().migrations, sent0 = d.stats().ghost_values_sent;
     const double migration0 = d.stats().migration_s, exchange0 = d.stats().exchange_s;
@@ -123,14 +144,21 @@ void run(const Options& o) {
     for (int k = 0; k < gathers; ++k) (void)d.gather_state();
     const double gather_state_s =
         slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - g0).count()) / gathers;
+    const double rss = slowest(MPI_COMM_WORLD, peak_rss_mb());
+    double last[2] = {peak_rss_mb(),
+                      static_cast<double>(d.local_engine() ? d.local_engine()->particles().size() : 0)};
+    if (ranks > 1) {
+      if (rank == ranks - 1) MPI_Send(last, 2, MPI_DOUBLE, 0, 0, MPI_COMM_WORLD);
+      if (rank == 0) MPI_Recv(last, 2, MPI_DOUBLE, ranks - 1, 0, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    }
     if (rank == 0) {
-      std::printf("%s,ranks,%zu,%d,%d,%dx%d,%s,%llu,%.6g,%llu,%.0f,%.0f,%.3f,%.3f,%.3f,%.4f,%.4f\n",
-                  o.which.c_str(), n, ranks, o.threads, d.px(), d.py(),
-                  opt.chunks_on_cell_slices ? "slices" : "rows", static_cast<unsigned long long>(steps),
-                  static_cast<double>(n) * static_cast<double>(steps) / s,
-                  static_cast<unsigned long long>(d.stats().migrations - migrations0), ghosts / ranks,
-                  sent / static_cast<double>(steps), d.stats().worst_imbalance, migration_s, exchange_s,
-                  gather_grains_s, gather_state_s);
+      std::printf(
+          "%s,ranks,%zu,%d,%d,%dx%d,%s,%llu,%.6g,%llu,%.0f,%.0f,%.3f,%.3f,%.3f,%.4f,%.4f,%.0f,%.0f,%.0f\n",
+          o.which.c_str(), n, ranks, o.threads, d.px(), d.py(), opt.chunks_on_cell_slices ? "slices" : "rows",
+          static_cast<unsigned long long>(steps), static_cast<double>(n) * static_cast<double>(steps) / s,
+          static_cast<unsigned long long>(d.stats().migrations - migrations0), ghosts / ranks,
+          sent / static_cast<double>(steps), d.stats().worst_imbalance, migration_s, exchange_s,
+          gather_grains_s, gather_state_s, rss, last[0], last[1]);
       std::fflush(stdout);
     }
   }

@@ -401,24 +401,25 @@ void DistributedDem::distribute(const GrainSet& owned, const dem::ParticleStore&
   }
   const auto owned_idx = id_index(owned.grains);
   const auto pos_idx = id_index(positions);
+  // Per destination rank, the indices of the grains and contacts it receives (4 bytes each, where a copy of
+  // their records would be 200-260); the send buffer is then written rank by rank.
   grains_to_.resize(R);
   contacts_to_.resize(R);
   std::vector<int> grain_count(R, 0), contact_count(R, 0);
   for (const int r : dest) ++grain_count[static_cast<std::size_t>(r)];
-  const std::size_t record = grain_record_size(held_, 1);  // a typical one
   for (std::size_t r = 0; r < R; ++r) {
     grains_to_[r].clear();
-    grains_to_[r].reserve(static_cast<std::size_t>(grain_count[r]) * record);
+    grains_to_[r].reserve(static_cast<std::size_t>(grain_count[r]));
     contacts_to_[r].clear();
   }
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t k = dest_at[i]; k < dest_at[i + 1]; ++k)
-      append_grain(owned.grains, i, owned.wall.data() + i * wall_slots_, wall_slots_,
-                   grains_to_[static_cast<std::size_t>(dest[k])]);
+      grains_to_[static_cast<std::size_t>(dest[k])].push_back(static_cast<std::uint32_t>(i));
   // A contact goes where both its grains go. Its lower id a is owned here; b is owned here too or a ghost
   // whose position this rank holds.
   std::vector<int>& db = d;
-  for (const ContactRecord& c : owned.contacts) {
+  for (std::size_t ci = 0; ci < owned.contacts.size(); ++ci) {
+    const ContactRecord& c = owned.contacts[ci];
     const std::int64_t ia = find_slot(owned_idx, c.a);
     if (ia < 0) continue;
     const std::int64_t ib = find_slot(owned_idx, c.b);
@@ -435,24 +436,22 @@ void DistributedDem::distribute(const GrainSet& owned, const dem::ParticleStore&
     for (std::size_t k = dest_at[a]; k < dest_at[a + 1]; ++k) {
       const int r = dest[k];
       if (std::find(db.begin(), db.end(), r) != db.end()) {
-        append_contact(c, contacts_to_[static_cast<std::size_t>(r)]);
+        contacts_to_[static_cast<std::size_t>(r)].push_back(static_cast<std::uint32_t>(ci));
         ++contact_count[static_cast<std::size_t>(r)];
       }
     }
   }
-  // One buffer per destination: grain count, grain records, contact count, contact records.
+  // One block per destination: grain count, grain records, contact count, contact records.
   std::vector<double>& send = send_buffer_;
   send.clear();
-  std::size_t total = 0;
-  for (std::size_t r = 0; r < R; ++r) total += 2 + grains_to_[r].size() + contacts_to_[r].size();
-  send.reserve(total);
   std::vector<int> send_counts(R);
   for (std::size_t r = 0; r < R; ++r) {
     const std::size_t before = send.size();
     send.push_back(grain_count[r]);
-    send.insert(send.end(), grains_to_[r].begin(), grains_to_[r].end());
+    for (const std::uint32_t i : grains_to_[r])
+      append_grain(owned.grains, i, owned.wall.data() + i * wall_slots_, wall_slots_, send);
     send.push_back(contact_count[r]);
-    send.insert(send.end(), contacts_to_[r].begin(), contacts_to_[r].end());
+    for (const std::uint32_t ci : contacts_to_[r]) append_contact(owned.contacts[ci], send);
     send_counts[r] = static_cast<int>(send.size() - before);
   }
   std::vector<int> recv_counts(R);
@@ -712,14 +711,14 @@ dem::ParticleStore DistributedDem::gather_grains() const {
 }
 
 void DistributedDem::gather_grains(dem::ParticleStore& out) const {
-  std::vector<double>& mine = gather_mine_;
+  std::vector<double>& mine = send_buffer_;
   mine.clear();
   const std::size_t record = grain_record_size(held_, 0);  // no wall slots in these records
   mine.reserve(owned_slot_.size() * record);
   if (engine_)
     for (std::uint32_t s : owned_slot_) append_grain(engine_->particles(), s, nullptr, 0, mine);
   Layout l;
-  gather_on_root(comm_, rank_, size_, mine, l, gather_all_);
+  gather_on_root(comm_, rank_, size_, mine, l, recv_buffer_);
   GrainSet set;
   set.grains = std::move(out);
   clear_grains(set);
@@ -729,8 +728,8 @@ void DistributedDem::gather_grains(dem::ParticleStore& out) const {
     return;
   }
   reserve_grains(set, static_cast<std::size_t>(l.total) / record);
-  const double* const end = gather_all_.data() + l.total;
-  for (const double* in = gather_all_.data(); in < end;) in = read_grain(in, set);
+  const double* const end = recv_buffer_.data() + l.total;
+  for (const double* in = recv_buffer_.data(); in < end;) in = read_grain(in, set);
   std::vector<std::uint32_t> order(set.grains.size());
   std::iota(order.begin(), order.end(), 0U);
   std::sort(order.begin(), order.end(),
@@ -740,13 +739,13 @@ void DistributedDem::gather_grains(dem::ParticleStore& out) const {
 }
 
 dem::EngineState DistributedDem::gather_state() const {
-  GrainSet& owned = gather_owned_;
+  GrainSet& owned = owned_buffer_;
   owned_set(owned);
-  std::vector<double>& mine = gather_mine_;
+  std::vector<double>& mine = send_buffer_;
   mine.clear();
   append_grain_block(owned, mine);
   Layout l;
-  gather_on_root(comm_, rank_, size_, mine, l, gather_all_);
+  gather_on_root(comm_, rank_, size_, mine, l, recv_buffer_);
   if (rank_ != 0) return {};
   GrainSet set;
   set.wall_slots = wall_slots_;
@@ -755,7 +754,7 @@ dem::EngineState DistributedDem::gather_state() const {
   // address space touches no memory.
   reserve_grains(set, static_cast<std::size_t>(l.total) / grain_record_size(held_, 0));
   for (int r = 0; r < size_; ++r)
-    read_grain_block(gather_all_.data() + l.displs[static_cast<std::size_t>(r)], set);
+    read_grain_block(recv_buffer_.data() + l.displs[static_cast<std::size_t>(r)], set);
   dem::EngineState clock;
   clock.gate = gate_;
   clock.time = time_;

@@ -41,7 +41,7 @@ struct SpecEstimate {
   // A run on numerics.ranks MPI ranks (docs/parallel.md): memory_per_rank_bytes is rank 0's, the most of any
   // rank. Each rank holds its share of the grains and its ghosts, the grains within the ghost width G = d_max
   // + skin of a cut, all cuts counted along x over the column at the start, l0 long (the cuts follow the
-  // grains, which then spread; the automatic rank grid cuts no more area than that): 4 KiB per held grain
+  // grains, which then spread; the automatic rank grid cuts no more area than that): 3 KiB per held grain
   // (measured, estimate.cpp) x grains (1 / ranks + 2 G / l0), at most all. Rank 0 adds every grain once
   // (the gathered grains of an output) and, for a dam break, the whole fluid grid.
   std::int64_t ranks = 1;

@@ -193,13 +193,13 @@ class DistributedDem {
     std::vector<double> buffer;
   };
   std::vector<Partner> send_, recv_;
-  // The migration's buffers, kept between migrations (their memory is reused, not faulted in again).
-  std::vector<std::vector<double>> grains_to_, contacts_to_;
-  std::vector<double> send_buffer_, recv_buffer_;
-  GrainSet owned_buffer_, local_;
-  // The gathers' buffers (outputs and checkpoints), kept between calls for the same reason.
-  mutable std::vector<double> gather_mine_, gather_all_;
-  mutable GrainSet gather_owned_;
+  // The migration's buffers, kept between migrations: their memory is reused, not faulted in again. The
+  // gathers (outputs and checkpoints) use the same ones, never while a migration does: the owned set, this
+  // rank's records (send) and all ranks' records on rank 0 (receive).
+  std::vector<std::vector<std::uint32_t>> grains_to_, contacts_to_;  // per rank: owned indices, contacts
+  mutable std::vector<double> send_buffer_, recv_buffer_;
+  mutable GrainSet owned_buffer_;
+  GrainSet local_;
   dem::EngineState state_;
   std::uint64_t reorders_seen_ = ~std::uint64_t{0};
   std::uint64_t migrations_since_recut_ = 0;
