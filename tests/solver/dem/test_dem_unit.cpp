@@ -48,12 +48,20 @@ TEST(DemPairConstants, InvalidMaterialsAreRejectedWithTheirName) {
   EXPECT_THROW(set.validate(), std::invalid_argument);
 }
 
-TEST(DemNeighborList, MatchesBruteForceWithPeriodicY) {
+namespace {
+// A slab periodic in y, 4 mm wide and 10 mm tall.
+TankConfig periodic_slab(double length) {
   TankConfig tank;
-  tank.length = 0.01;
+  tank.length = length;
   tank.width = 0.004;
   tank.height = 0.01;
   tank.periodic_y = true;
+  return tank;
+}
+}  // namespace
+
+TEST(DemNeighborList, MatchesBruteForceWithPeriodicY) {
+  const TankConfig tank = periodic_slab(0.01);
   ParticleStore p;
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> ux(0.0, tank.length), uy(0.0, tank.width), uz(0.0, tank.height),
@@ -89,11 +97,7 @@ TEST(DemNeighborList, MatchesBruteForceWithPeriodicY) {
 // s0 + c (s0 even), and every partner lies in its row's chunk or the next one; rows out of cell order fall
 // back to runs of chunk_rows() rows.
 TEST(DemNeighborList, ChunksOnCellSlicesFollowTheSlicesOfSortedRows) {
-  TankConfig tank;
-  tank.length = 0.02;
-  tank.width = 0.004;
-  tank.height = 0.01;
-  tank.periodic_y = true;
+  const TankConfig tank = periodic_slab(0.02);
   ParticleStore p;
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> ux(0.003, 0.017), uy(0.0, 0.004), uz(0.0, 0.01), ur(3e-4, 5e-4);
