@@ -32,20 +32,23 @@ constexpr double bytes_per_series_row = 16.0 * 8.0;
 // machine: the whole D1 paper-resolution run on 2 threads, list rebuilds, walls, gate and outputs included,
 // 9.47e6 particle-steps/s, so 4.735e6 per core (docs/validation.md, "Time to solution"); the coupling adds
 // 3 % at paper resolution (S1: void fraction, forces and fluid 128 s beside 3771 s of DEM). On ranks each
-// rank computes its share of the grains and its ghosts (compute_share below) and pays the migrations: 4.8 us
-// per grain it holds, one migration every 122 steps (docs/scaling.md, "A scaling model").
+// rank computes its share of the grains and its ghosts (held_share below), a ghost at 0.47 of a grain's cost
+// (a rank's list leaves out the pairs of two ghosts; measured, docs/scaling.md "A scaling model"), and pays
+// the migrations: 3.0 us per grain it holds, one migration every 122 steps.
 constexpr double particle_steps_per_core_s = 9.47e6 / 2.0;
 constexpr double coupling_overhead = 1.03;
-constexpr double migration_s_per_grain_step = 4.8e-6 / 122.0;
+constexpr double migration_s_per_grain_step = 3.0e-6 / 122.0;
+constexpr double ghost_compute_weight = 0.47;
 
 double cells_along(double length, double cell) {
   return std::max(1.0, std::round(length / cell));
 }
 
-// The grains a rank computes, as a share of all: its own and its ghosts. The rank grid px x py = ranks with
-// the least cut length over the column (l0 x width), as DistributedDem chooses it; the ghosts of a cut are
-// the grains within the ghost width G on either side, 2 G x cut length x h0 at phi0, shared by the ranks.
-double compute_share(const JobSpec& s, const SpecEstimate& e) {
+// The grains a rank holds, as a share of all: its own and its ghosts, these counted `ghost_weight` times.
+// The rank grid px x py = ranks with the least cut length over the column (l0 x width), as DistributedDem
+// chooses it; the ghosts of a cut are the grains within the ghost width G on either side, 2 G x cut length
+// x h0 at phi0, shared by the ranks.
+double held_share(const JobSpec& s, const SpecEstimate& e, double ghost_weight) {
   const auto ranks = static_cast<double>(e.ranks);
   if (e.ranks <= 1) return 1.0;
   const double l = s.column.l0, w = s.tank.width;
@@ -53,7 +56,7 @@ double compute_share(const JobSpec& s, const SpecEstimate& e) {
   for (std::int64_t px = 1; px <= e.ranks; ++px)
     if (e.ranks % px == 0)
       cut = std::min(cut, static_cast<double>(px - 1) * w + static_cast<double>(e.ranks / px - 1) * l);
-  return std::min(1.0, 1.0 / ranks + 2.0 * e.ghost_width * cut / (ranks * l * w));
+  return std::min(1.0, 1.0 / ranks + ghost_weight * 2.0 * e.ghost_width * cut / (ranks * l * w));
 }
 
 }  // namespace
@@ -134,10 +137,12 @@ SpecEstimate estimate(const JobSpec& s) {
   e.projected_cores = e.ranks * std::max<std::int64_t>(1, s.numerics.threads);
   if (e.grains > 0 && kind == scenario_kind::collapse) {
     const auto threads = static_cast<double>(std::max<std::int64_t>(1, s.numerics.threads));
-    const double grains_per_rank = static_cast<double>(e.grains) * compute_share(s, e);
-    const double step_s =
-        grains_per_rank / (particle_steps_per_core_s * threads) * (e.solves_fluid ? coupling_overhead : 1.0) +
-        (e.ranks > 1 ? grains_per_rank * migration_s_per_grain_step : 0.0);
+    const auto grains = static_cast<double>(e.grains);
+    const double computed_per_rank = grains * held_share(s, e, ghost_compute_weight);
+    const double held_per_rank = grains * held_share(s, e, 1.0);
+    const double step_s = computed_per_rank / (particle_steps_per_core_s * threads) *
+                              (e.solves_fluid ? coupling_overhead : 1.0) +
+                          (e.ranks > 1 ? held_per_rank * migration_s_per_grain_step : 0.0);
     e.projected_wall_s = step_s * static_cast<double>(e.dem_steps);
   }
   const double end_T = e.end_time / e.time_scale;

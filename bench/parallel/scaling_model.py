@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The DEM's scaling model on R cores (docs/scaling.md, "The DEM on MPI ranks: a scaling model").
 
-Per step and rank: compute (owned + ghost grains at the measured per-core rate, scaled by the imbalance),
+Per step and rank: compute (owned grains, and ghosts at the measured fraction of a grain's cost, at the
+measured per-core rate, scaled by the imbalance),
 the ghost update (latency per neighbour message + 15 doubles per ghost over the bandwidth, one allreduce),
 and the migrations (the measured cost per grain, every M steps). The ghost count of a box comes from the
 ghost layer's volume: ghost width G x the box's inner perimeter x the deposit height x phi / grain volume.
@@ -9,15 +10,25 @@ Inputs marked "measured" come from grainflow-bench-parallel-dem and the slow MPI
 and bandwidth are assumptions (an InfiniBand-class cluster). Prints the rows of the table in the docs.
 
 Usage: python3 bench/parallel/scaling_model.py [--latency-us A] [--bandwidth-gbs B] [--migration-factor F]
+                                              [--ghost-weight W]
 """
 import argparse
 import math
 
 # Measured on this machine (commands in docs/scaling.md).
 RATE_PER_CORE = 13.3e6      # particle-steps/s, 1 thread, reference case (grainflow-bench dem --threads 1)
-MIGRATION_S_PER_GRAIN = 4.8e-6  # s per grain held (owned + ghost), 2 ranks (grainflow-bench-parallel-dem)
+# s per grain held (owned + ghost) per migration, its re-cut included: the reference slab on 2 ranks,
+# migration_s 0.331-0.339 s for 5 migrations of 22 332 held grains (grainflow-bench-parallel-dem). The re-cut
+# sums binned work over the ranks, so this cost does not grow with the grains of other ranks.
+MIGRATION_S_PER_GRAIN = 3.0e-6
 STEPS_PER_MIGRATION = 122   # 700 migrations in 85140 steps through a collapse to T = 8 (slow MPI test)
 IMBALANCE = 1.10            # measured worst 1.05-1.06 on 4 ranks; 1.10 assumed for many more boxes
+# A ghost's compute relative to an owned grain's, the pairs of two ghosts left out of the list: the reference
+# slab cut across y into two 2 mm boxes (21 742 owned grains and 21 068 ghosts per rank) computes in 0.738 of
+# the time with those pairs evaluated (mean of five pairs of runs, grainflow-bench-parallel-dem --grid 1x2
+# --ghost-pairs out|in), so a ghost costs (0.738 (owned + ghosts) - owned) / ghosts = 0.47 of a grain (1.0
+# with the pairs evaluated).
+GHOST_WEIGHT = 0.47
 
 # The paper-resolution D1 column, full width (docs/scaling.md "Grain counts and memory").
 D = 0.8e-3                  # grain diameter (m)
@@ -49,7 +60,7 @@ def rank_grid(ranks, length, width):
     return best[1], best[2]
 
 
-def model(grains, width, ranks, latency, bandwidth, grid=None, migration_factor=1.0):
+def model(grains, width, ranks, latency, bandwidth, grid=None, migration_factor=1.0, ghost_weight=GHOST_WEIGHT):
     """Seconds per step on `ranks` single-thread ranks, and the pieces, for the column l0 x h0 x width."""
     px, py = grid if grid else rank_grid(ranks, L0, width)
     # Boxes over the column (the cuts follow the grains): inner faces only; a box has up to 2 along x and
@@ -60,7 +71,7 @@ def model(grains, width, ranks, latency, bandwidth, grid=None, migration_factor=
     ghost_volume = G * H0 * (faces_x * by + faces_y * bx) + (faces_x * faces_y) * G * G * H0
     ghosts = ghost_volume * PHI / grain_volume()
     owned = grains / ranks
-    compute = (owned + ghosts) / RATE_PER_CORE * IMBALANCE
+    compute = (owned + ghost_weight * ghosts) / RATE_PER_CORE * IMBALANCE
     neighbours = (3 if px > 1 else 1) * (3 if py > 1 else 1) - 1
     exchange = neighbours * latency + 15 * 8 * ghosts / bandwidth + math.ceil(math.log2(max(ranks, 2))) * latency
     migration = migration_factor * MIGRATION_S_PER_GRAIN * (owned + ghosts) / STEPS_PER_MIGRATION
@@ -76,6 +87,8 @@ def main():
     ap.add_argument("--bandwidth-gbs", type=float, default=10.0)
     ap.add_argument("--migration-factor", type=float, default=1.0,
                     help="scale the measured migration cost (e.g. 0.1: moving only the grains that cross)")
+    ap.add_argument("--ghost-weight", type=float, default=GHOST_WEIGHT,
+                    help="a ghost's compute relative to a grain's (1.0: the pairs of two ghosts evaluated)")
     a = ap.parse_args()
     lat, bw = a.latency_us * 1e-6, a.bandwidth_gbs * 1e9
     slab = model(43484, 0.004, 2, lat, bw)
@@ -83,7 +96,7 @@ def main():
     print("cores,grid,grains_per_rank,ghosts_per_rank,compute_ms,exchange_ms,migration_ms,step_ms,"
           "efficiency,D1_T10_min,S1_min")
     for ranks in (16, 64, 256):
-        m = model(1.09e6, 0.1, ranks, lat, bw, None, a.migration_factor)
+        m = model(1.09e6, 0.1, ranks, lat, bw, None, a.migration_factor, a.ghost_weight)
         d1 = m["step"] * STEPS_D1 / 60.0
         print(f"{ranks},{m['px']}x{m['py']},{m['owned']:.0f},{m['ghosts']:.0f},{1e3 * m['compute']:.3f},"
               f"{1e3 * m['exchange']:.3f},{1e3 * m['migration']:.3f},{1e3 * m['step']:.3f},"

@@ -64,6 +64,31 @@ std::vector<double> quantile_planes(const ParticleStore& p, const std::vector<do
   return planes;
 }
 
+// Planes at the quantiles k W / boxes of a histogram of bins of width `bin`: within the bin where the running
+// sum reaches the target, at the fraction of the bin's work that reaches it.
+std::vector<double> histogram_planes(const std::vector<double>& bins, double bin, int boxes, double extent) {
+  const double total = std::accumulate(bins.begin(), bins.end(), 0.0);
+  std::vector<double> planes(static_cast<std::size_t>(boxes) + 1, 0.0);
+  planes.back() = extent;
+  double sum = 0.0;
+  std::size_t b = 0;
+  for (int k = 1; k < boxes; ++k) {
+    const double target = total * k / boxes;
+    while (b < bins.size() && sum + bins[b] < target) sum += bins[b++];
+    double plane = extent;
+    if (b < bins.size())
+      plane = (static_cast<double>(b) + (bins[b] > 0.0 ? (target - sum) / bins[b] : 0.0)) * bin;
+    planes[static_cast<std::size_t>(k)] = std::min(plane, extent);
+  }
+  return planes;
+}
+
+std::size_t bin_of(double v, double bin, std::size_t bins) {
+  const double k = std::floor(v / bin);
+  if (!(k > 0.0)) return 0;  // below the origin, or NaN
+  return std::min(static_cast<std::size_t>(k), bins - 1);
+}
+
 int slab_of(const std::vector<double>& planes, double v) {
   const auto it = std::upper_bound(planes.begin() + 1, planes.end() - 1, v);
   return static_cast<int>(it - (planes.begin() + 1));
@@ -99,6 +124,34 @@ DomainCuts balanced_cuts(const ParticleStore& p, const std::vector<double>& work
   DomainCuts cuts;
   cuts.x = quantile_planes(p, p.x, work, opt.px, tank.length);
   cuts.y = quantile_planes(p, p.y, work, opt.py, tank.width);
+  constrain(cuts.x, tank.length, opt.min_width, opt.snap);
+  constrain(cuts.y, tank.width, opt.min_width, opt.snap);
+  return cuts;
+}
+
+WorkHistograms work_histograms(const TankConfig& tank, double bin_width) {
+  if (!(bin_width > 0.0)) throw std::invalid_argument("domain cuts: the histogram bin width must be > 0 m");
+  constexpr double kMaxBins = 65536.0;
+  WorkHistograms h;
+  const double nx = std::clamp(std::ceil(tank.length / bin_width), 1.0, kMaxBins);
+  const double ny = std::clamp(std::ceil(tank.width / bin_width), 1.0, kMaxBins);
+  h.bin_x = tank.length / nx;
+  h.bin_y = tank.width / ny;
+  h.x.assign(static_cast<std::size_t>(nx), 0.0);
+  h.y.assign(static_cast<std::size_t>(ny), 0.0);
+  return h;
+}
+
+void add_work(WorkHistograms& h, double x, double y, double work) {
+  h.x[bin_of(x, h.bin_x, h.x.size())] += work;
+  h.y[bin_of(y, h.bin_y, h.y.size())] += work;
+}
+
+DomainCuts histogram_cuts(const WorkHistograms& h, const TankConfig& tank, const DomainCutOptions& opt) {
+  check_options(tank, opt);
+  DomainCuts cuts;
+  cuts.x = histogram_planes(h.x, h.bin_x, opt.px, tank.length);
+  cuts.y = histogram_planes(h.y, h.bin_y, opt.py, tank.width);
   constrain(cuts.x, tank.length, opt.min_width, opt.snap);
   constrain(cuts.y, tank.width, opt.min_width, opt.snap);
   return cuts;

@@ -89,9 +89,11 @@ EngineConfig resolve_time_step(EngineConfig cfg, const MaterialSet& mats, const 
   return cfg;
 }
 
-Engine::Engine(const EngineConfig& cfg, const MaterialSet& mats, ParticleStore particles)
+Engine::Engine(const EngineConfig& cfg, const MaterialSet& mats, ParticleStore particles,
+               std::vector<std::uint8_t> ghost_by_slot)
     : cfg_(resolve_time_step(cfg, mats, particles)), mats_(mats), p_(std::move(particles)), gate_(cfg.gate) {
   set_up();
+  set_ghost_grains(std::move(ghost_by_slot));
   rebuild(cfg_.reorder_every > 0);
   if (rolling_) enable_rolling_history();
   compute_forces_setup_ = true;
@@ -201,6 +203,13 @@ void Engine::check_domain() {
   }
 }
 
+void Engine::set_ghost_grains(std::vector<std::uint8_t> by_slot) {
+  if (!by_slot.empty() && by_slot.size() != p_.size())
+    throw std::invalid_argument("DEM engine: " + std::to_string(by_slot.size()) + " ghost flags for " +
+                                std::to_string(p_.size()) + " grains");
+  ghost_ = std::move(by_slot);
+}
+
 void Engine::rebuild(bool reorder) {
   std::vector<std::uint32_t> order;
   if (reorder) {
@@ -234,10 +243,14 @@ void Engine::rebuild(bool reorder) {
     std::vector<std::uint8_t> held(order.size());
     for (std::size_t k = 0; k < order.size(); ++k) held[k] = wall_held_[order[k]];
     wall_held_.swap(held);
+    if (!ghost_.empty()) {
+      for (std::size_t k = 0; k < order.size(); ++k) held[k] = ghost_[order[k]];
+      ghost_.swap(held);
+    }
     ++stats_.reorders;
     builds_since_reorder_ = 0;
   }
-  nl_.build(p_, cfg_.tank, grid_, cfg_.skin, threads(), order);
+  nl_.build(p_, cfg_.tank, grid_, cfg_.skin, threads(), order, ghost_.empty() ? nullptr : ghost_.data());
   x0_ = p_.x;
   y0_ = p_.y;
   z0_ = p_.z;

@@ -278,6 +278,7 @@ void Engine::apply_state(const EngineState& s) {
   for (std::size_t k = 0; k < s.wall_history.size(); ++k)
     split_history(s.wall_history[k], wall_history_arrays(), k);
   mark_held_walls();
+  ghost_.clear();
   x0_ = s.x0;
   y0_ = s.y0;
   z0_ = s.z0;

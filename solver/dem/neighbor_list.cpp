@@ -85,13 +85,14 @@ void make_room(std::vector<T>& v, std::size_t n) {
 // A rebuild in five phases (each below): carry the non-empty histories out, bin the grains into cells, find
 // each row's partners, lay the rows out as the new list, carry the histories back in.
 void NeighborList::build(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid, double skin,
-                         int threads, const std::vector<std::uint32_t>& old_slot_of_new) {
+                         int threads, const std::vector<std::uint32_t>& old_slot_of_new,
+                         const std::uint8_t* ghost) {
   const std::size_t n = p.size();
   const int nt = std::max(1, threads);
   const bool have_old = !offsets_.empty() && rows() == n;
   if (have_old) carry_out_histories(n, nt);
   bin_into_cells(p, grid);
-  find_row_partners(p, tank, grid, skin, nt);
+  find_row_partners(p, tank, grid, skin, nt, ghost);
   lay_out_rows(n, nt);
   if (have_old) carry_in_histories(p, nt, old_slot_of_new);
   id_ = p.id;
@@ -143,9 +144,10 @@ void NeighborList::bin_into_cells(const ParticleStore& p, const CellGrid& grid) 
 }
 
 // Row i's partners j > i within r_i + r_j + skin, from the 27 (or fewer) cells around i's, appended to `out`
-// in cell order.
+// in cell order; none that is flagged in `ghost` when i is.
 void NeighborList::append_row_partners(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid,
-                                       double skin, std::size_t i, std::vector<std::uint32_t>& out) const {
+                                       double skin, std::size_t i, const std::uint8_t* ghost,
+                                       std::vector<std::uint32_t>& out) const {
   const int nx = grid.nx_, ny = grid.ny_, nz = grid.nz_;
   const bool periodic = tank.periodic_y;
   const double period = tank.width;
@@ -159,6 +161,7 @@ void NeighborList::append_row_partners(const ParticleStore& p, const TankConfig&
   const int iz = static_cast<int>((c / static_cast<std::uint32_t>(ny)) % static_cast<std::uint32_t>(nz));
   const int ix = static_cast<int>(c / static_cast<std::uint32_t>(ny * nz));
   const double xi = p.x[i], yi = p.y[i], zi = p.z[i], ri = p.radius[i];
+  const std::uint8_t* skip = ghost && ghost[i] ? ghost : nullptr;
   for (int dz = -1; dz <= 1; ++dz) {
     const int jz = iz + dz;
     if (jz < 0 || jz >= nz) continue;
@@ -176,6 +179,7 @@ void NeighborList::append_row_partners(const ParticleStore& p, const TankConfig&
         for (std::uint32_t k = cell_start_[cc]; k < cell_start_[cc + 1]; ++k) {
           const std::uint32_t j = cell_items_[k];
           if (j <= i) continue;  // half list: the pair belongs to its lower slot's row
+          if (skip && skip[j]) continue;
           const double ddx = xi - p.x[j];
           double ddy = yi - p.y[j];
           if (periodic) ddy = minimum_image(ddy, period);
@@ -192,7 +196,7 @@ void NeighborList::append_row_partners(const ParticleStore& p, const TankConfig&
 // in order; thread 0 writes straight into j_ (its old entries are no longer needed: the carried histories
 // were copied out).
 void NeighborList::find_row_partners(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid,
-                                     double skin, int nt) {
+                                     double skin, int nt, const std::uint8_t* ghost) {
   const std::size_t n = p.size();
   counts_.assign(n, 0);
   if (buf_.size() < static_cast<std::size_t>(nt)) buf_.resize(static_cast<std::size_t>(nt));
@@ -210,7 +214,7 @@ void NeighborList::find_row_partners(const ParticleStore& p, const TankConfig& t
     out.clear();
     for (std::size_t i = b; i < e; ++i) {
       const std::size_t before = out.size();
-      append_row_partners(p, tank, grid, skin, i, out);
+      append_row_partners(p, tank, grid, skin, i, ghost, out);
       counts_[i] = static_cast<std::uint32_t>(out.size() - before);
     }
   }

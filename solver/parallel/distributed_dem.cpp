@@ -277,29 +277,22 @@ void DistributedDem::destinations(double x, double y, std::vector<int>& out) con
 }
 
 void DistributedDem::recut(const std::vector<double>& xyw) {
-  cuts_ = gathered_balanced_cuts(xyw, cut_opt_);
+  cuts_ = balanced_cuts_over_ranks(xyw, cut_opt_);
   ++stats_.recuts;
   migrations_since_recut_ = 0;
 }
 
-dem::DomainCuts DistributedDem::gathered_balanced_cuts(const std::vector<double>& xyw,
-                                                       const dem::DomainCutOptions& opt) const {
-  const int mine = static_cast<int>(xyw.size());
-  std::vector<int> counts(static_cast<std::size_t>(size_));
-  MPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
-  const Layout l = layout_of(counts);
-  std::vector<double> all(static_cast<std::size_t>(l.total));
-  MPI_Allgatherv(xyw.data(), mine, MPI_DOUBLE, all.data(), l.counts.data(), l.displs.data(), MPI_DOUBLE,
-                 comm_);
-  dem::ParticleStore p;  // positions and ids only: what balanced_cuts reads
-  std::vector<double> work;
-  for (std::size_t k = 0; k + 3 < all.size(); k += 4) {
-    p.x.push_back(all[k]);
-    p.y.push_back(all[k + 1]);
-    p.id.push_back(static_cast<std::uint32_t>(all[k + 2]));
-    work.push_back(all[k + 3]);
-  }
-  return dem::balanced_cuts(p, work, cfg_.tank, opt);
+dem::DomainCuts DistributedDem::balanced_cuts_over_ranks(const std::vector<double>& xyw,
+                                                         const dem::DomainCutOptions& opt) const {
+  dem::WorkHistograms h = dem::work_histograms(cfg_.tank, ghost_width_ / 16.0);
+  for (std::size_t k = 0; k + 3 < xyw.size(); k += 4) dem::add_work(h, xyw[k], xyw[k + 1], xyw[k + 3]);
+  // The work is whole numbers (1 + list entries): the sums are exact, the same in any order.
+  std::vector<double> bins(h.x);
+  bins.insert(bins.end(), h.y.begin(), h.y.end());
+  MPI_Allreduce(MPI_IN_PLACE, bins.data(), static_cast<int>(bins.size()), MPI_DOUBLE, MPI_SUM, comm_);
+  std::copy_n(bins.begin(), h.x.size(), h.x.begin());
+  std::copy(bins.begin() + static_cast<std::ptrdiff_t>(h.x.size()), bins.end(), h.y.begin());
+  return dem::histogram_cuts(h, cfg_.tank, opt);
 }
 
 double DistributedDem::work_imbalance() const {
@@ -325,7 +318,7 @@ dem::DomainCuts DistributedDem::balanced_cuts_now(double min_width, double snap)
   dem::DomainCutOptions opt = cut_opt_;
   opt.min_width = std::max(min_width, ghost_width_);
   opt.snap = snap;
-  return gathered_balanced_cuts(xyw, opt);
+  return balanced_cuts_over_ranks(xyw, opt);
 }
 
 void DistributedDem::set_fixed_cuts(std::vector<double> x, std::vector<double> y) {
@@ -365,24 +358,24 @@ void DistributedDem::owned_set(GrainSet& set) const {
   if (held_ && !set.grains.held_force_enabled()) set.grains.enable_held_force();
   if (!engine_) return;
   const dem::ParticleStore& p = engine_->particles();
-  reserve_grains(set, owned_slot_.size());
-  std::vector<double> record;
-  std::vector<dem::ContactHistory> wall(wall_slots_);
-  for (std::uint32_t slot : owned_slot_) {
-    for (std::size_t w = 0; w < wall_slots_; ++w) wall[w] = engine_->wall_history_at(slot, w);
-    record.clear();
-    append_grain(p, slot, wall.data(), wall_slots_, record);
-    read_grain(record.data(), set);
-  }
-  // The touching contacts whose lower id this rank owns, from the engine's list (its rows are the slots).
+  append_grains_at(p, owned_slot_, set);
+  set.wall.resize(owned_slot_.size() * wall_slots_);
+  for (std::size_t k = 0; k < owned_slot_.size(); ++k)
+    for (std::size_t w = 0; w < wall_slots_; ++w) {
+      const dem::ContactHistory h = engine_->wall_history_at(owned_slot_[k], w);
+      set.wall[k * wall_slots_ + w] = h.empty() ? dem::ContactHistory{} : h;  // as a record reads it
+    }
+  // The touching contacts whose lower id this rank owns, from the engine's list (its rows are the slots;
+  // owned_mask_ is per slot, kept by map_slots() through the engine's reorders).
   const dem::NeighborList& nl = engine_->neighbors();
   for (std::size_t i = 0; i < nl.rows(); ++i)
     for (std::uint32_t k = nl.begin(i); k < nl.end(i); ++k) {
       if (nl.history_empty(k)) continue;
-      const std::uint32_t row = p.id[i], partner = p.id[nl.neighbor(k)];
-      const ContactRecord c = row < partner ? ContactRecord{row, partner, nl.history(k)}
-                                            : ContactRecord{partner, row, negated(nl.history(k))};
-      if (std::binary_search(owned_ids_.begin(), owned_ids_.end(), c.a)) set.contacts.push_back(c);
+      const std::uint32_t j = nl.neighbor(k);
+      const bool row_lower = p.id[i] < p.id[j];
+      if (!owned_mask_[row_lower ? i : j]) continue;
+      set.contacts.push_back(row_lower ? ContactRecord{p.id[i], p.id[j], nl.history(k)}
+                                       : ContactRecord{p.id[j], p.id[i], negated(nl.history(k))});
     }
 }
 
@@ -520,7 +513,13 @@ void DistributedDem::distribute(const GrainSet& owned, const dem::ParticleStore&
   if (local.grains.size() == 0) {
     engine_.reset();
   } else if (fresh) {
-    engine_ = std::make_unique<dem::Engine>(cfg_, mats_, std::move(local.grains));
+    std::vector<std::uint8_t> ghost;
+    if (opt_.ghost_pairs_left_out) {
+      ghost.resize(local.grains.size());
+      for (std::size_t i = 0; i < ghost.size(); ++i)
+        ghost[i] = std::binary_search(owned_ids_.begin(), owned_ids_.end(), local.grains.id[i]) ? 0 : 1;
+    }
+    engine_ = std::make_unique<dem::Engine>(cfg_, mats_, std::move(local.grains), std::move(ghost));
   } else {
     dem::EngineState clock;
     clock.gate = gate_;
@@ -535,6 +534,11 @@ void DistributedDem::distribute(const GrainSet& owned, const dem::ParticleStore&
   }
   reorders_seen_ = ~std::uint64_t{0};
   map_slots();
+  if (engine_ && opt_.ghost_pairs_left_out && !fresh) {
+    std::vector<std::uint8_t> ghost(owned_mask_.size());
+    for (std::size_t s = 0; s < ghost.size(); ++s) ghost[s] = owned_mask_[s] ? 0 : 1;
+    engine_->set_ghost_grains(std::move(ghost));
+  }
   ++stats_.migrations;
   ++migrations_since_recut_;
   migrate_next_ = false;
@@ -662,6 +666,12 @@ void DistributedDem::run(std::uint64_t steps) {
     bool lost = false;
     dem::LostParticleEvent event;
     if (engine_) {
+      const double c0 = MPI_Wtime();
+      struct AddTime {  // also when the step throws
+        double& to;
+        double from;
+        ~AddTime() { to += MPI_Wtime() - from; }
+      } add{stats_.compute_s, c0};
       try {
         engine_->step();
       } catch (const dem::ParticleLostError& e) {

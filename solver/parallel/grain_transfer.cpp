@@ -59,6 +59,30 @@ void reserve_grains(GrainSet& set, std::size_t n) {
   set.wall.reserve(total * set.wall_slots);
 }
 
+void append_grains_at(const ParticleStore& p, const std::vector<std::uint32_t>& slots, GrainSet& set) {
+  ParticleStore& out = set.grains;
+  auto append = [&](const auto& src, auto& dst) {
+    const std::size_t at = dst.size();
+    dst.resize(at + slots.size());
+    for (std::size_t k = 0; k < slots.size(); ++k) dst[at + k] = src[slots[k]];
+  };
+  const auto from = double_arrays(p);
+  const auto to = double_arrays(out);
+  for (std::size_t a = 0; a < from.size(); ++a) append(*from[a], *to[a]);
+  if (out.held_force_enabled()) {
+    const auto ht = held_arrays(out);
+    if (p.held_force_enabled()) {
+      const auto hf = held_arrays(p);
+      for (std::size_t a = 0; a < hf.size(); ++a) append(*hf[a], *ht[a]);
+    } else {
+      for (auto* a : ht) a->resize(a->size() + slots.size(), 0.0);
+    }
+  }
+  append(p.id, out.id);
+  append(p.type, out.type);
+  append(p.color, out.color);
+}
+
 std::size_t grain_record_size(bool held, std::size_t walls_touched) {
   return kGrainValues + (held ? kHeldValues : 0) + 1 + walls_touched * dem::kContactHistoryValues;
 }

@@ -113,7 +113,7 @@ TEST(EstimateProjection, RanksPayTheirGhostsAndMigrations) {
   const SpecEstimate two = estimate(s);
   EXPECT_EQ(two.projected_cores, 2);
   // Measured on the 2 cores: 2 ranks x 1 thread take 1.11 (the walled coarse tank, whole run) to 1.19 (the
-  // 43k slab, DEM steps) times one process on 2 threads; the model's ghosts and migrations give 1.24 here.
+  // 43k slab, DEM steps) times one process on 2 threads; the model's ghosts and migrations give 1.13 here.
   // The band [1.05, 1.35] is those measurements with the model's margin.
   EXPECT_GT(two.projected_wall_s / one_process, 1.05);
   EXPECT_LT(two.projected_wall_s / one_process, 1.35);

@@ -136,6 +136,67 @@ TEST(DemNeighborList, ChunksOnCellSlicesFollowTheSlicesOfSortedRows) {
     EXPECT_EQ(unsorted.chunk_begin(c + 1) - unsorted.chunk_begin(c), unsorted.chunk_rows());
 }
 
+// The ghosts of a run on ranks (Engine::set_ghost_grains): the list leaves out exactly the pairs of two
+// flagged grains, and the flags stay with their grains through the reorder of a rebuild.
+TEST(DemNeighborList, PairsOfTwoGhostGrainsAreLeftOutAndTheFlagsFollowTheirGrains) {
+  EngineConfig cfg = free_space(1e-6, 0.01);
+  cfg.tank = periodic_slab(0.01);
+  ParticleStore p;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> ux(0.0, 0.01), uy(0.0, 0.004), uz(0.001, 0.009);
+  for (std::uint32_t i = 0; i < 600; ++i) p.add(i, {ux(rng), uy(rng), uz(rng)}, 3e-4, 2500.0);
+  using Pairs = std::set<std::pair<std::uint32_t, std::uint32_t>>;
+  // The list's pairs by id, and every pair within r_i + r_j + skin (brute force; a step's positions are
+  // those of its rebuild, the closing kick changing the velocities only).
+  auto pairs_of = [](const Engine& e) {
+    Pairs out;
+    const ParticleStore& q = e.particles();
+    for (std::size_t i = 0; i < q.size(); ++i)
+      for (auto k = e.neighbors().begin(i); k < e.neighbors().end(i); ++k)
+        out.insert(std::minmax(q.id[i], q.id[e.neighbors().neighbor(k)]));
+    return out;
+  };
+  auto pairs_within_reach = [&](const Engine& e) {
+    Pairs out;
+    const ParticleStore& q = e.particles();
+    for (std::size_t i = 0; i < q.size(); ++i)
+      for (std::size_t j = i + 1; j < q.size(); ++j) {
+        const double dx = q.x[i] - q.x[j], dy = minimum_image(q.y[i] - q.y[j], cfg.tank.width),
+                     dz = q.z[i] - q.z[j], c = q.radius[i] + q.radius[j] + cfg.skin;
+        if (dx * dx + dy * dy + dz * dz < c * c) out.insert(std::minmax(q.id[i], q.id[j]));
+      }
+    return out;
+  };
+  Engine some(cfg, glass_set(), p);
+  std::set<std::uint32_t> ghost_ids;
+  std::vector<std::uint8_t> flags(p.size());
+  for (std::size_t s = 0; s < p.size(); ++s) {
+    const ParticleStore& q = some.particles();
+    flags[s] = q.x[s] < 0.003 || q.x[s] > 0.007 ? 1 : 0;  // two layers, as a box's ghosts on both sides
+    if (flags[s]) ghost_ids.insert(q.id[s]);
+  }
+  EXPECT_THROW(some.set_ghost_grains(std::vector<std::uint8_t>(p.size() - 1, 0)), std::invalid_argument);
+  some.set_ghost_grains(flags);
+  for (int round = 0; round < 2; ++round) {  // each round: a forced rebuild with a reorder
+    some.invalidate_neighbors();
+    some.step();
+    const Pairs full = pairs_within_reach(some), kept = pairs_of(some);
+    std::size_t left_out = 0;
+    for (const auto& [a, b] : full) {
+      const bool both = ghost_ids.count(a) && ghost_ids.count(b);
+      left_out += both ? 1 : 0;
+      EXPECT_EQ(kept.count({a, b}), both ? 0U : 1U) << "pair " << a << ", " << b;
+    }
+    EXPECT_EQ(kept.size() + left_out, full.size());
+    EXPECT_GT(left_out, 100U) << "the layers hold few pairs";
+    const ParticleStore& q = some.particles();
+    ASSERT_EQ(some.ghost_grains().size(), q.size());
+    for (std::size_t s = 0; s < q.size(); ++s)
+      EXPECT_EQ(some.ghost_grains()[s] != 0, ghost_ids.count(q.id[s]) == 1) << "slot " << s;
+  }
+  EXPECT_GT(some.stats().reorders, 0U);
+}
+
 TEST(DemNeighborList, SortedOrderIsAPermutationGroupedByCell) {
   TankConfig tank;
   tank.length = 0.01;

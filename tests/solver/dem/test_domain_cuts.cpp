@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numeric>
 #include <random>
 
 #include "dem_test_util.hpp"
@@ -76,6 +77,49 @@ TEST(DomainCuts, SlabsAlongXBalanceToWithinOneGrainsWork) {
     const double equal = imbalance(box_work(equal_cuts(tank(), DomainCutOptions{px, 1, 0.0, 0.0}), p, work));
     EXPECT_GT(equal, 1.5) << px;
   }
+}
+
+// The cuts of a run on ranks (histogram_cuts): a plane lies within the bin where the running sum reaches
+// its quantile, so a box's work is off its share by at most the work of the two bins that hold its planes:
+// max/mean <= 1 + 2 p b_max / W. Histograms of two halves of the grains, added, give the same cuts as the
+// histogram of all (whole-number work sums exactly), which makes the cuts the same on any rank count.
+TEST(DomainCuts, HistogramCutsBalanceToWithinTwoBinsAndAddOverParts) {
+  std::exponential_distribution<double> front(60.0);
+  const ParticleStore p = grains(5000, front, 7);
+  std::mt19937_64 rng(3);
+  std::uniform_int_distribution<int> entries(0, 12);
+  std::vector<double> work(p.size());
+  for (double& w : work) w = 1.0 + entries(rng);
+  WorkHistograms all = work_histograms(tank(), 2e-4), first = all, second = all;
+  ASSERT_EQ(all.x.size(), 500U);
+  ASSERT_EQ(all.y.size(), 100U);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    add_work(all, p.x[i], p.y[i], work[i]);
+    add_work(i < p.size() / 2 ? first : second, p.x[i], p.y[i], work[i]);
+  }
+  const double total = std::accumulate(work.begin(), work.end(), 0.0);
+  for (const auto* bins : {&all.x, &all.y})
+    EXPECT_EQ(std::accumulate(bins->begin(), bins->end(), 0.0), total);
+  WorkHistograms summed = first;
+  for (std::size_t b = 0; b < summed.x.size(); ++b) summed.x[b] += second.x[b];
+  for (std::size_t b = 0; b < summed.y.size(); ++b) summed.y[b] += second.y[b];
+  const double bin_max = *std::max_element(all.x.begin(), all.x.end());
+  for (int px : {2, 3, 4, 8}) {
+    const DomainCutOptions opt{px, 1, 0.0, 0.0};
+    const DomainCuts c = histogram_cuts(all, tank(), opt);
+    const double imb = imbalance(box_work(c, p, work));
+    EXPECT_LE(imb, 1.0 + 2.0 * px * bin_max / total) << px;
+    EXPECT_LT(imb, 1.05) << px;  // the bins are fine enough to balance this heap
+    const DomainCuts s = histogram_cuts(summed, tank(), opt);
+    EXPECT_EQ(s.x, c.x) << px;
+    // Against the exact quantiles (balanced_cuts): the planes within a few bins.
+    const DomainCuts e = balanced_cuts(p, work, tank(), opt);
+    for (std::size_t k = 0; k < c.x.size(); ++k) EXPECT_NEAR(c.x[k], e.x[k], 3 * all.bin_x) << px;
+  }
+  const DomainCuts c2 = histogram_cuts(all, tank(), DomainCutOptions{4, 2, 0.004, 0.0025});
+  const DomainCuts e2 = balanced_cuts(p, work, tank(), DomainCutOptions{4, 2, 0.004, 0.0025});
+  EXPECT_EQ(c2.y, e2.y);  // y is uniform: both on the same fluid-cell planes
+  EXPECT_THROW(work_histograms(tank(), 0.0), std::invalid_argument);
 }
 
 TEST(DomainCuts, WidthAndSnapConstraintsHold) {

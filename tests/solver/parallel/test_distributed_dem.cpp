@@ -256,6 +256,19 @@ TEST(GrainTransfer, AStateTakenApartAndPutBackResumesTheSameRun) {
     for (std::size_t w = 0; w < ws; ++w)
       for (int c = 0; c < 3; ++c)
         ASSERT_EQ(unpacked.wall[(n - 1 - i) * ws + w].shear[c], set.wall[i * ws + w].shear[c]) << i;
+  // The same grains gathered array by array (append_grains_at, the migration's way): what the records give.
+  parallel::GrainSet gathered;
+  std::vector<std::uint32_t> reversed(n);
+  for (std::size_t i = 0; i < n; ++i) reversed[i] = static_cast<std::uint32_t>(n - 1 - i);
+  parallel::append_grains_at(set.grains, reversed, gathered);
+  const dem::ParticleStore &g = gathered.grains, &u = unpacked.grains;
+  for (const auto member : {&dem::ParticleStore::x, &dem::ParticleStore::vy, &dem::ParticleStore::wz,
+                            &dem::ParticleStore::fx, &dem::ParticleStore::tz, &dem::ParticleStore::ez,
+                            &dem::ParticleStore::radius, &dem::ParticleStore::inv_inertia})
+    EXPECT_EQ(g.*member, u.*member);
+  EXPECT_EQ(g.id, u.id);
+  EXPECT_EQ(g.type, u.type);
+  EXPECT_EQ(g.color, u.color);
   dem::Engine b(cfg, mats, parallel::engine_state_of(unpacked, s));
   EXPECT_EQ(b.time(), a.time());
   a.run(200);
@@ -409,6 +422,55 @@ TEST(DistributedDem, AWiderWalledCollapseIsBitwiseTheSameOnAnyRankCount) {
 
 TEST(DistributedDem, ASmallFallingLatticeIsBitwiseTheSameOnAnyRankCount) {
   expect_bitwise_across_rank_counts({"fresh lattice, periodic slab", 0.004, true, 0.0, false}, 8000, {});
+}
+
+// The pairs of two ghosts are left out of every rank's list (DistributedDemOptions::ghost_pairs_left_out):
+// the same run with them evaluated gives bitwise the same grains, and its lists hold exactly those pairs
+// more.
+TEST(DistributedDem, LeavingOutThePairsOfTwoGhostsChangesNoGrainAndShortensTheLists) {
+  const dem::EngineConfig cfg = collapse_config(0.005, false);
+  const dem::MaterialSet mats = materials(0.1);
+  const bool root = world_rank() == 0;
+  const dem::EngineState start = settled_column(cfg, mats, 0.005, 29);
+  DistributedDemOptions in_opt;
+  in_opt.ghost_pairs_left_out = false;
+  DistributedDem out(MPI_COMM_WORLD, cfg, mats, root ? start : dem::EngineState{});
+  DistributedDem in(MPI_COMM_WORLD, cfg, mats, root ? start : dem::EngineState{}, in_opt);
+  out.run(2000);
+  in.run(2000);
+  EXPECT_EQ(out.stats().migrations, in.stats().migrations);
+  const dem::ParticleStore a = out.gather_grains(), b = in.gather_grains();
+  if (root) {
+    EXPECT_EQ(a.x, b.x);
+    EXPECT_EQ(a.vz, b.vz);
+    EXPECT_EQ(a.fx, b.fx);
+    EXPECT_EQ(a.wy, b.wy);
+  }
+  // Both engines hold the same grains in the same slots: the lists differ by the pairs of two ghosts.
+  double counts[3] = {0.0, 0.0, 0.0};  // entries left out, entries kept, pairs of two ghosts in the full list
+  if (out.local_engine() && in.local_engine()) {
+    const dem::NeighborList &kept = out.local_engine()->neighbors(), &full = in.local_engine()->neighbors();
+    const std::vector<std::uint8_t>& ghost = out.local_engine()->ghost_grains();
+    ASSERT_EQ(out.local_engine()->particles().id, in.local_engine()->particles().id);
+    ASSERT_EQ(ghost.size(), out.local_engine()->particles().size());
+    EXPECT_TRUE(in.local_engine()->ghost_grains().empty());
+    for (std::size_t i = 0; i < kept.rows(); ++i)
+      for (std::uint32_t k = kept.begin(i); k < kept.end(i); ++k)
+        EXPECT_FALSE(ghost[i] && ghost[kept.neighbor(k)]) << "a pair of two ghosts is in the list";
+    for (std::size_t i = 0; i < full.rows(); ++i)
+      for (std::uint32_t k = full.begin(i); k < full.end(i); ++k)
+        counts[2] += ghost[i] && ghost[full.neighbor(k)] ? 1.0 : 0.0;
+    counts[0] = static_cast<double>(full.entries()) - static_cast<double>(kept.entries());
+    counts[1] = static_cast<double>(kept.entries());
+  }
+  MPI_Allreduce(MPI_IN_PLACE, counts, 3, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  if (root)
+    std::printf("pairs of two ghosts on %d ranks: %.0f left out of %.0f list entries\n", out.ranks(),
+                counts[0], counts[0] + counts[1]);
+  EXPECT_EQ(counts[0], counts[2]);
+  if (out.ranks() > 1) {
+    EXPECT_GT(counts[0], 0.0) << "no pair of two ghosts was left out";
+  }
 }
 
 TEST(DistributedDem, SameRanksAndThreadsAreBitwiseReproducible) {

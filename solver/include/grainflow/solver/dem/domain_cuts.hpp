@@ -48,6 +48,24 @@ std::vector<double> grain_work(const NeighborList& nl, std::size_t grains);
 DomainCuts balanced_cuts(const ParticleStore& p, const std::vector<double>& work, const TankConfig& tank,
                          const DomainCutOptions& opt);
 
+// The work summed over bins along x and along y: the two marginals the cut planes are placed on, which a
+// run on ranks adds over its ranks (one MPI_Allreduce of the bins, rather than every grain gathered on
+// every rank). Work values that are whole numbers (grain_work) sum exactly in any order, so the sum is the
+// same on any rank count.
+struct WorkHistograms {
+  double bin_x = 0.0, bin_y = 0.0;  // bin widths [m]
+  std::vector<double> x, y;         // work per bin, from the tank's origin
+};
+// Empty bins over the tank, each at most `bin_width` wide (at most 65 536 per axis). Throws
+// std::invalid_argument for a bin width that is not positive.
+WorkHistograms work_histograms(const TankConfig& tank, double bin_width);
+// Adds `work` at (x, y) (outside the tank: the nearest bin).
+void add_work(WorkHistograms& h, double x, double y, double work);
+// Cuts whose boxes hold equal shares of the histograms' work, within the constraints: each plane where the
+// running sum reaches k W / boxes, linear within its bin (balanced_cuts' quantiles to within a bin). Throws
+// std::invalid_argument as balanced_cuts.
+DomainCuts histogram_cuts(const WorkHistograms& h, const TankConfig& tank, const DomainCutOptions& opt);
+
 // Work per box under `cuts` (index ix + px iy), and its max / mean.
 std::vector<double> box_work(const DomainCuts& cuts, const ParticleStore& p, const std::vector<double>& work);
 double imbalance(const std::vector<double>& box_work);

@@ -87,8 +87,10 @@ struct EngineState;  // engine_state.hpp
 
 class Engine {
  public:
-  // Validates (throws std::invalid_argument with every error of preflight()) and builds the first list.
-  Engine(const EngineConfig& cfg, const MaterialSet& mats, ParticleStore particles);
+  // Validates (throws std::invalid_argument with every error of preflight()) and builds the first list;
+  // `ghost_by_slot` (one flag per grain, or empty) as set_ghost_grains() before that build.
+  Engine(const EngineConfig& cfg, const MaterialSet& mats, ParticleStore particles,
+         std::vector<std::uint8_t> ghost_by_slot = {});
   // An engine resumed from `state` without the first list build and force evaluation of the constructor
   // above: the state's grains, histories, forces and dt (cfg's dt and dt_rayleigh_fraction are replaced by
   // the state's dt), restore_state()'s checks. A state whose list is not a real Verlet list (only the pairs
@@ -124,6 +126,12 @@ class Engine {
   void set_time(double t) { time_ = t; }
   // Forces a rebuild (and reorder) on the next step, e.g. after editing positions.
   void invalidate_neighbors() { force_rebuild_ = true; }
+  // The grains that are another process's copies (the ghosts of a run on ranks, parallel::DistributedDem):
+  // one flag per slot, or none (empty). From the next list build on, the list leaves out the pairs of two
+  // ghosts: only ghosts feel their forces, so a ghost's force here is then incomplete, and its owner's
+  // replaces it. The flags follow their grains through reorders; a new state clears them.
+  void set_ghost_grains(std::vector<std::uint8_t> by_slot);
+  const std::vector<std::uint8_t>& ghost_grains() const { return ghost_; }
 
   // Restart (engine_state.hpp, docs/dem.md "Restart"): the whole dynamic state, and its restoration into an
   // engine built with the same configuration, materials and grains (throws std::invalid_argument naming
@@ -195,6 +203,7 @@ class Engine {
   std::vector<std::uint8_t> wall_held_;
   std::vector<std::uint8_t> wall_near_;   // the force loop's scratch: grains that need the wall law this step
   void mark_held_walls();                 // recomputes wall_held_ from the histories (after a restore)
+  std::vector<std::uint8_t> ghost_;       // set_ghost_grains(): a flag per slot, or empty
   std::vector<PairBatch> batches_;        // one per OpenMP thread: the force loop's scratch (pair_batch.hpp)
   std::vector<std::size_t> chunk_split_;  // the force loop's cut of a pass's chunks among the threads
   double time_ = 0.0;

@@ -45,9 +45,10 @@ class NeighborList {
  public:
   // Rebuilds the list for the current positions: pairs with |xi - xj| < ri + rj + skin.
   // `old_slot_of_new[k]` is the slot particle k had when the previous list was built (identity if empty);
-  // histories of pairs present before are carried over.
+  // histories of pairs present before are carried over. Where `ghost` is given (one flag per particle), the
+  // pairs of two flagged particles are left out.
   void build(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid, double skin, int threads,
-             const std::vector<std::uint32_t>& old_slot_of_new = {});
+             const std::vector<std::uint32_t>& old_slot_of_new = {}, const std::uint8_t* ghost = nullptr);
 
   // Keep a rolling history per entry from now on (zero-filled; kept by every later build). Without it only
   // the tangential spring is stored: the kernel without rolling friction never touches the rolling part.
@@ -123,9 +124,9 @@ class NeighborList {
   void carry_out_histories(std::size_t n, int nt);
   void bin_into_cells(const ParticleStore& p, const CellGrid& grid);
   void append_row_partners(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid, double skin,
-                           std::size_t i, std::vector<std::uint32_t>& out) const;
+                           std::size_t i, const std::uint8_t* ghost, std::vector<std::uint32_t>& out) const;
   void find_row_partners(const ParticleStore& p, const TankConfig& tank, const CellGrid& grid, double skin,
-                         int nt);
+                         int nt, const std::uint8_t* ghost);
   void lay_out_rows(std::size_t n, int nt);
   void carry_in_histories(const ParticleStore& p, int nt, const std::vector<std::uint32_t>& old_slot_of_new);
   bool rolling_ = false;

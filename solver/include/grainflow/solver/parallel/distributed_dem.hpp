@@ -8,7 +8,8 @@
 //   both sides (no reverse communication: the ghost's own force on its copy is not used); after every step
 //   each owner sends its ghosts' state (position, velocity, angular velocity, force, torque: 15 values) to
 //   the ranks that hold them, which overwrite their copies. The next step's kick and drift of a ghost then
-//   use its owner's force, so a ghost's position after the drift is its owner's.
+//   use its owner's force, so a ghost's position after the drift is its owner's. The pairs of two ghosts
+//   are left out of the rank's list (DistributedDemOptions::ghost_pairs_left_out): they act on ghosts only.
 // - Migration (at the list rebuilds): when any owned grain may, after the next drift, have moved skin / 2
 //   from where it was at the last migration (max |displacement| + dt max |v| + dt² max |F| / m, the maxima
 //   over all grains of all ranks), the grains are redistributed before that step: every grain goes to the box
@@ -19,17 +20,18 @@
 //   at the same time. Between migrations no grain moves more than skin / 2, so every grain within contact
 //   distance of an owned grain is in the rank's engine (G − 2 · skin / 2 = 2 r_max).
 // - Load balance: at every `recut_every`-th migration the cut planes are re-placed at the weighted quantiles
-//   of the grains' work (dem::balanced_cuts: 1 + the entries of the grain's list row), from every rank's
-//   owned grains gathered on all ranks. A coupled run instead fixes the cuts on the fluid boxes' faces
-//   (DistributedDemOptions::fixed_cuts_x/y) and moves them with the boxes (set_fixed_cuts). The imbalance
-//   (max / mean of the ranks' work) is measured at each migration over the grains each rank owned during the
-//   period that ends.
+//   of the grains' work (1 + the entries of the grain's list row), to within a sixteenth of the ghost width:
+//   dem::histogram_cuts of the work binned along x and y, the bins summed over the ranks. A coupled run
+//   instead fixes the cuts on the fluid boxes' faces (DistributedDemOptions::fixed_cuts_x/y) and moves them
+//   with the boxes (set_fixed_cuts). The imbalance (max / mean of the ranks' work) is measured at each
+//   migration over the grains each rank owned during the period that ends.
 // - Rank of box (ix, iy): ix py + iy, the fluid's Cartesian order (cartesian_decomposition.hpp).
 //
 // Determinism: for a fixed rank grid and thread count the run is bitwise reproducible (the exchanges are
-// ordered by rank and id). Across rank counts it is not bitwise: a grain's force is the same contact terms
-// summed in another order (its engine's slot order), and those rounding differences grow as in any chaotic
-// granular flow; docs/parallel.md states the measured agreement with one process.
+// ordered by rank and id). Across rank counts it is bitwise the same too: every engine holds its grains in
+// the global (cell, id) order and cuts its force loop on the cell grid's slices, so a grain's contact terms
+// are added in the same order on any rank count (DistributedDemOptions::chunks_on_cell_slices). The
+// one-process dem::Engine sums in another order; docs/parallel.md states the measured agreement with it.
 #include <mpi.h>
 
 #include <array>
@@ -60,6 +62,12 @@ struct DistributedDemOptions {
   // bitwise the same as on one rank. false: runs of equal rows, the one-process engine's cut (the benchmark
   // measures the slices' cost against it).
   bool chunks_on_cell_slices = true;
+  // Every rank's list leaves out the pairs of two ghosts (dem::Engine::set_ghost_grains), whose forces act on
+  // ghosts only, and a ghost's force is its owner's. Their histories are never needed: a migration takes
+  // every contact's history from the owner of its lower id, where the pair is in the list. An owned grain's
+  // sums are unchanged, so the run is bitwise the same either way. false: those pairs are evaluated too (the
+  // benchmark measures what leaving them out saves).
+  bool ghost_pairs_left_out = true;
 };
 
 struct DistributedDemStats {
@@ -72,6 +80,7 @@ struct DistributedDemStats {
   std::uint64_t ghost_values_sent = 0;  // doubles this rank sent in the per-step ghost updates, in total
   double migration_s = 0.0;             // wall time this rank spent in migrations (re-cuts included)
   double exchange_s = 0.0;              // wall time in the per-step ghost updates and the step's reduction
+  double compute_s = 0.0;               // wall time in this rank's engine steps (list builds included)
 };
 
 class DistributedDem {
@@ -129,9 +138,9 @@ class DistributedDem {
   // Max / mean over the ranks of the work (1 + list entries per grain, dem::grain_work) of the grains each
   // owns now. Collective.
   double work_imbalance() const;
-  // Cuts whose boxes would hold equal shares of the owned grains' work now (dem::balanced_cuts), every box at
-  // least max(min_width, ghost width) wide and every plane on a multiple of snap (when > 0); the same on
-  // every rank. Collective.
+  // Cuts whose boxes would hold equal shares of the owned grains' work now (balanced_cuts_over_ranks), every
+  // box at least max(min_width, ghost width) wide and every plane on a multiple of snap (when > 0); the same
+  // on every rank. Collective.
   dem::DomainCuts balanced_cuts_now(double min_width, double snap) const;
   // A run on fixed cuts (DistributedDemOptions::fixed_cuts_x/y) moves them: the planes from now on, the
   // grains redistributed at once (a migration). Collective; throws std::invalid_argument for planes that do
@@ -155,9 +164,10 @@ class DistributedDem {
   void distribute(const GrainSet& owned, const dem::ParticleStore& positions, bool fresh);
   void migrate();
   void recut(const std::vector<double>& xyw);  // x, y, id, work of every owned grain
-  // balanced_cuts over every rank's xyw (gathered on all ranks) under `opt`. Collective.
-  dem::DomainCuts gathered_balanced_cuts(const std::vector<double>& xyw,
-                                         const dem::DomainCutOptions& opt) const;
+  // dem::histogram_cuts of every rank's xyw under `opt`: the work binned along x and y in bins of a
+  // sixteenth of the ghost width, the bins summed over the ranks (one MPI_Allreduce). Collective.
+  dem::DomainCuts balanced_cuts_over_ranks(const std::vector<double>& xyw,
+                                           const dem::DomainCutOptions& opt) const;
   void measure_imbalance(const std::vector<double>& owned_work);
   std::vector<double> owned_work() const;
   void destinations(double x, double y, std::vector<int>& out) const;  // owner first, then ghost ranks

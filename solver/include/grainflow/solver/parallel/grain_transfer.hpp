@@ -45,6 +45,11 @@ std::size_t grain_record_size(bool held, std::size_t walls_touched);
 // Room for n more grains in every array of `set` (its store and wall histories).
 void reserve_grains(GrainSet& set, std::size_t n);
 
+// Appends the grains of `p` at `slots`, in that order, to `set`'s store (held values where `set` keeps them:
+// p's, or zero), array by array: what append_grain() then read_grain() give for each, without the record
+// between them. The wall histories are the caller's to append.
+void append_grains_at(const dem::ParticleStore& p, const std::vector<std::uint32_t>& slots, GrainSet& set);
+
 // The history seen from the other grain of the pair.
 dem::ContactHistory negated(dem::ContactHistory h);
 
