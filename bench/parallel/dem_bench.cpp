@@ -2,7 +2,7 @@
 // comparing R ranks × 1 thread with 1 rank × T threads. Prints CSV rows (header first) on rank 0:
 //   case,runner,grains,ranks,threads,grid,chunks,ghost_pairs,steps,rate,migrations,ghosts_mean,
 //   ghost_values_per_step,entries_mean,imbalance,compute_s,migration_s,exchange_s,gather_grains_s,
-//   gather_state_s,recut_s,peak_rss_mb,last_rank_rss_mb,last_rank_held
+//   gather_state_s,measure_s,recut_s,peak_rss_mb,last_rank_rss_mb,last_rank_held
 // - rate: particle-steps per second over --steps steps after 10 untimed ones (the slowest rank's wall time);
 // - runner: `engine` (dem::Engine::run on one process, printed with -np 1 only: today's one-process run) or
 //   `ranks` (DistributedDem);
@@ -18,9 +18,12 @@
 // - migration_s, exchange_s: the slowest rank's wall time in the timed steps' migrations and in the per-step
 //   ghost updates with their reduction (a rank waiting for a slower one counts there);
 // - gather_grains_s, gather_state_s: the wall time of one gather of all grains (an output's) and of the whole
-//   state (a checkpoint's) on rank 0 after the timed steps, the mean of 3, the slowest rank's (0 on the
-//   engine row); recut_s: the wall time of placing the cuts at the work's quantiles once (what a migration's
-//   re-cut costs: DistributedDem::balanced_cuts_now), the mean of 3, the slowest rank's;
+//   state (a checkpoint's) on rank 0 after the timed steps, the mean of 3 after one untimed (which faults the
+//   buffers in, as a run's first output does once), the slowest rank's (0 on the engine row); measure_s: the
+//   wall time of a series row's measures of the gathered grains on rank 0 (the surface profile and
+//   collapse::measure_collapse, as a run on ranks computes them), the mean of 3; recut_s: the wall time of
+//   placing the cuts at the work's quantiles once (what a migration's re-cut costs:
+//   DistributedDem::balanced_cuts_now), the mean of 3, the slowest rank's;
 // - peak_rss_mb: the largest peak resident memory of a rank (VmHWM, the process's peak so far: rank 0's
 //   includes the packing it read, and with --chunks both the second row's includes the first run);
 //   last_rank_rss_mb, last_rank_held: the last rank's peak and the grains it holds (owned and ghosts), for
@@ -38,6 +41,7 @@
 #include <string>
 
 #include "../dem/reference_case.hpp"
+#include "grainflow/solver/collapse/diagnostics.hpp"
 #include "grainflow/solver/dem/packing.hpp"
 #include "grainflow/solver/parallel/distributed_dem.hpp"
 
@@ -103,14 +107,14 @@ void run(const Options& o) {
     std::printf(
         "case,runner,grains,ranks,threads,grid,chunks,ghost_pairs,steps,rate,migrations,ghosts_mean,"
         "ghost_values_per_step,entries_mean,imbalance,compute_s,migration_s,exchange_s,gather_grains_s,"
-        "gather_state_s,recut_s,peak_rss_mb,last_rank_rss_mb,last_rank_held\n");
+        "gather_state_s,measure_s,recut_s,peak_rss_mb,last_rank_rss_mb,last_rank_held\n");
   if (ranks == 1) {
     dem::Engine e(cfg, mats, grains);
     e.run(10);
     const auto t0 = Clock::now();
     e.run(steps);
     const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-    std::printf("%s,engine,%zu,1,%d,1x1,rows,-,%llu,%.6g,%llu,0,0,%zu,1,%.3f,0,0,0,0,0,%.0f,%.0f,%zu\n",
+    std::printf("%s,engine,%zu,1,%d,1x1,rows,-,%llu,%.6g,%llu,0,0,%zu,1,%.3f,0,0,0,0,0,0,%.0f,%.0f,%zu\n",
                 o.which.c_str(), n, o.threads, static_cast<unsigned long long>(steps),
                 static_cast<double>(n) * static_cast<double>(steps) / s,
                 static_cast<unsigned long long>(e.stats().rebuilds), e.neighbors().entries(), s,
@@ -148,16 +152,37 @@ void run(const Options& o) {
       const double exchange_s = slowest(MPI_COMM_WORLD, d.stats().exchange_s - exchange0);
       constexpr int gathers = 3;
       MPI_Barrier(MPI_COMM_WORLD);
-      auto g0 = Clock::now();
       dem::ParticleStore gathered;  // refilled, as a run on ranks does for its outputs
+      d.gather_grains(gathered);    // the first one faults its buffers in: a run pays that once
+      MPI_Barrier(MPI_COMM_WORLD);
+      auto g0 = Clock::now();
       for (int k = 0; k < gathers; ++k) d.gather_grains(gathered);
       const double gather_grains_s =
           slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - g0).count()) / gathers;
+      MPI_Barrier(MPI_COMM_WORLD);
+      (void)d.gather_state();
       MPI_Barrier(MPI_COMM_WORLD);
       g0 = Clock::now();
       for (int k = 0; k < gathers; ++k) (void)d.gather_state();
       const double gather_state_s =
           slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - g0).count()) / gathers;
+      // A series row's measures, on rank 0 over the grains gathered above (collapse_case.cpp's measure()).
+      double measure_s = 0.0;
+      if (rank == 0) {
+        collapse::ProfileSettings ps;
+        ps.tank_length = cfg.tank.length;
+        ps.slab_width = cfg.tank.width;
+        ps.grain_diameter = bench::kReferenceDiameter;
+        const collapse::GrainState gs{gathered.x,  gathered.y,  gathered.z,  gathered.radius,
+                                      gathered.vx, gathered.vy, gathered.vz, gathered.mass,
+                                      gathered.wx, gathered.wy, gathered.wz};
+        const auto m0 = Clock::now();
+        double front = 0.0;
+        for (int k = 0; k < gathers; ++k)
+          front += collapse::measure_collapse(gs, ps, collapse::surface_profile(gs, ps)).front_x;
+        measure_s = std::chrono::duration<double>(Clock::now() - m0).count() / gathers;
+        if (!(front > 0.0)) std::fprintf(stderr, "grainflow-bench-parallel-dem: no front measured\n");
+      }
       MPI_Barrier(MPI_COMM_WORLD);
       g0 = Clock::now();
       for (int k = 0; k < gathers; ++k) (void)d.balanced_cuts_now(0.0, 0.0);
@@ -173,13 +198,14 @@ void run(const Options& o) {
       if (rank == 0) {
         std::printf(
             "%s,ranks,%zu,%d,%d,%dx%d,%s,%s,%llu,%.6g,%llu,%.0f,%.0f,%.0f,%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,"
-            "%.4f,%.0f,%.0f,%.0f\n",
+            "%.4f,%.4f,%.0f,%.0f,%.0f\n",
             o.which.c_str(), n, ranks, o.threads, d.px(), d.py(),
             opt.chunks_on_cell_slices ? "slices" : "rows", left_out ? "out" : "in",
             static_cast<unsigned long long>(steps), static_cast<double>(n) * static_cast<double>(steps) / s,
             static_cast<unsigned long long>(d.stats().migrations - migrations0), ghosts / ranks,
             sent / static_cast<double>(steps), entries / ranks, d.stats().worst_imbalance, compute_s,
-            migration_s, exchange_s, gather_grains_s, gather_state_s, recut_s, rss, last[0], last[1]);
+            migration_s, exchange_s, gather_grains_s, gather_state_s, measure_s, recut_s, rss, last[0],
+            last[1]);
         std::fflush(stdout);
       }
     }

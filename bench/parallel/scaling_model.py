@@ -4,7 +4,8 @@
 Per step and rank: compute (owned grains, and ghosts at the measured fraction of a grain's cost, at the
 measured per-core rate, scaled by the imbalance),
 the ghost update (latency per neighbour message + 15 doubles per ghost over the bandwidth, one allreduce),
-and the migrations (the measured cost per grain, every M steps). The ghost count of a box comes from the
+and the migrations (the measured cost per grain, every M steps); per run, the outputs (each series row
+gathers every grain on rank 0 and measures them there while the other ranks wait). The ghost count of a box comes from the
 ghost layer's volume: ghost width G x the box's inner perimeter x the deposit height x phi / grain volume.
 Inputs marked "measured" come from grainflow-bench-parallel-dem and the slow MPI test; the network's latency
 and bandwidth are assumptions (an InfiniBand-class cluster). Prints the rows of the table in the docs.
@@ -37,6 +38,15 @@ PHI = 0.61
 L0, H0 = 0.0975, 0.049      # column length and height (m)
 STEPS_D1 = 3.55e5           # D1 to T = 10 at dt = 2 us
 S1_OVER_D1 = 65.0 / 25.0    # S1 to rest / D1 to rest at paper resolution on 2 cores (docs/validation.md)
+# Outputs: a series row every T = 0.05 (the presets' output.series_interval_T), so 201 rows to T = 10; the
+# snapshots (every T = 0.5) fall on series rows and reuse their gather (their HDF5 writes are not counted).
+SERIES_ROWS_D1 = 201
+# Per row and grain, on rank 0: the gather of all grains (0.103-0.109 s at 1M grains on 2 ranks, its buffers
+# faulted in) and the series measures over them (0.025 s: surface profile and collapse measures),
+# grainflow-bench-parallel-dem --case 1M, columns gather_grains_s and measure_s. Taken as they are on 2
+# ranks at every rank count: rank 0 reads every record whatever the rank count.
+GATHER_S_PER_GRAIN = 0.105e-6
+MEASURE_S_PER_GRAIN = 0.025e-6
 
 
 def grain_volume():
@@ -94,13 +104,15 @@ def main():
     slab = model(43484, 0.004, 2, lat, bw)
     print(f"check, reference slab on 2 ranks: {slab['ghosts']:.0f} ghosts per rank (measured 446)")
     print("cores,grid,grains_per_rank,ghosts_per_rank,compute_ms,exchange_ms,migration_ms,step_ms,"
-          "efficiency,D1_T10_min,S1_min")
+          "efficiency,outputs_min,D1_T10_min,S1_min")
+    grains = 1.09e6
+    outputs = SERIES_ROWS_D1 * (GATHER_S_PER_GRAIN + MEASURE_S_PER_GRAIN) * grains / 60.0
     for ranks in (16, 64, 256):
-        m = model(1.09e6, 0.1, ranks, lat, bw, None, a.migration_factor, a.ghost_weight)
-        d1 = m["step"] * STEPS_D1 / 60.0
+        m = model(grains, 0.1, ranks, lat, bw, None, a.migration_factor, a.ghost_weight)
+        steps = m["step"] * STEPS_D1 / 60.0
         print(f"{ranks},{m['px']}x{m['py']},{m['owned']:.0f},{m['ghosts']:.0f},{1e3 * m['compute']:.3f},"
               f"{1e3 * m['exchange']:.3f},{1e3 * m['migration']:.3f},{1e3 * m['step']:.3f},"
-              f"{m['efficiency']:.2f},{d1:.1f},{S1_OVER_D1 * d1:.1f}")
+              f"{m['efficiency']:.2f},{outputs:.1f},{steps + outputs:.1f},{S1_OVER_D1 * steps + outputs:.1f}")
 
 
 if __name__ == "__main__":

@@ -369,7 +369,8 @@ std::size_t Engine::memory_bytes() const {
         &p_.fx,     &p_.fy,   &p_.fz,       &p_.tx,          &p_.ty, &p_.tz, &p_.ex, &p_.ey, &p_.ez,
         &p_.radius, &p_.mass, &p_.inv_mass, &p_.inv_inertia, &x0_,   &y0_,   &z0_})
     b += v->capacity() * sizeof(double);
-  b += p_.id.capacity() * 4 + p_.type.capacity() * 2 + p_.color.capacity() * 4 + wall_held_.capacity();
+  b += p_.id.capacity() * 4 + p_.type.capacity() * 2 + p_.color.capacity() * 4 + wall_held_.capacity() +
+       ghost_.capacity();
   b += wall_shear_.capacity() * sizeof(ShearHistory) + wall_roll_.capacity() * sizeof(RollHistory) +
        nl_.bytes();
   return b;

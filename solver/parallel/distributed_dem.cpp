@@ -737,7 +737,14 @@ void DistributedDem::gather_grains(dem::ParticleStore& out) const {
     out = std::move(set.grains);
     return;
   }
-  reserve_grains(set, static_cast<std::size_t>(l.total) / record);
+  // Grains numbered 0 .. N - 1 (every packing's) go straight to their slots in id order.
+  const std::size_t n = static_cast<std::size_t>(l.total) / record;
+  if (read_grains_at_their_ids(recv_buffer_.data(), n, held_, set.grains)) {
+    out = std::move(set.grains);
+    return;
+  }
+  clear_grains(set);
+  reserve_grains(set, n);
   const double* const end = recv_buffer_.data() + l.total;
   for (const double* in = recv_buffer_.data(); in < end;) in = read_grain(in, set);
   std::vector<std::uint32_t> order(set.grains.size());

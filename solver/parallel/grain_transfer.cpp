@@ -120,6 +120,39 @@ const double* read_grain(const double* in, GrainSet& set) {
   return in;
 }
 
+bool read_grains_at_their_ids(const double* in, std::size_t count, bool held, ParticleStore& out) {
+  const std::size_t record = grain_record_size(held, 0);
+  constexpr std::size_t kId = 22, kType = 23, kColour = 24;  // after the 22 double arrays
+  std::vector<std::uint8_t> seen(count, 0);
+  for (std::size_t k = 0; k < count; ++k) {
+    const double* r = in + k * record;
+    const double id = r[kId];
+    if (!(id >= 0.0 && id < static_cast<double>(count)) || r[record - 1] != 0.0) return false;
+    std::uint8_t& s = seen[static_cast<std::size_t>(id)];
+    if (s != 0) return false;
+    s = 1;
+  }
+  const auto to = double_arrays(out);
+  for (auto* a : to) a->resize(count);
+  out.id.resize(count);
+  out.type.resize(count);
+  out.color.resize(count);
+  const auto ht = held_arrays(out);
+  if (held)
+    for (auto* a : ht) a->resize(count);
+  for (std::size_t k = 0; k < count; ++k) {
+    const double* r = in + k * record;
+    const auto i = static_cast<std::size_t>(r[kId]);
+    for (std::size_t a = 0; a < to.size(); ++a) (*to[a])[i] = r[a];
+    out.id[i] = static_cast<std::uint32_t>(i);
+    out.type[i] = static_cast<std::uint16_t>(r[kType]);
+    out.color[i] = static_cast<std::int32_t>(r[kColour]);
+    if (held)
+      for (std::size_t a = 0; a < ht.size(); ++a) (*ht[a])[i] = r[kGrainValues + a];
+  }
+  return true;
+}
+
 void append_contact(const ContactRecord& c, std::vector<double>& out) {
   out.push_back(static_cast<double>(c.a));
   out.push_back(static_cast<double>(c.b));

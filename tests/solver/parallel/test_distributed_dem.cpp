@@ -269,6 +269,23 @@ TEST(GrainTransfer, AStateTakenApartAndPutBackResumesTheSameRun) {
   EXPECT_EQ(g.id, u.id);
   EXPECT_EQ(g.type, u.type);
   EXPECT_EQ(g.color, u.color);
+  // Records without wall histories (an output's gather), in reverse slot order, read straight into id order;
+  // a set whose ids are not 0 .. n - 1 is refused.
+  std::vector<double> plain;
+  for (std::size_t i = n; i-- > 0;) parallel::append_grain(set.grains, i, nullptr, 0, plain);
+  dem::ParticleStore by_id;
+  ASSERT_TRUE(parallel::read_grains_at_their_ids(plain.data(), n, false, by_id));
+  const dem::ParticleStore want = in_id_order(set.grains);
+  for (const auto member : {&dem::ParticleStore::x, &dem::ParticleStore::vz, &dem::ParticleStore::wy,
+                            &dem::ParticleStore::fx, &dem::ParticleStore::radius, &dem::ParticleStore::mass})
+    EXPECT_EQ(by_id.*member, want.*member);
+  EXPECT_EQ(by_id.id, want.id);
+  EXPECT_EQ(by_id.color, want.color);
+  std::vector<double> without_id0;
+  for (std::size_t i = n; i-- > 0;)
+    if (set.grains.id[i] != 0) parallel::append_grain(set.grains, i, nullptr, 0, without_id0);
+  EXPECT_FALSE(parallel::read_grains_at_their_ids(without_id0.data(), n - 1, false, by_id))
+      << "ids 1 .. n - 1";
   dem::Engine b(cfg, mats, parallel::engine_state_of(unpacked, s));
   EXPECT_EQ(b.time(), a.time());
   a.run(200);

@@ -60,6 +60,12 @@ void append_grain(const dem::ParticleStore& p, std::size_t slot, const dem::Cont
 // record has them: enable_held_force() before the first read). Returns the position after the record.
 const double* read_grain(const double* in, GrainSet& set);
 
+// `count` records without wall histories (append_grain with no wall slots, held values where `held`), one
+// after the other from `in`, read into `out` at slot = id, when their ids are exactly 0 .. count - 1 (each
+// once): the grains in id order without a sort. Returns false, and leaves `out` unspecified, otherwise.
+// `out` keeps held values exactly when `held` (enable_held_force() before).
+bool read_grains_at_their_ids(const double* in, std::size_t count, bool held, dem::ParticleStore& out);
+
 void append_contact(const ContactRecord& c, std::vector<double>& out);
 const double* read_contact(const double* in, ContactRecord& c);
 
