@@ -18,10 +18,16 @@ import math
 
 # Measured on this machine (commands in docs/scaling.md).
 RATE_PER_CORE = 13.3e6      # particle-steps/s, 1 thread, reference case (grainflow-bench dem --threads 1)
-# s per grain held (owned + ghost) per migration, its re-cut included: the reference slab on 2 ranks,
-# migration_s 0.331-0.339 s for 5 migrations of 22 332 held grains (grainflow-bench-parallel-dem). The re-cut
-# sums binned work over the ranks, so this cost does not grow with the grains of other ranks.
-MIGRATION_S_PER_GRAIN = 3.0e-6
+# A migration's cost per grain held (owned + ghost), its re-cut included, in particle-steps of the same
+# machine's 1-thread rate (a ratio, so that it goes with RATE_PER_CORE): the migration in place (each rank
+# keeps what it still holds and receives only what it lacked) on 2 ranks, migration_s beside the rate of
+# grainflow-bench dem --threads 1 run just before it: 4.4-6.1 on the reference slab (5 migrations of 22 188
+# held grains) and 5.1-6.3 cut across its 4 mm (--grid 1x2, 97 % ghosts, 3 migrations of 42 810), 5.5 taken.
+# The full migration (every grain sent to every rank that holds it) measured 2.5-3.7 times as much in the
+# same rounds (--migration-factor 3.2). The re-cut sums binned work over the ranks, so this cost does not
+# grow with the grains of other ranks.
+MIGRATION_PARTICLE_STEPS_PER_GRAIN = 5.5
+MIGRATION_S_PER_GRAIN = MIGRATION_PARTICLE_STEPS_PER_GRAIN / RATE_PER_CORE
 STEPS_PER_MIGRATION = 122   # 700 migrations in 85140 steps through a collapse to T = 8 (slow MPI test)
 IMBALANCE = 1.10            # measured worst 1.05-1.06 on 4 ranks; 1.10 assumed for many more boxes
 # A ghost's compute relative to an owned grain's, the pairs of two ghosts left out of the list: the reference
@@ -96,7 +102,7 @@ def main():
     ap.add_argument("--latency-us", type=float, default=2.0)
     ap.add_argument("--bandwidth-gbs", type=float, default=10.0)
     ap.add_argument("--migration-factor", type=float, default=1.0,
-                    help="scale the measured migration cost (e.g. 0.1: moving only the grains that cross)")
+                    help="scale the measured migration cost (3.2: the full migration's, measured)")
     ap.add_argument("--ghost-weight", type=float, default=GHOST_WEIGHT,
                     help="a ghost's compute relative to a grain's (1.0: the pairs of two ghosts evaluated)")
     a = ap.parse_args()

@@ -13,6 +13,7 @@ target_sources(grainflow_solver PRIVATE
   force_loop/pair_scatter.cpp
   force_loop/wall_contacts.cpp
   engine_state.cpp
+  grain_exchange.cpp
   packing.cpp
   domain_cuts.cpp)
 # The force loop's schedule and its passes as one translation unit (the schedule can then inline them).

@@ -213,7 +213,7 @@ void Engine::set_ghost_grains(std::vector<std::uint8_t> by_slot) {
 void Engine::rebuild(bool reorder) {
   std::vector<std::uint32_t> order;
   if (reorder) {
-    order = grid_.sorted_order(p_);
+    order = grid_.sorted_order(p_, cfg_.reorder_ids_within_cells);
     p_.permute(order);
     // In place, by cycles: new group k = old group order[k] (groups of wall_slots_ histories); one bit per
     // grain instead of a second copy of the wall histories.
@@ -251,6 +251,7 @@ void Engine::rebuild(bool reorder) {
     builds_since_reorder_ = 0;
   }
   nl_.build(p_, cfg_.tank, grid_, cfg_.skin, threads(), order, ghost_.empty() ? nullptr : ghost_.data());
+  if (reorder) last_reorder_.swap(order);
   x0_ = p_.x;
   y0_ = p_.y;
   z0_ = p_.z;

@@ -35,7 +35,7 @@ std::uint32_t CellGrid::cell_of(double x, double y, double z) const {
   return static_cast<std::uint32_t>((ix * nz_ + iz) * ny_ + iy);
 }
 
-std::vector<std::uint32_t> CellGrid::sorted_order(const ParticleStore& p) const {
+std::vector<std::uint32_t> CellGrid::sorted_order(const ParticleStore& p, bool ids_within_cells) const {
   const std::size_t n = p.size();
   std::vector<std::uint32_t> cell(n);
   std::vector<std::uint32_t> start(cells() + 1, 0);
@@ -46,6 +46,21 @@ std::vector<std::uint32_t> CellGrid::sorted_order(const ParticleStore& p) const 
   for (std::size_t c = 0; c < cells(); ++c) start[c + 1] += start[c];
   std::vector<std::uint32_t> order(n);
   for (std::size_t i = 0; i < n; ++i) order[start[cell[i]]++] = static_cast<std::uint32_t>(i);
+  if (ids_within_cells) {
+    // start[c] is now the end of cell c's slots; a cell holds a few grains, so an insertion sort.
+    const std::uint32_t* id = p.id.data();
+    std::uint32_t first = 0;
+    for (std::size_t c = 0; c < cells(); ++c) {
+      const std::uint32_t last = start[c];
+      for (std::uint32_t k = first + 1; k < last; ++k) {
+        const std::uint32_t s = order[k];
+        std::uint32_t m = k;
+        for (; m > first && id[order[m - 1]] > id[s]; --m) order[m] = order[m - 1];
+        order[m] = s;
+      }
+      first = last;
+    }
+  }
   return order;
 }
 

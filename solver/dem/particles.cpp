@@ -72,6 +72,40 @@ void ParticleStore::permute(const std::vector<std::uint32_t>& order) {
   apply(color, order, ti);
 }
 
+namespace {
+template <class T>
+void keep_place(std::vector<T>& v, const std::vector<std::uint32_t>& kept, std::size_t size,
+                const std::vector<T>* from, const std::vector<std::uint32_t>& at) {
+  for (std::size_t k = 0; k < kept.size(); ++k) v[k] = v[kept[k]];  // kept[k] >= k: in place
+  v.resize(size);
+  for (std::size_t g = 0; g < at.size(); ++g) v[at[g]] = from ? (*from)[g] : T{};
+}
+}  // namespace
+
+void ParticleStore::keep_and_place(const std::vector<std::uint32_t>& kept, std::size_t size,
+                                   const ParticleStore& from, const std::vector<std::uint32_t>& at) {
+  if (at.size() != from.size()) throw std::invalid_argument("ParticleStore::keep_and_place: wrong size");
+  using Member = std::vector<double> ParticleStore::*;
+  static constexpr Member kDoubles[] = {
+      &ParticleStore::x,        &ParticleStore::y,          &ParticleStore::z,      &ParticleStore::vx,
+      &ParticleStore::vy,       &ParticleStore::vz,         &ParticleStore::wx,     &ParticleStore::wy,
+      &ParticleStore::wz,       &ParticleStore::fx,         &ParticleStore::fy,     &ParticleStore::fz,
+      &ParticleStore::tx,       &ParticleStore::ty,         &ParticleStore::tz,     &ParticleStore::ex,
+      &ParticleStore::ey,       &ParticleStore::ez,         &ParticleStore::radius, &ParticleStore::mass,
+      &ParticleStore::inv_mass, &ParticleStore::inv_inertia};
+  static constexpr Member kHeld[] = {&ParticleStore::held_beta,      &ParticleStore::held_ux,
+                                     &ParticleStore::held_uy,        &ParticleStore::held_uz,
+                                     &ParticleStore::held_impulse_x, &ParticleStore::held_impulse_y,
+                                     &ParticleStore::held_impulse_z};
+  for (const Member m : kDoubles) keep_place(this->*m, kept, size, &(from.*m), at);
+  if (held_force_enabled_)
+    for (const Member m : kHeld)
+      keep_place(this->*m, kept, size, from.held_force_enabled() ? &(from.*m) : nullptr, at);
+  keep_place(id, kept, size, &from.id, at);
+  keep_place(type, kept, size, &from.type, at);
+  keep_place(color, kept, size, &from.color, at);
+}
+
 std::size_t ParticleStore::slot_of(std::uint32_t pid) const {
   for (std::size_t i = 0; i < id.size(); ++i)
     if (id[i] == pid) return i;

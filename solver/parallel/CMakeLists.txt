@@ -5,6 +5,7 @@ add_library(grainflow_parallel STATIC
   cartesian_decomposition.cpp
   distributed_coupling.cpp
   distributed_dem.cpp
+  distributed_migration.cpp
   distributed_pressure_solver.cpp
   fluid_transfer.cpp
   grain_transfer.cpp

@@ -30,11 +30,14 @@ void throw_if_root_failed(MPI_Comm comm, int rank, const std::string& message) {
   throw std::invalid_argument(text);
 }
 
-// (id, slot) of every grain of p, ordered by id.
+// (id, slot) of every grain of p, ordered by id (sorted as one 64-bit key each).
 std::vector<std::pair<std::uint32_t, std::uint32_t>> id_index(const dem::ParticleStore& p) {
+  std::vector<std::uint64_t> keys(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) keys[i] = (std::uint64_t{p.id[i]} << 32) | i;
+  std::sort(keys.begin(), keys.end());
   std::vector<std::pair<std::uint32_t, std::uint32_t>> idx(p.size());
-  for (std::size_t i = 0; i < p.size(); ++i) idx[i] = {p.id[i], static_cast<std::uint32_t>(i)};
-  std::sort(idx.begin(), idx.end());
+  for (std::size_t i = 0; i < keys.size(); ++i)
+    idx[i] = {static_cast<std::uint32_t>(keys[i] >> 32), static_cast<std::uint32_t>(keys[i])};
   return idx;
 }
 
@@ -192,6 +195,7 @@ void DistributedDem::set_up(const dem::EngineConfig& cfg, const dem::MaterialSet
   ghost_width_ = 2.0 * values[1] + cfg_.skin;
   cfg_.min_cell_size = ghost_width_;  // every rank's cells those of one rank (engine.hpp)
   cfg_.chunks_on_cell_slices = opt_.chunks_on_cell_slices;
+  cfg_.reorder_ids_within_cells = true;  // a rank's order after a migration in place (engine.hpp)
   gate_ = cfg_.gate;
   // The rank grid: requested, or the least cut area over the grains' extent (the cuts follow the grains, so
   // their boxes split that extent, not the tank), both measured in ghost widths; over the tank where the
@@ -253,20 +257,25 @@ std::size_t DistributedDem::ghosts() const {
 }
 
 void DistributedDem::destinations(double x, double y, std::vector<int>& out) const {
+  destinations(cuts_, x, y, out);
+}
+
+void DistributedDem::destinations(const dem::DomainCuts& cuts, double x, double y,
+                                  std::vector<int>& out) const {
   out.clear();
-  const int py = cuts_.py();
-  const int owner_box = cuts_.box_of(x, y);  // ix + px iy
-  const int ox = owner_box % cuts_.px(), oy = owner_box / cuts_.px();
+  const int py = cuts.py();
+  const int owner_box = cuts.box_of(x, y);  // ix + px iy
+  const int ox = owner_box % cuts.px(), oy = owner_box / cuts.px();
   const int owner = ox * py + oy;
   out.push_back(owner);
   const double g = ghost_width_, w = cfg_.tank.width;
-  const int ix0 = slab_of(cuts_.x, x - g), ix1 = slab_of(cuts_.x, x + g);
+  const int ix0 = slab_of(cuts.x, x - g), ix1 = slab_of(cuts.x, x + g);
   for (int ix = ix0; ix <= ix1; ++ix) {
-    if (!(interval_distance(x, cuts_.x[static_cast<std::size_t>(ix)],
-                            cuts_.x[static_cast<std::size_t>(ix) + 1]) < g))
+    if (!(interval_distance(x, cuts.x[static_cast<std::size_t>(ix)],
+                            cuts.x[static_cast<std::size_t>(ix) + 1]) < g))
       continue;
     for (int iy = 0; iy < py; ++iy) {
-      const double lo = cuts_.y[static_cast<std::size_t>(iy)], hi = cuts_.y[static_cast<std::size_t>(iy) + 1];
+      const double lo = cuts.y[static_cast<std::size_t>(iy)], hi = cuts.y[static_cast<std::size_t>(iy) + 1];
       double dy = interval_distance(y, lo, hi);
       if (cfg_.tank.periodic_y && py > 1)
         dy = std::min({dy, interval_distance(y - w, lo, hi), interval_distance(y + w, lo, hi)});
@@ -447,6 +456,9 @@ void DistributedDem::distribute(const GrainSet& owned, const dem::ParticleStore&
     for (const std::uint32_t ci : contacts_to_[r]) append_contact(owned.contacts[ci], send);
     send_counts[r] = static_cast<int>(send.size() - before);
   }
+  for (std::size_t r = 0; r < R; ++r)
+    if (static_cast<int>(r) != rank_)
+      stats_.migration_grains_sent += static_cast<std::uint64_t>(grain_count[r]);
   std::vector<int> recv_counts(R);
   MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, comm_);
   const Layout sl = layout_of(send_counts), rl = layout_of(recv_counts);
@@ -464,50 +476,7 @@ void DistributedDem::distribute(const GrainSet& owned, const dem::ParticleStore&
       incoming += static_cast<std::size_t>(recv[static_cast<std::size_t>(rl.displs[r])]);
   reserve_grains(local, incoming);
   for (std::size_t r = 0; r < R; ++r) read_grain_block(recv.data() + rl.displs[r], local);
-  // The ghost plans, from the received positions: every rank computes a grain's owner and ghost ranks from
-  // the same position and cuts.
-  send_.clear();
-  recv_.clear();
-  std::vector<Partner> to(R), from(R);
-  owned_ids_.clear();
-  for (std::size_t i = 0; i < local.grains.size(); ++i) {
-    destinations(local.grains.x[i], local.grains.y[i], d);
-    const std::uint32_t id = local.grains.id[i];
-    if (d[0] == rank_) {
-      owned_ids_.push_back(id);
-      for (std::size_t k = 1; k < d.size(); ++k) to[static_cast<std::size_t>(d[k])].ids.push_back(id);
-    } else {
-      from[static_cast<std::size_t>(d[0])].ids.push_back(id);
-    }
-  }
-  for (std::size_t r = 0; r < R; ++r) {
-    for (auto* side : {&to, &from}) {
-      Partner& p = (*side)[r];
-      if (p.ids.empty()) continue;
-      p.rank = static_cast<int>(r);
-      std::sort(p.ids.begin(), p.ids.end());
-      (side == &to ? send_ : recv_).push_back(std::move(p));
-    }
-  }
-  std::sort(owned_ids_.begin(), owned_ids_.end());
-  // Reference positions of this rank's grains for the migration test (id order; per slot in map_slots()).
-  local_ids_ = local.grains.id;
-  {
-    std::vector<std::uint32_t> order(local_ids_.size());
-    std::iota(order.begin(), order.end(), 0U);
-    std::sort(order.begin(), order.end(),
-              [&](std::uint32_t a, std::uint32_t b) { return local_ids_[a] < local_ids_[b]; });
-    xm_.resize(order.size());
-    ym_.resize(order.size());
-    zm_.resize(order.size());
-    for (std::size_t k = 0; k < order.size(); ++k) {
-      local_ids_[k] = local.grains.id[order[k]];
-      xm_[k] = local.grains.x[order[k]];
-      ym_[k] = local.grains.y[order[k]];
-      zm_[k] = local.grains.z[order[k]];
-    }
-  }
-  // This rank's engine over its grains.
+  plan_ghosts(local.grains);
   // This rank's engine over its grains: the same engine again where it has one (its arrays keep their
   // memory), a new one otherwise.
   if (local.grains.size() == 0) {
@@ -532,6 +501,54 @@ void DistributedDem::distribute(const GrainSet& owned, const dem::ParticleStore&
     else
       engine_ = std::make_unique<dem::Engine>(cfg_, mats_, state_);
   }
+  finish_migration(fresh);
+}
+
+void DistributedDem::plan_ghosts(const dem::ParticleStore& held) {
+  // The ghost plans, from the positions of this migration: every rank computes a grain's owner and ghost
+  // ranks from the same position and cuts.
+  const auto R = static_cast<std::size_t>(size_);
+  std::vector<int> d;
+  send_.clear();
+  recv_.clear();
+  std::vector<Partner> to(R), from(R);
+  owned_ids_.clear();
+  for (std::size_t i = 0; i < held.size(); ++i) {
+    destinations(held.x[i], held.y[i], d);
+    const std::uint32_t id = held.id[i];
+    if (d[0] == rank_) {
+      owned_ids_.push_back(id);
+      for (std::size_t k = 1; k < d.size(); ++k) to[static_cast<std::size_t>(d[k])].ids.push_back(id);
+    } else {
+      from[static_cast<std::size_t>(d[0])].ids.push_back(id);
+    }
+  }
+  for (std::size_t r = 0; r < R; ++r) {
+    for (auto* side : {&to, &from}) {
+      Partner& p = (*side)[r];
+      if (p.ids.empty()) continue;
+      p.rank = static_cast<int>(r);
+      std::sort(p.ids.begin(), p.ids.end());
+      (side == &to ? send_ : recv_).push_back(std::move(p));
+    }
+  }
+  std::sort(owned_ids_.begin(), owned_ids_.end());
+  // Reference positions of this rank's grains for the migration test (id order; per slot in map_slots()).
+  const auto order = id_index(held);
+  local_ids_.resize(order.size());
+  xm_.resize(order.size());
+  ym_.resize(order.size());
+  zm_.resize(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const auto [id, i] = order[k];
+    local_ids_[k] = id;
+    xm_[k] = held.x[i];
+    ym_[k] = held.y[i];
+    zm_[k] = held.z[i];
+  }
+}
+
+void DistributedDem::finish_migration(bool fresh) {
   reorders_seen_ = ~std::uint64_t{0};
   map_slots();
   if (engine_ && opt_.ghost_pairs_left_out && !fresh) {
@@ -539,6 +556,7 @@ void DistributedDem::distribute(const GrainSet& owned, const dem::ParticleStore&
     for (std::size_t s = 0; s < ghost.size(); ++s) ghost[s] = owned_mask_[s] ? 0 : 1;
     engine_->set_ghost_grains(std::move(ghost));
   }
+  held_cuts_ = cuts_;
   ++stats_.migrations;
   ++migrations_since_recut_;
   migrate_next_ = false;
@@ -548,54 +566,92 @@ void DistributedDem::distribute(const GrainSet& owned, const dem::ParticleStore&
 
 void DistributedDem::migrate() {
   const double t0 = MPI_Wtime();
-  GrainSet& owned = owned_buffer_;
-  owned_set(owned);
-  const std::vector<double> work = owned_work();  // owned_slot_ order = owned.grains order
+  const std::vector<double> work = owned_work();  // owned_slot_ order
   // The period that ends: none when the cuts move before any step (set_fixed_cuts right after the start).
   if (stats_.steps > steps_at_migration_) measure_imbalance(work);
   steps_at_migration_ = stats_.steps;
   if (!fixed_cuts() && opt_.recut_every > 0 &&
       migrations_since_recut_ >= static_cast<std::uint64_t>(opt_.recut_every)) {
     std::vector<double> xyw;
-    xyw.reserve(4 * owned.grains.size());
-    for (std::size_t i = 0; i < owned.grains.size(); ++i)
-      xyw.insert(xyw.end(),
-                 {owned.grains.x[i], owned.grains.y[i], static_cast<double>(owned.grains.id[i]), work[i]});
+    xyw.reserve(4 * owned_slot_.size());
+    if (engine_) {
+      const dem::ParticleStore& p = engine_->particles();
+      for (std::size_t k = 0; k < owned_slot_.size(); ++k) {
+        const std::uint32_t s = owned_slot_[k];
+        xyw.insert(xyw.end(), {p.x[s], p.y[s], static_cast<double>(p.id[s]), work[k]});
+      }
+    }
     recut(xyw);
   }
-  distribute(owned, engine_ ? engine_->particles() : owned.grains, false);
+  if (opt_.migration_in_place) {
+    migrate_in_place();
+  } else {
+    GrainSet& owned = owned_buffer_;
+    owned_set(owned);
+    distribute(owned, engine_ ? engine_->particles() : owned.grains, false);
+  }
   stats_.migration_s += MPI_Wtime() - t0;
 }
 
-void DistributedDem::map_slots() {
+bool DistributedDem::map_slots() {
   if (!engine_) {
     owned_slot_.clear();
-    return;
+    return false;
   }
-  if (engine_->stats().reorders == reorders_seen_) return;
-  const auto idx = id_index(engine_->particles());
-  auto slots = [&](const std::vector<std::uint32_t>& ids, std::vector<std::uint32_t>& out) {
-    out.resize(ids.size());
-    for (std::size_t k = 0; k < ids.size(); ++k) out[k] = static_cast<std::uint32_t>(find_slot(idx, ids[k]));
-  };
-  slots(owned_ids_, owned_slot_);
-  for (Partner& p : send_) slots(p.ids, p.slots);
-  for (Partner& p : recv_) slots(p.ids, p.slots);
+  const std::uint64_t reorders = engine_->stats().reorders;
+  if (reorders == reorders_seen_) return false;
   const dem::ParticleStore& p = engine_->particles();
   const std::size_t n = p.size();
+  const std::vector<std::uint32_t>& order = engine_->last_reorder();
+  if (reorders_seen_ != ~std::uint64_t{0} && reorders == reorders_seen_ + 1 && order.size() == n &&
+      owned_mask_.size() == n) {
+    // One reorder since the maps were made: follow its permutation (slot k took old slot order[k]).
+    std::vector<std::uint32_t> new_of_old(n);
+    for (std::size_t k = 0; k < n; ++k) new_of_old[order[k]] = static_cast<std::uint32_t>(k);
+    auto follow = [&](std::vector<std::uint32_t>& slots) {
+      for (std::uint32_t& s : slots) s = new_of_old[s];
+    };
+    follow(owned_slot_);
+    for (Partner& q : send_) follow(q.slots);
+    for (Partner& q : recv_) follow(q.slots);
+    auto permute = [&](auto& v) {
+      auto old = v;
+      for (std::size_t k = 0; k < n; ++k) v[k] = old[order[k]];
+    };
+    permute(xm_slot_);
+    permute(ym_slot_);
+    permute(zm_slot_);
+    permute(owned_mask_);
+    reorders_seen_ = reorders;
+    return true;
+  }
+  // The slots in id order; every id list here is sorted, so each is matched by one walk along it.
+  const auto idx = id_index(p);
+  auto slots = [&](const std::vector<std::uint32_t>& ids, std::vector<std::uint32_t>& out) {
+    out.resize(ids.size());
+    std::size_t at = 0;
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      while (at < idx.size() && idx[at].first < ids[k]) ++at;
+      out[k] = at < idx.size() && idx[at].first == ids[k] ? idx[at].second : ~std::uint32_t{0};
+    }
+  };
+  slots(owned_ids_, owned_slot_);
+  for (Partner& q : send_) slots(q.ids, q.slots);
+  for (Partner& q : recv_) slots(q.ids, q.slots);
   xm_slot_.resize(n);
   ym_slot_.resize(n);
   zm_slot_.resize(n);
   owned_mask_.assign(n, 0);
-  for (std::size_t s = 0; s < n; ++s) {
-    const auto k = static_cast<std::size_t>(std::lower_bound(local_ids_.begin(), local_ids_.end(), p.id[s]) -
-                                            local_ids_.begin());
+  std::size_t k = 0;
+  for (const auto& [id, s] : idx) {
+    while (k < local_ids_.size() && local_ids_[k] < id) ++k;
     xm_slot_[s] = xm_[k];
     ym_slot_[s] = ym_[k];
     zm_slot_[s] = zm_[k];
   }
   for (std::uint32_t s : owned_slot_) owned_mask_[s] = 1;
-  reorders_seen_ = engine_->stats().reorders;
+  reorders_seen_ = reorders;
+  return true;
 }
 
 void DistributedDem::exchange_ghosts() {
@@ -681,7 +737,11 @@ void DistributedDem::run(std::uint64_t steps) {
     }
     time_ += cfg_.dt;
     ++stats_.steps;
-    if (!lost) map_slots();
+    if (!lost) {
+      // The slot maps follow the list build's reorder after a migration: the migration's work, timed as such.
+      const double m0 = MPI_Wtime();
+      if (map_slots()) stats_.migration_s += MPI_Wtime() - m0;
+    }
     // One reduction: the lost-grain flag and the maxima over all owned grains of the squared displacement
     // since the last migration, speed and acceleration (the same values on any rank count).
     const std::array<double, 3> m = lost ? std::array<double, 3>{0.0, 0.0, 0.0} : motion_maxima();

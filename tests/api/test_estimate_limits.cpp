@@ -112,11 +112,13 @@ TEST(EstimateProjection, RanksPayTheirGhostsAndMigrations) {
   s.numerics.ranks = 2;
   const SpecEstimate two = estimate(s);
   EXPECT_EQ(two.projected_cores, 2);
-  // Measured on the 2 cores: 2 ranks x 1 thread take 1.11 (the walled coarse tank, whole run) to 1.19 (the
-  // 43k slab, DEM steps) times one process on 2 threads; the model's ghosts and migrations give 1.13 here.
-  // The band [1.05, 1.35] is those measurements with the model's margin.
-  EXPECT_GT(two.projected_wall_s / one_process, 1.05);
-  EXPECT_LT(two.projected_wall_s / one_process, 1.35);
+  // Measured on the 2 cores, the 43k slab's DEM steps with the migration in place: 2 ranks x 1 thread take
+  // 0.93-1.20 times one process on 2 threads (four alternating pairs, mean 1.05;
+  // grainflow-bench-parallel-dem, docs/scaling.md); the model's ghosts and migrations give 1.03 here. Ranks
+  // only add work in the model, so the ratio is above 1; the upper bound 1.3 is the measured spread with a
+  // margin.
+  EXPECT_GT(two.projected_wall_s / one_process, 1.0);
+  EXPECT_LT(two.projected_wall_s / one_process, 1.3);
   // More ranks are faster, but less than in proportion (the ghosts of every cut and the migrations).
   s.numerics.ranks = 8;
   const double eight = estimate(s).projected_wall_s;

@@ -10,6 +10,8 @@ grainflow_add_gtest(NAME test_dem_packing LABEL verification SOURCES test_dem_pa
 grainflow_add_gtest(NAME test_dem_packing_slow LABEL slow SOURCES test_dem_packing.cpp LIBS grainflow_solver)
 target_compile_definitions(test_dem_packing_slow PRIVATE GRAINFLOW_DEM_SLOW=1)
 grainflow_add_gtest(NAME test_dem_state LABEL unit SOURCES test_dem_state.cpp LIBS grainflow_solver)
+# A rank's grains changed in place at a migration (Engine::exchange_grains).
+grainflow_add_gtest(NAME test_grain_exchange LABEL unit SOURCES test_grain_exchange.cpp LIBS grainflow_solver)
 # Angle of repose against mu and mu_r (the mu_r calibration test): a small column in CI, the table in `slow`.
 grainflow_add_gtest(NAME test_dem_repose LABEL verification TIMEOUT 900 SOURCES test_dem_repose.cpp
                     LIBS grainflow_solver)

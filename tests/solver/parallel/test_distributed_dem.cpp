@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <numeric>
 #include <random>
 #include <string>
@@ -487,6 +488,84 @@ TEST(DistributedDem, LeavingOutThePairsOfTwoGhostsChangesNoGrainAndShortensTheLi
   EXPECT_EQ(counts[0], counts[2]);
   if (out.ranks() > 1) {
     EXPECT_GT(counts[0], 0.0) << "no pair of two ghosts was left out";
+  }
+}
+
+// A migration in place (DistributedDemOptions::migration_in_place: a rank keeps what it still holds and
+// receives only what it lacked) gives bitwise what the full migration gives: the same grains with the same
+// held-force values (set on the owned grains between two runs, so a ghost's copy is stale where its owner
+// changes), the same wall and contact histories, the same lists; and it sends fewer grain records.
+TEST(DistributedDem, AMigrationInPlaceChangesNothingAndSendsOnlyWhatARankLacked) {
+  const dem::EngineConfig cfg = collapse_config(0.005, false);
+  const dem::MaterialSet mats = materials(0.1);
+  const bool root = world_rank() == 0;
+  const dem::EngineState start = settled_column(cfg, mats, 0.005, 31);
+  DistributedDemOptions in_place, full;
+  in_place.held_force = full.held_force = true;
+  full.migration_in_place = false;
+  DistributedDem a(MPI_COMM_WORLD, cfg, mats, root ? start : dem::EngineState{}, in_place);
+  DistributedDem b(MPI_COMM_WORLD, cfg, mats, root ? start : dem::EngineState{}, full);
+  // A drag towards a slow drift, relaxing in 0.2 s, on the owned grains only (as the coupling on ranks sets
+  // it).
+  auto hold = [](DistributedDem& d) {
+    if (!d.local_engine()) return;
+    dem::ParticleStore& p = d.local_engine()->particles();
+    for (const std::uint32_t s : d.owned_slots()) {
+      p.held_beta[s] = 5.0 * p.mass[s];
+      p.held_ux[s] = 0.01 * static_cast<double>(p.id[s] % 7);
+    }
+  };
+  for (int period = 0; period < 4; ++period) {
+    hold(a);
+    hold(b);
+    a.run(500);
+    b.run(500);
+  }
+  EXPECT_EQ(a.stats().migrations, b.stats().migrations);
+  EXPECT_GT(a.stats().migrations, 3U) << "too few migrations to test";
+  const dem::EngineState sa = a.gather_state(), sb = b.gather_state();
+  if (root) {
+    EXPECT_EQ(sa.particles.id, sb.particles.id);
+    EXPECT_EQ(sa.particles.x, sb.particles.x);
+    EXPECT_EQ(sa.particles.vz, sb.particles.vz);
+    EXPECT_EQ(sa.particles.fx, sb.particles.fx);
+    EXPECT_EQ(sa.particles.wy, sb.particles.wy);
+    EXPECT_EQ(sa.particles.held_ux, sb.particles.held_ux);
+    EXPECT_EQ(sa.particles.held_impulse_x, sb.particles.held_impulse_x);
+    ASSERT_EQ(sa.wall_history.size(), sb.wall_history.size());
+    EXPECT_EQ(0, std::memcmp(sa.wall_history.data(), sb.wall_history.data(),
+                             sa.wall_history.size() * sizeof(dem::ContactHistory)));
+    const auto ca = parallel::contact_records(sa), cb = parallel::contact_records(sb);
+    ASSERT_EQ(ca.size(), cb.size());
+    EXPECT_GT(ca.size(), 0U);
+    for (std::size_t k = 0; k < ca.size(); ++k) {
+      ASSERT_EQ(ca[k].a, cb[k].a);
+      ASSERT_EQ(ca[k].b, cb[k].b);
+      ASSERT_EQ(0, std::memcmp(&ca[k].history, &cb[k].history, sizeof(dem::ContactHistory)));
+    }
+  }
+  // Every rank's engine: the same grains in the same slots, the same list.
+  ASSERT_EQ(a.local_engine() != nullptr, b.local_engine() != nullptr);
+  if (a.local_engine()) {
+    const dem::Engine &ea = *a.local_engine(), &eb = *b.local_engine();
+    EXPECT_EQ(ea.particles().id, eb.particles().id);
+    EXPECT_EQ(ea.ghost_grains(), eb.ghost_grains());
+    ASSERT_EQ(ea.neighbors().rows(), eb.neighbors().rows());
+    ASSERT_EQ(ea.neighbors().entries(), eb.neighbors().entries());
+    for (std::size_t i = 0; i < ea.neighbors().rows(); ++i)
+      ASSERT_EQ(ea.neighbors().end(i), eb.neighbors().end(i));
+  }
+  double sent[2] = {static_cast<double>(a.stats().migration_grains_sent),
+                    static_cast<double>(b.stats().migration_grains_sent)};
+  MPI_Allreduce(MPI_IN_PLACE, sent, 2, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  if (root)
+    std::printf("migration on %d ranks: %.0f grain records sent in place, %.0f by the full migration\n",
+                a.ranks(), sent[0], sent[1]);
+  if (a.ranks() == 1) {
+    EXPECT_EQ(sent[0], 0.0);
+  } else {
+    EXPECT_GT(sent[0], 0.0) << "no grain changed hands";
+    EXPECT_LT(sent[0], 0.5 * sent[1]);
   }
 }
 

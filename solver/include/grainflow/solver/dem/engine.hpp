@@ -39,6 +39,11 @@ struct EngineConfig {
   // so engines over the same cells (a run on ranks, min_cell_size) sum a grain shared with another engine
   // alike. Off: the one-process engine's order.
   bool chunks_on_cell_slices = false;
+  // A spatial sort orders the grains of one cell by permanent id (CellGrid::sorted_order): the order after a
+  // reorder then depends on the grains' cells and ids only. A run on ranks sets it, so that a rank that keeps
+  // its grains through a migration and appends the ones it receives (exchange_grains) holds them in the
+  // order of one rank. Off: a stable sort of the current order (the one-process engine's).
+  bool reorder_ids_within_cells = false;
   TankConfig tank;
   GateConfig gate;
 };
@@ -84,6 +89,13 @@ struct EngineStats {
 };
 
 struct EngineState;  // engine_state.hpp
+
+// A touching contact between the grains of permanent ids a < b, its history seen from a (as the half list
+// keeps it in the row of a).
+struct ContactRecord {
+  std::uint32_t a = 0, b = 0;
+  ContactHistory history;
+};
 
 class Engine {
  public:
@@ -132,6 +144,24 @@ class Engine {
   // replaces it. The flags follow their grains through reorders; a new state clears them.
   void set_ghost_grains(std::vector<std::uint8_t> by_slot);
   const std::vector<std::uint8_t>& ghost_grains() const { return ghost_; }
+  // The permutation of the last spatial sort (stats().reorders counts them): slot k took the grain of slot
+  // order[k] before it. Lets a caller that keeps per-slot data follow a reorder without a search by id.
+  const std::vector<std::uint32_t>& last_reorder() const { return last_reorder_; }
+  // A rank's grains changed in place at a migration (parallel::DistributedDem), instead of through a new
+  // state (replace_state), so that what a rank keeps is not copied out and back (grain_exchange.cpp):
+  // - the grains flagged in `keep` (one flag per slot) stay, in their slots' order; those of `received`
+  //   follow, with their wall histories (`received_wall`, wall_slots() per grain), except that a received
+  //   grain whose id a kept slot holds overwrites that slot (its owner's record replacing a copy);
+  // - the list's touching entries between two kept grains keep their histories where `pairs_from` (one flag
+  //   per slot, or empty: every entry) flags one of the two; `contacts` add the pairs the list did not hold,
+  //   by id (a contact naming a grain not held here is ignored);
+  // - the ghost flags are cleared (set_ghost_grains), and the next step rebuilds the list with a reorder,
+  //   carrying the histories by id as after replace_state().
+  // Throws std::invalid_argument for flags or wall histories that do not match the grains, or a grain
+  // received twice.
+  void exchange_grains(const std::vector<std::uint8_t>& keep, const std::vector<std::uint8_t>& pairs_from,
+                       const ParticleStore& received, const std::vector<ContactHistory>& received_wall,
+                       const std::vector<ContactRecord>& contacts);
 
   // Restart (engine_state.hpp, docs/dem.md "Restart"): the whole dynamic state, and its restoration into an
   // engine built with the same configuration, materials and grains (throws std::invalid_argument naming
@@ -201,9 +231,10 @@ class Engine {
   // force loop reads a slot's history only where its bit is set, not the 4-6 slots of 24-48 B of every
   // grain every step. A set bit is always safe (the slot is then tested as before).
   std::vector<std::uint8_t> wall_held_;
-  std::vector<std::uint8_t> wall_near_;   // the force loop's scratch: grains that need the wall law this step
-  void mark_held_walls();                 // recomputes wall_held_ from the histories (after a restore)
-  std::vector<std::uint8_t> ghost_;       // set_ghost_grains(): a flag per slot, or empty
+  std::vector<std::uint8_t> wall_near_;  // the force loop's scratch: grains that need the wall law this step
+  void mark_held_walls();                // recomputes wall_held_ from the histories (after a restore)
+  std::vector<std::uint8_t> ghost_;      // set_ghost_grains(): a flag per slot, or empty
+  std::vector<std::uint32_t> last_reorder_;  // last_reorder()
   std::vector<PairBatch> batches_;        // one per OpenMP thread: the force loop's scratch (pair_batch.hpp)
   std::vector<std::size_t> chunk_split_;  // the force loop's cut of a pass's chunks among the threads
   double time_ = 0.0;

@@ -30,8 +30,10 @@ class CellGrid {
   int nz() const { return nz_; }
   std::size_t cells() const { return static_cast<std::size_t>(nx_) * ny_ * nz_; }
   // Stable counting sort of slots by cell index (the order used for spatial reordering). The cell index is
-  // x-major ((ix nz + iz) ny + iy): an x slice of cells is consecutive.
-  std::vector<std::uint32_t> sorted_order(const ParticleStore& p) const;
+  // x-major ((ix nz + iz) ny + iy): an x slice of cells is consecutive. `ids_within_cells`: the slots of one
+  // cell by permanent id instead of in their current order, so that the order depends on the grains' cells
+  // and ids only, not on the order before (EngineConfig::reorder_ids_within_cells).
+  std::vector<std::uint32_t> sorted_order(const ParticleStore& p, bool ids_within_cells = false) const;
 
  private:
   friend class NeighborList;

@@ -43,6 +43,12 @@ struct ParticleStore {
   void set_angular_velocity(std::size_t i, Vec3 w);
   // new slot k takes old slot order[k].
   void permute(const std::vector<std::uint32_t>& order);
+  // Keeps the grains at `kept` (ascending slots) in slots 0 .. kept.size() - 1, in that order, grows (or
+  // shrinks) the store to `size` slots, and writes grain g of `from` into slot at[g] (held values: from's, or
+  // zero where `from` keeps none). Every slot from kept.size() on must be written (a rank's grains after a
+  // migration, Engine::exchange_grains).
+  void keep_and_place(const std::vector<std::uint32_t>& kept, std::size_t size, const ParticleStore& from,
+                      const std::vector<std::uint32_t>& at);
   // Slot of a given id (linear search; for tests and diagnostics, not the hot path).
   std::size_t slot_of(std::uint32_t pid) const;
 

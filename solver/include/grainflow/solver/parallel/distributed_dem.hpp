@@ -15,10 +15,12 @@
 //   over all grains of all ranks), the grains are redistributed before that step: every grain goes to the box
 //   its position falls in, with its wall histories, and every touching contact goes with its two grains, its
 //   history taken from the owner of the lower id (the one rank where the pair has been in the list since the
-//   contact began). Each rank then resumes a new engine from the grains it received (dem::Engine's state
-//   constructor), its first step rebuilding the list with the histories carried by id. Ghosts are re-selected
-//   at the same time. Between migrations no grain moves more than skin / 2, so every grain within contact
-//   distance of an owned grain is in the rank's engine (G − 2 · skin / 2 = 2 r_max).
+//   contact began). Only what a rank lacked moves (DistributedDemOptions::migration_in_place,
+//   distributed_migration.cpp): each rank keeps in its engine the grains it still holds and adds the ones it
+//   receives (dem::Engine::exchange_grains), its first step rebuilding the list with the histories carried
+//   by id. Ghosts are re-selected at the same time. Between migrations no grain moves more than skin / 2, so
+//   every grain within contact distance of an owned grain is in the rank's engine (G − 2 · skin / 2 =
+//   2 r_max).
 // - Load balance: at every `recut_every`-th migration the cut planes are re-placed at the weighted quantiles
 //   of the grains' work (1 + the entries of the grain's list row), to within a sixteenth of the ghost width:
 //   dem::histogram_cuts of the work binned along x and y, the bins summed over the ranks. A coupled run
@@ -68,6 +70,12 @@ struct DistributedDemOptions {
   // sums are unchanged, so the run is bitwise the same either way. false: those pairs are evaluated too (the
   // benchmark measures what leaving them out saves).
   bool ghost_pairs_left_out = true;
+  // A migration changes each rank's engine in place (dem::Engine::exchange_grains): a rank keeps the grains
+  // it still holds, and receives only the grains it did not hold (and, from the old owner, the record of a
+  // grain it comes to own), and the touching contacts its list did not hold. The run is bitwise the same as
+  // with false: every grain goes to every rank where it belongs, with its histories, and each rank rebuilds
+  // its list from them (the benchmark measures what moving only the changes saves).
+  bool migration_in_place = true;
 };
 
 struct DistributedDemStats {
@@ -81,6 +89,7 @@ struct DistributedDemStats {
   double migration_s = 0.0;             // wall time this rank spent in migrations (re-cuts included)
   double exchange_s = 0.0;              // wall time in the per-step ghost updates and the step's reduction
   double compute_s = 0.0;               // wall time in this rank's engine steps (list builds included)
+  std::uint64_t migration_grains_sent = 0;  // grain records this rank sent in migrations, in total
 };
 
 class DistributedDem {
@@ -162,6 +171,15 @@ class DistributedDem {
   // this rank has, for a contact partner it does not own) to the new owners and ghost holders, and resumes
   // this rank's engine from what it receives. Collective.
   void distribute(const GrainSet& owned, const dem::ParticleStore& positions, bool fresh);
+  // The migration in place (DistributedDemOptions::migration_in_place, distributed_migration.cpp): each rank
+  // sends only what a rank did not hold, and changes its engine with dem::Engine::exchange_grains.
+  // Collective.
+  void migrate_in_place();
+  // From this rank's grains after a migration (`held`: every grain it holds, in any order): the owned ids,
+  // the ghost plans and the positions of this migration.
+  void plan_ghosts(const dem::ParticleStore& held);
+  // After the engine took its new grains: its slots and ghost flags, the cuts held, the counters.
+  void finish_migration(bool fresh);
   void migrate();
   void recut(const std::vector<double>& xyw);  // x, y, id, work of every owned grain
   // dem::histogram_cuts of every rank's xyw under `opt`: the work binned along x and y in bins of a
@@ -171,7 +189,11 @@ class DistributedDem {
   void measure_imbalance(const std::vector<double>& owned_work);
   std::vector<double> owned_work() const;
   void destinations(double x, double y, std::vector<int>& out) const;  // owner first, then ghost ranks
-  void map_slots();
+  // The same under other cuts (those of the last migration).
+  void destinations(const dem::DomainCuts& cuts, double x, double y, std::vector<int>& out) const;
+  // The engine slots of the owned grains, the ghost plans' grains and the migration's positions, after a
+  // new set of grains (by id) or a reorder (by its permutation). Returns whether anything was remapped.
+  bool map_slots();
   void exchange_ghosts();
   // Over the owned grains: max |x - x_migration|^2, max |v|^2, max (|F| / m)^2.
   std::array<double, 3> motion_maxima() const;
@@ -184,6 +206,7 @@ class DistributedDem {
   DistributedDemOptions opt_;
   dem::DomainCutOptions cut_opt_;
   dem::DomainCuts cuts_;
+  dem::DomainCuts held_cuts_;  // the cuts of the last migration: the ghost plans follow them until the next
   double ghost_width_ = 0.0;
   bool held_ = false;
   std::size_t wall_slots_ = 0;
@@ -211,7 +234,7 @@ class DistributedDem {
   mutable GrainSet owned_buffer_;
   GrainSet local_;
   dem::EngineState state_;
-  std::uint64_t reorders_seen_ = ~std::uint64_t{0};
+  std::uint64_t reorders_seen_ = ~std::uint64_t{0};  // the engine's reorders the slot maps follow (~0: none)
   std::uint64_t migrations_since_recut_ = 0;
   bool migrate_next_ = false;
   std::uint64_t steps_at_migration_ = 0;  // stats_.steps at the last migration

@@ -16,16 +16,14 @@
 #include <vector>
 
 #include "grainflow/solver/dem/contact_history.hpp"
+#include "grainflow/solver/dem/engine.hpp"
 #include "grainflow/solver/dem/engine_state.hpp"
 #include "grainflow/solver/dem/particles.hpp"
 
 namespace grainflow::parallel {
 
 // A touching contact between grains a < b (permanent ids), its history seen from a.
-struct ContactRecord {
-  std::uint32_t a = 0, b = 0;
-  dem::ContactHistory history;
-};
+using ContactRecord = dem::ContactRecord;
 
 // Grains with their wall histories (wall_slots per grain, in grain order) and contact histories.
 struct GrainSet {
