@@ -20,7 +20,8 @@
 //   within contact distance plus skin); imbalance: the worst max/mean work;
 // - compute_s: the slowest rank's wall time in its engine's steps (forces, integration, list builds);
 // - migration_s, exchange_s: the slowest rank's wall time in the timed steps' migrations and in the per-step
-//   ghost updates with their reduction (a rank waiting for a slower one counts there);
+//   ghost updates with their reduction and the pass over the owned grains that computes its maxima (a rank
+//   waiting for a slower one counts there);
 //   grains_sent_per_migration: grain records all ranks sent to other ranks per timed migration;
 // - gather_grains_s, gather_state_s: the wall time of one gather of all grains (an output's) and of the whole
 //   state (a checkpoint's) on rank 0 after the timed steps, the mean of 3 after one untimed (which faults the

@@ -3,7 +3,8 @@
 
 Per step and rank: compute (owned grains, and ghosts at the measured fraction of a grain's cost, at the
 measured per-core rate, scaled by the imbalance),
-the ghost update (latency per neighbour message + 15 doubles per ghost over the bandwidth, one allreduce),
+the ghost update (latency per neighbour message + 15 doubles per ghost over the bandwidth, one allreduce,
+and the pass over the rank's grains that computes the maxima the allreduce takes),
 and the migrations (the measured cost per grain, every M steps); per run, the outputs (each series row
 gathers every grain on rank 0 and measures them there while the other ranks wait). The ghost count of a box comes from the
 ghost layer's volume: ghost width G x the box's inner perimeter x the deposit height x phi / grain volume.
@@ -28,6 +29,12 @@ RATE_PER_CORE = 13.3e6      # particle-steps/s, 1 thread, reference case (grainf
 # grow with the grains of other ranks.
 MIGRATION_PARTICLE_STEPS_PER_GRAIN = 5.5
 MIGRATION_S_PER_GRAIN = MIGRATION_PARTICLE_STEPS_PER_GRAIN / RATE_PER_CORE
+# The pass over a rank's grains after every step that computes the maxima of the migration test (the squared
+# displacement since the last migration, |v|^2, (|F|/m)^2), in particle-steps per grain held: on 1 rank x 1
+# thread (grainflow-bench-parallel-dem -np 1, column exchange_s of the ranks row beside the engine row's
+# time, three launches) 0.32-0.34 s in 3000 steps of 43 484 grains at 1.43-1.52e7 particle-steps/s, 0.037-0.040.
+# The engine steps themselves take as long as Engine::run's (compute_s 0.99-1.02 of it) at 1 thread.
+MOTION_PASS_PARTICLE_STEPS_PER_GRAIN = 0.038
 STEPS_PER_MIGRATION = 122   # 700 migrations in 85140 steps through a collapse to T = 8 (slow MPI test)
 IMBALANCE = 1.10            # measured worst 1.05-1.06 on 4 ranks; 1.10 assumed for many more boxes
 # A ghost's compute relative to an owned grain's, the pairs of two ghosts left out of the list: the reference
@@ -88,9 +95,11 @@ def model(grains, width, ranks, latency, bandwidth, grid=None, migration_factor=
     ghosts = ghost_volume * PHI / grain_volume()
     owned = grains / ranks
     compute = (owned + ghost_weight * ghosts) / RATE_PER_CORE * IMBALANCE
+    motion = MOTION_PASS_PARTICLE_STEPS_PER_GRAIN * (owned + ghosts) / RATE_PER_CORE
     neighbours = (3 if px > 1 else 1) * (3 if py > 1 else 1) - 1
     exchange = neighbours * latency + 15 * 8 * ghosts / bandwidth + math.ceil(math.log2(max(ranks, 2))) * latency
     migration = migration_factor * MIGRATION_S_PER_GRAIN * (owned + ghosts) / STEPS_PER_MIGRATION
+    exchange += motion
     step = compute + exchange + migration
     ideal = grains / (ranks * RATE_PER_CORE)
     return dict(px=px, py=py, owned=owned, ghosts=ghosts, compute=compute, exchange=exchange,

@@ -744,9 +744,9 @@ void DistributedDem::run(std::uint64_t steps) {
     }
     // One reduction: the lost-grain flag and the maxima over all owned grains of the squared displacement
     // since the last migration, speed and acceleration (the same values on any rank count).
+    const double t0 = MPI_Wtime();
     const std::array<double, 3> m = lost ? std::array<double, 3>{0.0, 0.0, 0.0} : motion_maxima();
     double flags[4] = {lost ? 1.0 : 0.0, m[0], m[1], m[2]};
-    const double t0 = MPI_Wtime();
     MPI_Allreduce(MPI_IN_PLACE, flags, 4, MPI_DOUBLE, MPI_MAX, comm_);
     if (flags[0] > 0.0) {
       // The lowest rank that lost a grain names it on every rank.

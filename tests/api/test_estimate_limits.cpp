@@ -114,7 +114,7 @@ TEST(EstimateProjection, RanksPayTheirGhostsAndMigrations) {
   EXPECT_EQ(two.projected_cores, 2);
   // Measured on the 2 cores, the 43k slab's DEM steps with the migration in place: 2 ranks x 1 thread take
   // 0.93-1.20 times one process on 2 threads (four alternating pairs, mean 1.05;
-  // grainflow-bench-parallel-dem, docs/scaling.md); the model's ghosts and migrations give 1.03 here. Ranks
+  // grainflow-bench-parallel-dem, docs/scaling.md); the model's ghosts and migrations give 1.04 here. Ranks
   // only add work in the model, so the ratio is above 1; the upper bound 1.3 is the measured spread with a
   // margin.
   EXPECT_GT(two.projected_wall_s / one_process, 1.0);

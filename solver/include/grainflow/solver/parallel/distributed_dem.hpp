@@ -87,8 +87,9 @@ struct DistributedDemStats {
   double worst_imbalance_time = 0.0;
   std::uint64_t ghost_values_sent = 0;  // doubles this rank sent in the per-step ghost updates, in total
   double migration_s = 0.0;             // wall time this rank spent in migrations (re-cuts included)
-  double exchange_s = 0.0;              // wall time in the per-step ghost updates and the step's reduction
-  double compute_s = 0.0;               // wall time in this rank's engine steps (list builds included)
+  double exchange_s = 0.0;  // wall time in the per-step ghost updates and the step's reduction (with the
+                            // pass over the owned grains that computes its maxima)
+  double compute_s = 0.0;   // wall time in this rank's engine steps (list builds included)
   std::uint64_t migration_grains_sent = 0;  // grain records this rank sent in migrations, in total
 };
 
