@@ -692,6 +692,10 @@ components:
           description: 'memory of rank 0 of a run on ranks, the most of any rank (its share of the grains at 3 KiB each, every grain once more for the gathers, the whole fluid grid of a dam break); memory_bytes when ranks = 1'
         particle_steps: {type: number, minimum: 0, description: 'grains x dem_steps'}
         projected_cores: {type: integer, minimum: 1, description: 'numerics.ranks x numerics.threads (threads 0 counts as 1)'}
+        projected_imbalance:
+          type: number
+          minimum: 1
+          description: 'the work imbalance of the ranks (max / mean over their boxes) that projected_wall_s takes: 1 + 0.6 sqrt(ln ranks) / sqrt(grains per rank), fitted to measured runs (docs/scaling.md); 1 on one rank'
         projected_wall_s:
           type: [number, "null"]
           minimum: 0

@@ -67,9 +67,14 @@ int run_spec(const SpecOptions& o) {
       if (e.ranks > 1)
         std::cerr << " as one process, " << std::lround(e.memory_per_rank_bytes / 1e6) << " MB on rank 0 of "
                   << e.ranks << " ranks (the most)";
-      if (e.projected_wall_s > 0.0)
+      if (e.projected_wall_s > 0.0) {
         std::cerr << "; projected " << std::lround(e.projected_wall_s) << " s on " << e.projected_cores
-                  << (e.projected_cores == 1 ? " core" : " cores") << " (docs/scaling.md)";
+                  << (e.projected_cores == 1 ? " core" : " cores");
+        if (e.ranks > 1)
+          std::cerr << " at a rank imbalance of " << std::fixed << std::setprecision(3)
+                    << e.projected_imbalance << std::defaultfloat;
+        std::cerr << " (docs/scaling.md)";
+      }
       std::cerr << "\n";
     }
   }

@@ -42,6 +42,18 @@ constexpr double coupling_overhead = 1.03;
 constexpr double migration_s_per_grain_step = 0.41e-6 / 122.0 + 0.038 / 1.33e7;
 constexpr double ghost_compute_weight = 0.47;
 
+// The work imbalance of the boxes (max / mean) on `ranks` ranks of `grains` grains: a box's share of the
+// grains fluctuates about the mean, and the run goes at the pace of the fullest box,
+// 1 + 0.6 sqrt(ln R) / sqrt(grains per rank). The form is fitted to the step-weighted means measured through
+// the full-width walled D1 collapse at coarse resolution (40 262 grains, the cuts re-placed at each list
+// rebuild; docs/scaling.md "The work imbalance"): on 16, 64 and 256 boxes 1.020, 1.046 and 1.108 measured,
+// 1.020, 1.049 and 1.113 by this form.
+double rank_imbalance(double grains, std::int64_t ranks) {
+  if (ranks <= 1 || grains <= 0.0) return 1.0;
+  const auto r = static_cast<double>(ranks);
+  return 1.0 + 0.6 * std::sqrt(std::log(r)) / std::sqrt(std::max(1.0, grains / r));
+}
+
 double cells_along(double length, double cell) {
   return std::max(1.0, std::round(length / cell));
 }
@@ -142,7 +154,8 @@ SpecEstimate estimate(const JobSpec& s) {
     const auto grains = static_cast<double>(e.grains);
     const double computed_per_rank = grains * held_share(s, e, ghost_compute_weight);
     const double held_per_rank = grains * held_share(s, e, 1.0);
-    const double step_s = computed_per_rank / (particle_steps_per_core_s * threads) *
+    e.projected_imbalance = rank_imbalance(grains, e.ranks);
+    const double step_s = computed_per_rank * e.projected_imbalance / (particle_steps_per_core_s * threads) *
                               (e.solves_fluid ? coupling_overhead : 1.0) +
                           (e.ranks > 1 ? held_per_rank * migration_s_per_grain_step : 0.0);
     e.projected_wall_s = step_s * static_cast<double>(e.dem_steps);
@@ -183,6 +196,7 @@ nlohmann::json to_json(const SpecEstimate& e) {
       {"ranks", e.ranks},
       {"ghost_width_m", e.ghost_width},
       {"memory_per_rank_bytes", e.memory_per_rank_bytes},
+      {"projected_imbalance", e.projected_imbalance},
       {"particle_steps", e.particle_steps},
       {"projected_cores", e.projected_cores},
       {"projected_wall_s", e.projected_wall_s > 0.0 ? nlohmann::json(e.projected_wall_s) : nlohmann::json()}};

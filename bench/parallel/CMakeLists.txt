@@ -12,3 +12,7 @@ target_link_libraries(grainflow-bench-parallel-dem PRIVATE grainflow_parallel gr
 # grainflow-bench-parallel-fluid: the whole fluid step (PISO + VOF) on the boxes of an MPI decomposition.
 add_executable(grainflow-bench-parallel-fluid fluid_bench.cpp)
 target_link_libraries(grainflow-bench-parallel-fluid PRIVATE grainflow_parallel grainflow_options)
+# grainflow-bench-parallel-balance: the work imbalance of the cuts a run on R ranks would place, through a whole
+# collapse run in one process (no MPI: it measures the work counts of any rank grid without its ranks).
+add_executable(grainflow-bench-parallel-balance balance_bench.cpp)
+target_link_libraries(grainflow-bench-parallel-balance PRIVATE grainflow_run grainflow_options)

@@ -12,7 +12,7 @@ Inputs marked "measured" come from grainflow-bench-parallel-dem and the slow MPI
 and bandwidth are assumptions (an InfiniBand-class cluster). Prints the rows of the table in the docs.
 
 Usage: python3 bench/parallel/scaling_model.py [--latency-us A] [--bandwidth-gbs B] [--migration-factor F]
-                                              [--ghost-weight W]
+                                              [--ghost-weight W] [--imbalance I]
 """
 import argparse
 import math
@@ -36,7 +36,16 @@ MIGRATION_S_PER_GRAIN = MIGRATION_PARTICLE_STEPS_PER_GRAIN / RATE_PER_CORE
 # The engine steps themselves take as long as Engine::run's (compute_s 0.99-1.02 of it) at 1 thread.
 MOTION_PASS_PARTICLE_STEPS_PER_GRAIN = 0.038
 STEPS_PER_MIGRATION = 122   # 700 migrations in 85140 steps through a collapse to T = 8 (slow MPI test)
-IMBALANCE = 1.10            # measured worst 1.05-1.06 on 4 ranks; 1.10 assumed for many more boxes
+# The work imbalance (max / mean over the boxes) of the cuts a run re-places at each migration, by rank grid:
+# the step-weighted mean through the full-width walled D1 collapse at `coarse` resolution (40 262 grains,
+# d = 2.4 mm, to rest at T = 6.6; 770 re-cuts), measured in one process for every grid at once
+# (grainflow-bench-parallel-balance --preset D1 --resolution coarse --set tank.sides=walls
+# --set tank.width=0.1 --grids 4x4,8x8,16x16). Worst values over the run: 1.026, 1.062, 1.141. At coarse
+# resolution a box holds 1/27 of the grains it holds at paper resolution, and the imbalance of the column
+# before it moves (1.013, 1.037, 1.097 by grid) goes as the count fluctuation of a box, ~1/sqrt(grains per
+# box): these values are an upper bound for the paper's grains. Other grids: 1.10 assumed.
+IMBALANCE_BY_GRID = {(4, 4): 1.020, (8, 8): 1.046, (16, 16): 1.108}
+IMBALANCE_OTHER = 1.10
 # A ghost's compute relative to an owned grain's, the pairs of two ghosts left out of the list: the reference
 # slab cut across y into two 2 mm boxes (21 742 owned grains and 21 068 ghosts per rank) computes in 0.738 of
 # the time with those pairs evaluated (mean of five pairs of runs, grainflow-bench-parallel-dem --grid 1x2
@@ -83,7 +92,8 @@ def rank_grid(ranks, length, width):
     return best[1], best[2]
 
 
-def model(grains, width, ranks, latency, bandwidth, grid=None, migration_factor=1.0, ghost_weight=GHOST_WEIGHT):
+def model(grains, width, ranks, latency, bandwidth, grid=None, migration_factor=1.0, ghost_weight=GHOST_WEIGHT,
+          imbalance_override=None):
     """Seconds per step on `ranks` single-thread ranks, and the pieces, for the column l0 x h0 x width."""
     px, py = grid if grid else rank_grid(ranks, L0, width)
     # Boxes over the column (the cuts follow the grains): inner faces only; a box has up to 2 along x and
@@ -94,7 +104,8 @@ def model(grains, width, ranks, latency, bandwidth, grid=None, migration_factor=
     ghost_volume = G * H0 * (faces_x * by + faces_y * bx) + (faces_x * faces_y) * G * G * H0
     ghosts = ghost_volume * PHI / grain_volume()
     owned = grains / ranks
-    compute = (owned + ghost_weight * ghosts) / RATE_PER_CORE * IMBALANCE
+    imbalance = imbalance_override or IMBALANCE_BY_GRID.get((px, py), IMBALANCE_OTHER)
+    compute = (owned + ghost_weight * ghosts) / RATE_PER_CORE * imbalance
     motion = MOTION_PASS_PARTICLE_STEPS_PER_GRAIN * (owned + ghosts) / RATE_PER_CORE
     neighbours = (3 if px > 1 else 1) * (3 if py > 1 else 1) - 1
     exchange = neighbours * latency + 15 * 8 * ghosts / bandwidth + math.ceil(math.log2(max(ranks, 2))) * latency
@@ -102,8 +113,8 @@ def model(grains, width, ranks, latency, bandwidth, grid=None, migration_factor=
     exchange += motion
     step = compute + exchange + migration
     ideal = grains / (ranks * RATE_PER_CORE)
-    return dict(px=px, py=py, owned=owned, ghosts=ghosts, compute=compute, exchange=exchange,
-                migration=migration, step=step, efficiency=ideal / step)
+    return dict(px=px, py=py, imbalance=imbalance, owned=owned, ghosts=ghosts, compute=compute,
+                exchange=exchange, migration=migration, step=step, efficiency=ideal / step)
 
 
 def main():
@@ -114,18 +125,20 @@ def main():
                     help="scale the measured migration cost (3.2: the full migration's, measured)")
     ap.add_argument("--ghost-weight", type=float, default=GHOST_WEIGHT,
                     help="a ghost's compute relative to a grain's (1.0: the pairs of two ghosts evaluated)")
+    ap.add_argument("--imbalance", type=float, default=None,
+                    help="one imbalance for every grid instead of the measured ones (1.062: 8x8's worst)")
     a = ap.parse_args()
     lat, bw = a.latency_us * 1e-6, a.bandwidth_gbs * 1e9
     slab = model(43484, 0.004, 2, lat, bw)
     print(f"check, reference slab on 2 ranks: {slab['ghosts']:.0f} ghosts per rank (measured 446)")
-    print("cores,grid,grains_per_rank,ghosts_per_rank,compute_ms,exchange_ms,migration_ms,step_ms,"
+    print("cores,grid,imbalance,grains_per_rank,ghosts_per_rank,compute_ms,exchange_ms,migration_ms,step_ms,"
           "efficiency,outputs_min,D1_T10_min,S1_min")
     grains = 1.09e6
     outputs = SERIES_ROWS_D1 * (GATHER_S_PER_GRAIN + MEASURE_S_PER_GRAIN) * grains / 60.0
     for ranks in (16, 64, 256):
-        m = model(grains, 0.1, ranks, lat, bw, None, a.migration_factor, a.ghost_weight)
+        m = model(grains, 0.1, ranks, lat, bw, None, a.migration_factor, a.ghost_weight, a.imbalance)
         steps = m["step"] * STEPS_D1 / 60.0
-        print(f"{ranks},{m['px']}x{m['py']},{m['owned']:.0f},{m['ghosts']:.0f},{1e3 * m['compute']:.3f},"
+        print(f"{ranks},{m['px']}x{m['py']},{m['imbalance']:.3f},{m['owned']:.0f},{m['ghosts']:.0f},{1e3 * m['compute']:.3f},"
               f"{1e3 * m['exchange']:.3f},{1e3 * m['migration']:.3f},{1e3 * m['step']:.3f},"
               f"{m['efficiency']:.2f},{outputs:.1f},{steps + outputs:.1f},{S1_OVER_D1 * steps + outputs:.1f}")
 

@@ -126,6 +126,32 @@ TEST(EstimateProjection, RanksPayTheirGhostsAndMigrations) {
   EXPECT_GT(eight, two.projected_wall_s / 4.0);
 }
 
+// The ranks' imbalance against the step-weighted means measured through the full-width walled D1 collapse at
+// coarse resolution (grainflow-bench-parallel-balance, docs/scaling.md "The work imbalance"): 16, 64 and 256
+// boxes gave 1.020, 1.046 and 1.108. Tolerance 0.01: the fitted form's largest residual (0.005) plus the
+// estimate's grain count (phi0 l0 h0 W over the grain volume) against the packing's 40 262.
+TEST(EstimateProjection, TheImbalanceOfTheRanksGrowsWithTheirBoxesAsMeasured) {
+  JobSpec s = preset("D1", "coarse");
+  s.tank.sides = tank_sides::walls;
+  s.tank.width = 0.1;
+  s.numerics.threads = 1;
+  EXPECT_EQ(estimate(s).projected_imbalance, 1.0);  // one rank
+  const double measured[] = {1.020, 1.046, 1.108};
+  const std::int64_t ranks[] = {16, 64, 256};
+  for (int k = 0; k < 3; ++k) {
+    s.numerics.ranks = ranks[k];
+    EXPECT_NEAR(estimate(s).projected_imbalance, measured[k], 0.01) << ranks[k];
+  }
+  // At paper resolution a box holds 27 times the grains: the fluctuation of its share is 5 times smaller.
+  JobSpec paper = preset("D1");
+  paper.tank.sides = tank_sides::walls;
+  paper.tank.width = 0.1;
+  paper.numerics.ranks = 64;
+  EXPECT_LT(estimate(paper).projected_imbalance, 1.015);
+  EXPECT_GT(estimate(paper).projected_imbalance, 1.0);
+  EXPECT_EQ(to_json(estimate(paper))["projected_imbalance"], estimate(paper).projected_imbalance);
+}
+
 TEST(EstimateProjection, CoupledRunsAddTheCouplingAndScenariosWithoutAColumnHaveNone) {
   const double dry = estimate(preset("D1")).projected_wall_s;
   JobSpec s1 = preset("S1");
