@@ -10,6 +10,12 @@ function(grainflow_add_gtest)
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} grainflow_options GTest::gtest_main)
   target_compile_definitions(${ARG_NAME} PRIVATE GRAINFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # The sanitizer builds compile the test sources themselves without optimisation: the code under test is in
+  # the libraries (built at the preset's -O1), and the largest test files (Boost.Beast, GoogleTest) compile
+  # in 23 s at -O0 against 39 s at -O1 (with ASan, UBSan and -g1).
+  if(GRAINFLOW_SANITIZE OR GRAINFLOW_TSAN)
+    target_compile_options(${ARG_NAME} PRIVATE -O0)
+  endif()
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 600)
   endif()
