@@ -257,16 +257,21 @@ export async function renderNewSweep(main) {
     const rate = fastestRate;
     let total = 0;
     let projected = 0;
+    let onRanks = null;  // a job on MPI ranks: its estimate, for the note under the table
     for (const j of plan.jobs) {
       const e = j.estimate;
       const useProjection = !(rate > 0) && typeof e.projected_wall_s === 'number';
       if (useProjection) projected += 1;
       const seconds = useProjection ? e.projected_wall_s : (e.grains * e.dem_steps) / (rate > 0 ? rate : 1.5e6);
       total += seconds;
+      // On ranks: rank 0's memory, the most of any rank (estimate.memory_per_rank_bytes).
+      const ranks = typeof e.ranks === 'number' && e.ranks > 1 ? e.ranks : 1;
+      if (ranks > 1) onRanks = e;
+      const memory = ranks > 1 ? `${formatBytes(e.memory_per_rank_bytes)} per rank × ${ranks}` : formatBytes(e.memory_bytes);
       const tr = el('tr');
       for (const [v, cls] of [[j.aspect_ratio.toFixed(3), 'num'], [j.seed, 'num'], [j.l0.toFixed(4), 'num'],
         [j.h0.toFixed(4), 'num'], [e.grains, 'num'], [e.dem_steps, 'num hide-narrow'], [e.cell_count, 'num hide-narrow'],
-        [formatBytes(e.memory_bytes), 'num'], [formatSeconds(seconds), 'num']])
+        [memory, 'num'], [formatSeconds(seconds), 'num']])
         tr.append(el('td', { class: cls, text: String(v) }));
       if (!e.runnable) tr.append(el('td', { class: 'error', text: e.unsupported.join('; ') }));
       tb.append(tr);
@@ -277,6 +282,12 @@ export async function renderNewSweep(main) {
       ? `Total ≈ ${formatSeconds(total)} of compute at ${(rate / 1e6).toFixed(2)} M particle-steps/s (the fastest job seen on this daemon).`
       : `Total ≈ ${formatSeconds(total)} of compute, projected from the measured rates of docs/scaling.md on ` +
         `numerics.ranks × numerics.threads cores${projected < plan.jobs.length ? ' (1.5 M particle-steps/s assumed where no projection is given)' : ''}.` }));
+    if (onRanks) {
+      const imbalance = typeof onRanks.projected_imbalance === 'number' ? onRanks.projected_imbalance : 1;
+      estimate.append(el('p', { id: 'estimate-ranks', class: 'muted', text:
+        `On ${onRanks.ranks} MPI ranks: the memory is rank 0's, the most of any rank (it also gathers every grain for the outputs); ` +
+        `the projection takes the ranks' ghosts, migrations and a work imbalance of ${imbalance.toFixed(3)} (max / mean over their boxes).` }));
+    }
     for (const w of plan.warnings || []) estimate.append(el('p', { class: 'warning', text: w.message }));
   }
 

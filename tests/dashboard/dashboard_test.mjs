@@ -47,7 +47,7 @@ const dataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'grainflow-dashboard-test-
 
 // ---- the daemon
 const daemon = spawn(grainflowd, ['--port', '0', '--data-dir', dataDir, '--dashboard-dir', dashboardDir,
-  '--packing-cache', packingCache, '--workers', '1', '--threads-per-job', '1'], { stdio: ['ignore', 'pipe', 'pipe'] });
+  '--packing-cache', packingCache, '--workers', '1', '--threads-per-job', '1', '--max-ranks', '2'], { stdio: ['ignore', 'pipe', 'pipe'] });
 let daemonOutput = '';
 const port = await new Promise((resolve, reject) => {
   const timer = setTimeout(() => reject(new Error(`grainflowd did not start:\n${daemonOutput}`)), 20000);
@@ -133,6 +133,16 @@ try {
   const grains = await page.$$eval('#estimate-table tbody tr td:nth-child(5)', (tds) => tds.map((t) => Number(t.textContent)));
   check(grains.length === 3 && grains.every((g) => g > 0 && g <= 2000), `estimate shows grains per run: ${grains}`);
   await page.screenshot({ path: path.join(artifacts, 'new-sweep-1280.png'), fullPage: true });
+
+  // On 2 MPI ranks the estimate shows rank 0's memory and the imbalance it projects; then back to one process.
+  await page.fill('#f-numerics-ranks', '2');
+  await page.waitForSelector('#estimate-ranks', { timeout: 10000 });
+  const perRank = await page.textContent('#estimate-table tbody tr td:nth-child(8)');
+  const ranksNote = await page.textContent('#estimate-ranks');
+  check(/per rank × 2/.test(perRank) && /imbalance of 1\.\d{3}/.test(ranksNote),
+    `estimate on ranks: "${perRank}", "${ranksNote}"`);
+  await page.fill('#f-numerics-ranks', '');
+  await page.waitForFunction(() => !document.querySelector('#estimate-ranks'), null, { timeout: 10000 });
 
   // Submit with the keyboard: Enter in a field submits the form.
   await page.focus('#f-aspect_ratios');
