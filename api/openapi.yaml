@@ -695,7 +695,7 @@ components:
         projected_imbalance:
           type: number
           minimum: 1
-          description: 'the work imbalance of the ranks (max / mean over their boxes) that projected_wall_s takes: 1 + 0.6 sqrt(ln ranks) / sqrt(grains per rank), fitted to measured runs (docs/scaling.md); 1 on one rank'
+          description: 'the work imbalance of the ranks (max / mean over their boxes) that projected_wall_s takes: 1 + 0.0196 (ranks / 16)^0.62, fitted to measured collapses (docs/scaling.md); 1 on one rank'
         projected_wall_s:
           type: [number, "null"]
           minimum: 0

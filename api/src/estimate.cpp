@@ -42,16 +42,16 @@ constexpr double coupling_overhead = 1.03;
 constexpr double migration_s_per_grain_step = 0.41e-6 / 122.0 + 0.038 / 1.33e7;
 constexpr double ghost_compute_weight = 0.47;
 
-// The work imbalance of the boxes (max / mean) on `ranks` ranks of `grains` grains: a box's share of the
-// grains fluctuates about the mean, and the run goes at the pace of the fullest box,
-// 1 + 0.6 sqrt(ln R) / sqrt(grains per rank). The form is fitted to the step-weighted means measured through
-// the full-width walled D1 collapse at coarse resolution (40 262 grains, the cuts re-placed at each list
-// rebuild; docs/scaling.md "The work imbalance"): on 16, 64 and 256 boxes 1.020, 1.046 and 1.108 measured,
-// 1.020, 1.049 and 1.113 by this form.
-double rank_imbalance(double grains, std::int64_t ranks) {
-  if (ranks <= 1 || grains <= 0.0) return 1.0;
-  const auto r = static_cast<double>(ranks);
-  return 1.0 + 0.6 * std::sqrt(std::log(r)) / std::sqrt(std::max(1.0, grains / r));
+// The work imbalance of the boxes (max / mean) on `ranks` ranks: the run goes at the pace of its fullest box.
+// 1 + 0.0196 (R / 16)^0.62, fitted to the step-weighted means measured through the full-width walled D1
+// collapse at coarse resolution (d = 2.4 mm, 40 262 grains, the cuts re-placed at each list rebuild;
+// docs/scaling.md "The work imbalance"): on 16, 64 and 256 boxes 1.020, 1.046 and 1.108 measured, 1.020,
+// 1.047 and 1.109 by this form. It does not fall with the grain count: a finer packing measured only a little
+// less (the 0.05 m tank on 8, 16 and 32 boxes: 1.0066, 1.0138, 1.0282 at 2.4 mm, 1.0042, 1.0100, 1.0253 at
+// 1.6 mm), so the form, above both, errs high for the paper's grains and on few ranks.
+double rank_imbalance(std::int64_t ranks) {
+  if (ranks <= 1) return 1.0;
+  return 1.0 + 0.0196 * std::pow(static_cast<double>(ranks) / 16.0, 0.62);
 }
 
 double cells_along(double length, double cell) {
@@ -154,7 +154,7 @@ SpecEstimate estimate(const JobSpec& s) {
     const auto grains = static_cast<double>(e.grains);
     const double computed_per_rank = grains * held_share(s, e, ghost_compute_weight);
     const double held_per_rank = grains * held_share(s, e, 1.0);
-    e.projected_imbalance = rank_imbalance(grains, e.ranks);
+    e.projected_imbalance = rank_imbalance(e.ranks);
     const double step_s = computed_per_rank * e.projected_imbalance / (particle_steps_per_core_s * threads) *
                               (e.solves_fluid ? coupling_overhead : 1.0) +
                           (e.ranks > 1 ? held_per_rank * migration_s_per_grain_step : 0.0);

@@ -40,10 +40,9 @@ STEPS_PER_MIGRATION = 122   # 700 migrations in 85140 steps through a collapse t
 # the step-weighted mean through the full-width walled D1 collapse at `coarse` resolution (40 262 grains,
 # d = 2.4 mm, to rest at T = 6.6; 770 re-cuts), measured in one process for every grid at once
 # (grainflow-bench-parallel-balance --preset D1 --resolution coarse --set tank.sides=walls
-# --set tank.width=0.1 --grids 4x4,8x8,16x16). Worst values over the run: 1.026, 1.062, 1.141. At coarse
-# resolution a box holds 1/27 of the grains it holds at paper resolution, and the imbalance of the column
-# before it moves (1.013, 1.037, 1.097 by grid) goes as the count fluctuation of a box, ~1/sqrt(grains per
-# box): these values are an upper bound for the paper's grains. Other grids: 1.10 assumed.
+# --set tank.width=0.1 --grids 4x4,8x8,16x16). Worst values over the run: 1.026, 1.062, 1.141. A finer
+# packing measured a little less (the 0.05 m tank on 8 x 4 boxes: 1.028 at d = 2.4 mm, 1.025 at 1.6 mm), so
+# the paper's 0.8 mm grains should be a little below these values. Other grids: 1.10 assumed.
 IMBALANCE_BY_GRID = {(4, 4): 1.020, (8, 8): 1.046, (16, 16): 1.108}
 IMBALANCE_OTHER = 1.10
 # A ghost's compute relative to an owned grain's, the pairs of two ghosts left out of the list: the reference

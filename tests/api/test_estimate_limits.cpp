@@ -1,6 +1,8 @@
 // Derived counts saturate instead of wrapping, and every one of them is checked against the limits.
 #include <gtest/gtest.h>
 
+#include <utility>
+
 #include "grainflow/api/estimate.hpp"
 #include "grainflow/api/presets.hpp"
 #include "grainflow/api/validation.hpp"
@@ -126,30 +128,32 @@ TEST(EstimateProjection, RanksPayTheirGhostsAndMigrations) {
   EXPECT_GT(eight, two.projected_wall_s / 4.0);
 }
 
-// The ranks' imbalance against the step-weighted means measured through the full-width walled D1 collapse at
-// coarse resolution (grainflow-bench-parallel-balance, docs/scaling.md "The work imbalance"): 16, 64 and 256
-// boxes gave 1.020, 1.046 and 1.108. Tolerance 0.01: the fitted form's largest residual (0.005) plus the
-// estimate's grain count (phi0 l0 h0 W over the grain volume) against the packing's 40 262.
+// The ranks' imbalance against the step-weighted means measured through walled D1 collapses
+// (grainflow-bench-parallel-balance, docs/scaling.md "The work imbalance"). The full-width tank at coarse
+// resolution, 16, 64 and 256 boxes: 1.020, 1.046 and 1.108; tolerance 0.005, the fitted form's largest
+// residual (0.001) with a margin. The 0.05 m tank at 1.6 mm grains, 8, 16 and 32 boxes: 1.0042, 1.0100 and
+// 1.0253, which the form must not undercut (it errs high for finer packings).
 TEST(EstimateProjection, TheImbalanceOfTheRanksGrowsWithTheirBoxesAsMeasured) {
   JobSpec s = preset("D1", "coarse");
   s.tank.sides = tank_sides::walls;
   s.tank.width = 0.1;
   s.numerics.threads = 1;
   EXPECT_EQ(estimate(s).projected_imbalance, 1.0);  // one rank
-  const double measured[] = {1.020, 1.046, 1.108};
-  const std::int64_t ranks[] = {16, 64, 256};
-  for (int k = 0; k < 3; ++k) {
-    s.numerics.ranks = ranks[k];
-    EXPECT_NEAR(estimate(s).projected_imbalance, measured[k], 0.01) << ranks[k];
+  const std::pair<std::int64_t, double> full_width[] = {{16, 1.020}, {64, 1.046}, {256, 1.108}};
+  for (const auto& [ranks, measured] : full_width) {
+    s.numerics.ranks = ranks;
+    EXPECT_NEAR(estimate(s).projected_imbalance, measured, 0.005) << ranks;
   }
-  // At paper resolution a box holds 27 times the grains: the fluctuation of its share is 5 times smaller.
-  JobSpec paper = preset("D1");
-  paper.tank.sides = tank_sides::walls;
-  paper.tank.width = 0.1;
-  paper.numerics.ranks = 64;
-  EXPECT_LT(estimate(paper).projected_imbalance, 1.015);
-  EXPECT_GT(estimate(paper).projected_imbalance, 1.0);
-  EXPECT_EQ(to_json(estimate(paper))["projected_imbalance"], estimate(paper).projected_imbalance);
+  JobSpec finer = preset("D1", "coarse");
+  finer.tank.sides = tank_sides::walls;
+  finer.tank.width = 0.05;
+  finer.grains.diameter = 0.0016;
+  const std::pair<std::int64_t, double> finer_measured[] = {{8, 1.0042}, {16, 1.0100}, {32, 1.0253}};
+  for (const auto& [ranks, measured] : finer_measured) {
+    finer.numerics.ranks = ranks;
+    EXPECT_GE(estimate(finer).projected_imbalance, measured) << ranks;
+  }
+  EXPECT_EQ(to_json(estimate(finer))["projected_imbalance"], estimate(finer).projected_imbalance);
 }
 
 TEST(EstimateProjection, CoupledRunsAddTheCouplingAndScenariosWithoutAColumnHaveNone) {

@@ -53,8 +53,8 @@ struct SpecEstimate {
   // projection is for the cores the spec names). 0 for the settling grain and the dam break.
   double particle_steps = 0.0;  // grains x dem_steps
   std::int64_t projected_cores = 1;
-  // The ranks' work imbalance the projection takes (max / mean over the boxes; 1 on one rank), from the
-  // grains per rank (estimate.cpp, rank_imbalance).
+  // The ranks' work imbalance the projection takes (max / mean over the boxes; 1 on one rank), from the rank
+  // count (estimate.cpp, rank_imbalance).
   double projected_imbalance = 1.0;
   double projected_wall_s = 0.0;
 };
