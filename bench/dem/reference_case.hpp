@@ -45,4 +45,20 @@ inline dem::ParticleStore tile_y(const dem::ParticleStore& base, int copies) {
   return p;
 }
 
+// The full-width tank at paper resolution from the slab's packing: 25 copies across 0.1 m between side walls,
+// without the grains of the first and last copy that would cross a wall (they lay across the slab's periodic
+// boundary). Not the walls' own packing (no wall layering), but the column, the grain count and the tank of
+// a full-width run.
+inline constexpr double kFullWidth = 0.1;
+inline constexpr int kFullWidthCopies = 25;
+inline dem::ParticleStore tile_between_walls(const dem::ParticleStore& base) {
+  const dem::ParticleStore tiled = tile_y(base, kFullWidthCopies);
+  dem::ParticleStore p;
+  for (std::size_t i = 0; i < tiled.size(); ++i)
+    if (tiled.y[i] - tiled.radius[i] >= 0.0 && tiled.y[i] + tiled.radius[i] <= kFullWidth)
+      p.add(tiled.id[i], {tiled.x[i], tiled.y[i], tiled.z[i]}, tiled.radius[i], 2500.0, tiled.type[i],
+            tiled.color[i]);
+  return p;
+}
+
 }  // namespace grainflow::bench

@@ -1,5 +1,8 @@
 // grainflow-bench-parallel-dem: the DEM on MPI ranks (parallel::DistributedDem) on the reference case, for
-// comparing R ranks × 1 thread with 1 rank × T threads. Prints CSV rows (header first) on rank 0:
+// comparing R ranks × 1 thread with 1 rank × T threads. --case: `reference` (the D1 slab, 43 484 grains),
+// `1M` (its packing tiled 23 times across a 92 mm slab) or `full-width` (tiled 25 times between side walls
+// 0.1 m apart, bench::tile_between_walls: the full-width tank at paper resolution). Prints CSV rows (header
+// first) on rank 0:
 //   case,runner,grains,ranks,threads,grid,chunks,ghost_pairs,migration,steps,rate,migrations,ghosts_mean,
 //   ghost_values_per_step,entries_mean,imbalance,compute_s,migration_s,grains_sent_per_migration,exchange_s,
 //   gather_grains_s,
@@ -26,15 +29,17 @@
 // - gather_grains_s, gather_state_s: the wall time of one gather of all grains (an output's) and of the whole
 //   state (a checkpoint's) on rank 0 after the timed steps, the mean of 3 after one untimed (which faults the
 //   buffers in, as a run's first output does once), the slowest rank's (0 on the engine row); measure_s: the
-//   wall time of a series row's measures of the gathered grains on rank 0 (the surface profile and
-//   collapse::measure_collapse, as a run on ranks computes them), the mean of 3; recut_s: the wall time of
+//   wall time of a series row's grain measures as a run on ranks takes them (collapse::measure_grains: the
+//   surface profile, the collapse measures, the deposit fronts, the bulk speed; each rank's owned grains
+//   copied out and measured, the parts reduced over the ranks), the slowest rank's, the mean of 3; recut_s:
+//   the wall time of
 //   placing the cuts at the work's quantiles once (what a migration's re-cut costs:
 //   DistributedDem::balanced_cuts_now), the mean of 3, the slowest rank's;
 // - peak_rss_mb: the largest peak resident memory of a rank (VmHWM, the process's peak so far: rank 0's
 //   includes the packing it read, and with --chunks both the second row's includes the first run);
 //   last_rank_rss_mb, last_rank_held: the last rank's peak and the grains it holds (owned and ghosts), for
 //   the memory per held grain.
-// Usage: mpirun -np R grainflow-bench-parallel-dem [--case reference|1M] [--threads T] [--steps N]
+// Usage: mpirun -np R grainflow-bench-parallel-dem [--case reference|1M|full-width] [--threads T] [--steps N]
 //        [--grid PXxPY] [--chunks slices|rows|both] [--ghost-pairs out|in|both] [--migration
 //        in-place|full|both]
 // The packing is the one `grainflow-bench dem` caches (GRAINFLOW_BENCH_CACHE or next to that binary, passed
@@ -48,9 +53,11 @@
 #include <string>
 
 #include "../dem/reference_case.hpp"
-#include "grainflow/solver/collapse/diagnostics.hpp"
+#include "grainflow/solver/collapse/grain_series.hpp"
 #include "grainflow/solver/dem/packing.hpp"
 #include "grainflow/solver/parallel/distributed_dem.hpp"
+#include "grainflow/solver/parallel/owned_grains.hpp"
+#include "grainflow/solver/parallel/rank_grain_reduction.hpp"
 
 namespace {
 
@@ -89,8 +96,9 @@ void run(const Options& o) {
   int rank = 0, ranks = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
-  const bool big = o.which == "1M";
-  const int tiles = big ? 23 : 1;
+  const bool walls = o.which == "full-width";
+  const bool big = o.which == "1M" || walls;
+  const int tiles = walls ? bench::kFullWidthCopies : big ? 23 : 1;
   const double width = tiles * bench::kReferenceWidth;
   const std::uint64_t steps = o.steps ? o.steps : (big ? 100 : 2000);
   dem::ParticleStore grains;
@@ -105,11 +113,13 @@ void run(const Options& o) {
                    path.c_str());
       MPI_Abort(MPI_COMM_WORLD, 2);
     }
-    grains = bench::tile_y(dem::load_packing(path.string()), tiles);
+    const dem::ParticleStore slab = dem::load_packing(path.string());
+    grains = walls ? bench::tile_between_walls(slab) : bench::tile_y(slab, tiles);
     n = grains.size();
   }
   MPI_Bcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
-  const dem::EngineConfig cfg = bench::reference_collapse_config(width, o.threads);
+  dem::EngineConfig cfg = bench::reference_collapse_config(width, o.threads);
+  if (walls) cfg.tank.periodic_y = false;  // side walls at y = 0 and 0.1 m
   const dem::MaterialSet mats = bench::reference_materials(0.0);
   if (rank == 0)
     std::printf(
@@ -185,23 +195,25 @@ void run(const Options& o) {
         for (int k = 0; k < gathers; ++k) (void)d.gather_state();
         const double gather_state_s =
             slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - g0).count()) / gathers;
-        // A series row's measures, on rank 0 over the grains gathered above (collapse_case.cpp's measure()).
-        double measure_s = 0.0;
-        if (rank == 0) {
-          collapse::ProfileSettings ps;
-          ps.tank_length = cfg.tank.length;
-          ps.slab_width = cfg.tank.width;
-          ps.grain_diameter = bench::kReferenceDiameter;
-          const collapse::GrainState gs{gathered.x,  gathered.y,  gathered.z,  gathered.radius,
-                                        gathered.vx, gathered.vy, gathered.vz, gathered.mass,
-                                        gathered.wx, gathered.wy, gathered.wz};
-          const auto m0 = Clock::now();
-          double front = 0.0;
-          for (int k = 0; k < gathers; ++k)
-            front += collapse::measure_collapse(gs, ps, collapse::surface_profile(gs, ps)).front_x;
-          measure_s = std::chrono::duration<double>(Clock::now() - m0).count() / gathers;
-          if (!(front > 0.0)) std::fprintf(stderr, "grainflow-bench-parallel-dem: no front measured\n");
+        // A series row's grain measures as a run on ranks takes them (run_on_ranks.cpp): each rank's owned
+        // grains copied out and measured, the parts reduced over the ranks; the slowest rank's.
+        collapse::ProfileSettings ps;
+        ps.tank_length = cfg.tank.length;
+        ps.slab_width = cfg.tank.width;
+        ps.grain_diameter = bench::kReferenceDiameter;
+        const parallel::RankGrainReduction reduction(MPI_COMM_WORLD);
+        parallel::OwnedGrains owned;
+        MPI_Barrier(MPI_COMM_WORLD);
+        const auto m0 = Clock::now();
+        double front = 0.0;
+        for (int k = 0; k < gathers; ++k) {
+          parallel::copy_owned_grains(d, owned);
+          front += collapse::measure_grains(owned.state(), ps, reduction).collapse.front_x;
         }
+        const double measure_s =
+            slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - m0).count()) / gathers;
+        if (rank == 0 && !(front > 0.0))
+          std::fprintf(stderr, "grainflow-bench-parallel-dem: no front measured\n");
         MPI_Barrier(MPI_COMM_WORLD);
         g0 = Clock::now();
         for (int k = 0; k < gathers; ++k) (void)d.balanced_cuts_now(0.0, 0.0);
@@ -256,8 +268,8 @@ int main(int argc, char** argv) {
       o.migration = v;
   }
   int code = 0;
-  if (o.which != "reference" && o.which != "1M") {
-    std::fprintf(stderr, "grainflow-bench-parallel-dem: --case must be reference or 1M, not %s\n",
+  if (o.which != "reference" && o.which != "1M" && o.which != "full-width") {
+    std::fprintf(stderr, "grainflow-bench-parallel-dem: --case must be reference, 1M or full-width, not %s\n",
                  o.which.c_str());
     code = 2;
   } else if (o.chunks != "slices" && o.chunks != "rows" && o.chunks != "both") {

@@ -6,7 +6,8 @@ measured per-core rate, scaled by the imbalance),
 the ghost update (latency per neighbour message + 15 doubles per ghost over the bandwidth, one allreduce,
 and the pass over the rank's grains that computes the maxima the allreduce takes),
 and the migrations (the measured cost per grain, every M steps); per run, the outputs (each series row
-gathers every grain on rank 0 and measures them there while the other ranks wait). The ghost count of a box comes from the
+measures every rank's owned grains where they are and reduces the parts over the ranks; each snapshot
+gathers every grain on rank 0 while the other ranks wait). The ghost count of a box comes from the
 ghost layer's volume: ghost width G x the box's inner perimeter x the deposit height x phi / grain volume.
 Inputs marked "measured" come from grainflow-bench-parallel-dem and the slow MPI test; the network's latency
 and bandwidth are assumptions (an InfiniBand-class cluster). Prints the rows of the table in the docs.
@@ -59,15 +60,31 @@ PHI = 0.61
 L0, H0 = 0.0975, 0.049      # column length and height (m)
 STEPS_D1 = 3.55e5           # D1 to T = 10 at dt = 2 us
 S1_OVER_D1 = 65.0 / 25.0    # S1 to rest / D1 to rest at paper resolution on 2 cores (docs/validation.md)
-# Outputs: a series row every T = 0.05 (the presets' output.series_interval_T), so 201 rows to T = 10; the
-# snapshots (every T = 0.5) fall on series rows and reuse their gather (their HDF5 writes are not counted).
+# Outputs: a series row every T = 0.05 (the presets' output.series_interval_T), so 201 rows to T = 10, and a
+# snapshot every T = 0.5 (output.snapshot_interval_T), 21.
 SERIES_ROWS_D1 = 201
-# Per row and grain, on rank 0: the gather of all grains (0.103-0.109 s at 1M grains on 2 ranks, its buffers
-# faulted in) and the series measures over them (0.025 s: surface profile and collapse measures),
-# grainflow-bench-parallel-dem --case 1M, columns gather_grains_s and measure_s. Taken as they are on 2
-# ranks at every rank count: rank 0 reads every record whatever the rank count.
+SNAPSHOTS_D1 = 21
+# A series row: each rank measures its owned grains (collapse::measure_grains: surface profile, collapse
+# measures, deposit fronts, bulk speed), 0.1148 s for the 500 066 owned grains of a rank at 1M grains on 2
+# ranks (grainflow-bench-parallel-dem --case 1M, column measure_s, the reductions included), so 0.23 us per
+# owned grain; the slowest rank has the imbalance's share. Then the reductions: 40 allreduces a row (two per
+# measure, 30 for the bisection steps of the volume quantiles), each ceil(log2 R) latencies, and the
+# profile's exact sums (187 bins x 125 slices of 32 bytes at full width) twice over the bandwidth.
+MEASURE_S_PER_OWNED_GRAIN = 0.23e-6
+REDUCTIONS_PER_ROW = 40
+PROFILE_SUM_BYTES = 187 * 125 * 32
+# A snapshot: the gather of all grains on rank 0 (0.103-0.109 s at 1M grains on 2 ranks, its buffers faulted
+# in; column gather_grains_s), taken as it is at every rank count: rank 0 reads every record whatever the rank
+# count. Its HDF5 write is not counted.
 GATHER_S_PER_GRAIN = 0.105e-6
-MEASURE_S_PER_GRAIN = 0.025e-6
+
+
+def outputs_s(grains, ranks, imbalance, latency, bandwidth):
+    """Seconds of a D1 run to T = 10 in its series rows and snapshots."""
+    hops = math.ceil(math.log2(max(ranks, 2)))
+    row = (MEASURE_S_PER_OWNED_GRAIN * imbalance * grains / ranks + REDUCTIONS_PER_ROW * hops * latency
+           + 2.0 * PROFILE_SUM_BYTES / bandwidth)
+    return SERIES_ROWS_D1 * row + SNAPSHOTS_D1 * GATHER_S_PER_GRAIN * grains
 
 
 def grain_volume():
@@ -133,13 +150,13 @@ def main():
     print("cores,grid,imbalance,grains_per_rank,ghosts_per_rank,compute_ms,exchange_ms,migration_ms,step_ms,"
           "efficiency,outputs_min,D1_T10_min,S1_min")
     grains = 1.09e6
-    outputs = SERIES_ROWS_D1 * (GATHER_S_PER_GRAIN + MEASURE_S_PER_GRAIN) * grains / 60.0
     for ranks in (16, 64, 256):
         m = model(grains, 0.1, ranks, lat, bw, None, a.migration_factor, a.ghost_weight, a.imbalance)
+        outputs = outputs_s(grains, ranks, m["imbalance"], lat, bw) / 60.0
         steps = m["step"] * STEPS_D1 / 60.0
         print(f"{ranks},{m['px']}x{m['py']},{m['imbalance']:.3f},{m['owned']:.0f},{m['ghosts']:.0f},{1e3 * m['compute']:.3f},"
               f"{1e3 * m['exchange']:.3f},{1e3 * m['migration']:.3f},{1e3 * m['step']:.3f},"
-              f"{m['efficiency']:.2f},{outputs:.1f},{steps + outputs:.1f},{S1_OVER_D1 * steps + outputs:.1f}")
+              f"{m['efficiency']:.2f},{outputs:.2f},{steps + outputs:.1f},{S1_OVER_D1 * steps + outputs:.1f}")
 
 
 if __name__ == "__main__":

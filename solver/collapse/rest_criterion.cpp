@@ -31,12 +31,25 @@ void RestDetector::add(const RestSample& s) {
   if (at_rest_ && first_T_stop_ < 0.0) first_T_stop_ = window_.front().T;
 }
 
-double bulk_speed(const GrainState& g) {
-  double momentum = 0.0, mass = 0.0;
+double bulk_speed(const GrainState& g, const GrainReduction& reduction) {
+  // The scales of the sums: the largest momentum m |v| and the largest mass, over all parts.
+  double maxima[2] = {0.0, 0.0};
+  auto speed = [&](std::size_t p) {
+    return std::sqrt(g.vx[p] * g.vx[p] + g.vy[p] * g.vy[p] + g.vz[p] * g.vz[p]);
+  };
   for (std::size_t p = 0; p < g.x.size(); ++p) {
-    momentum += g.mass[p] * std::sqrt(g.vx[p] * g.vx[p] + g.vy[p] * g.vy[p] + g.vz[p] * g.vz[p]);
-    mass += g.mass[p];
+    maxima[0] = std::max(maxima[0], g.mass[p] * speed(p));
+    maxima[1] = std::max(maxima[1], g.mass[p]);
   }
+  reduction.max(maxima);
+  const ExactScale momentum_scale(maxima[0]), mass_scale(maxima[1]);
+  ExactSum sums[2];  // momentum, mass
+  for (std::size_t p = 0; p < g.x.size(); ++p) {
+    momentum_scale.add(sums[0], g.mass[p] * speed(p));
+    mass_scale.add(sums[1], g.mass[p]);
+  }
+  reduction.sum(sums);
+  const double momentum = momentum_scale.value(sums[0]), mass = mass_scale.value(sums[1]);
   return mass > 0.0 ? momentum / mass : 0.0;
 }
 

@@ -11,7 +11,9 @@ add_library(grainflow_parallel STATIC
   grain_transfer.cpp
   halo_exchange.cpp
   mpi_fluid_decomposition.cpp
+  owned_grains.cpp
   rank_grid.cpp
+  rank_grain_reduction.cpp
   rank_ordered_sum.cpp)
 target_include_directories(grainflow_parallel PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)
 target_link_libraries(grainflow_parallel PUBLIC grainflow_solver MPI::MPI_CXX HYPRE::HYPRE PRIVATE grainflow_options)

@@ -25,10 +25,6 @@ namespace {
 
 constexpr double gravity = physical_constants::gravity;
 
-collapse::GrainState grain_state(const dem::ParticleStore& p) {
-  return {p.x, p.y, p.z, p.radius, p.vx, p.vy, p.vz, p.mass, p.wx, p.wy, p.wz};
-}
-
 // The series of a dry collapse, with their units (api/result_format.md).
 const SeriesColumns collapse_series = {
     {"t", "s"},
@@ -288,10 +284,9 @@ void CollapseScenario::replay(io::ResultWriter& writer, const RunState& state) {
 
 SeriesRow CollapseScenario::measure(io::ResultWriter& writer, RunState& state, bool keep_rows) {
   const double t = dem_->time(), T = t / time_scale_;
-  const auto grains = grain_state(dem_->particles());
-  const auto profile = collapse::surface_profile(grains, profile_settings_);
-  const collapse::CollapseMeasures& last = state.last =
-      collapse::measure_collapse(grains, profile_settings_, profile);
+  const collapse::GrainSeries measured = dem_->measure_grains(profile_settings_);
+  const collapse::SurfaceProfile& profile = measured.profile;
+  const collapse::CollapseMeasures& last = state.last = measured.collapse;
   if (!state.profile_bins_written) {
     writer.set_profile_bins(profile.x);
     state.profile_bins_written = true;
@@ -312,7 +307,7 @@ SeriesRow CollapseScenario::measure(io::ResultWriter& writer, RunState& state, b
                    {"kinetic_energy", last.kinetic_energy},
                    {"max_speed", last.max_speed},
                    {"moving_fraction", last.moving_fraction}};
-  deposit_->measure(grains, T, last.max_height, row);
+  deposit_->measure(measured.deposit, measured.bulk_speed, T, last.max_height, row);
   if (submerged_) {
     row["water_surface_max"] = eta.empty() ? 0.0 : *std::max_element(eta.begin(), eta.end());
     row["basal_excess_pore_pressure"] = water_->basal_excess_pore_pressure();

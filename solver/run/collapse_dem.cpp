@@ -27,6 +27,14 @@ class OneProcessDem final : public CollapseDem {
 
 }  // namespace
 
+collapse::GrainState grain_state(const dem::ParticleStore& p) {
+  return {p.x, p.y, p.z, p.radius, p.vx, p.vy, p.vz, p.mass, p.wx, p.wy, p.wz};
+}
+
+collapse::GrainSeries CollapseDem::measure_grains(const collapse::ProfileSettings& settings) {
+  return collapse::measure_grains(grain_state(particles()), settings);
+}
+
 std::unique_ptr<CollapseDem> one_process_dem(const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
                                              dem::ParticleStore grains, const dem::EngineState* resumed) {
   // A resumed engine is built over the checkpoint's grains and then given their state, so that a fresh and a

@@ -54,9 +54,8 @@ const std::vector<std::pair<std::string, std::string>>& DepositSeries::columns()
   return c;
 }
 
-void DepositSeries::measure(const collapse::GrainState& grains, double T, double max_height,
+void DepositSeries::measure(const collapse::DepositFront& f, double bulk_speed, double T, double max_height,
                             std::map<std::string, double>& row) {
-  const collapse::DepositFront f = collapse::deposit_front(grains, profile_);
   row["front_deposit_x"] = f.connected_x;
   row["runout_deposit_over_l0"] = (f.connected_x - l0_) / l0_;
   row["runout_deposit_over_h0"] = (f.connected_x - l0_) / h0_;
@@ -64,7 +63,7 @@ void DepositSeries::measure(const collapse::GrainState& grains, double T, double
   row["front_x999"] = f.x999;
   row["runout_x99_over_l0"] = (f.x99 - l0_) / l0_;
   row["runout_x999_over_l0"] = (f.x999 - l0_) / l0_;
-  row["mean_speed"] = collapse::bulk_speed(grains);
+  row["mean_speed"] = bulk_speed;
   feed(T, max_height, row);
 }
 

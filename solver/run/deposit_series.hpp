@@ -24,9 +24,10 @@ class DepositSeries {
   // The columns this adds to /series/, with their units, in order.
   static const std::vector<std::pair<std::string, std::string>>& columns();
 
-  // Measures the grains at time T (max_height: the surface profile's maximum), adds the columns to `row`
-  // and feeds the rest criterion.
-  void measure(const collapse::GrainState& grains, double T, double max_height,
+  // The grains' deposit fronts and bulk speed at time T (collapse::measure_grains, over the profile
+  // settings this was made with; max_height: the surface profile's maximum): adds the columns to `row` and
+  // feeds the rest criterion.
+  void measure(const collapse::DepositFront& front, double bulk_speed, double T, double max_height,
                std::map<std::string, double>& row);
   // A resumed run: feeds the rows written before the checkpoint again, so the state is that of an
   // uninterrupted run.

@@ -24,6 +24,8 @@
 #include "grainflow/solver/parallel/distributed_dem.hpp"
 #include "grainflow/solver/parallel/fluid_transfer.hpp"
 #include "grainflow/solver/parallel/mpi_fluid_decomposition.hpp"
+#include "grainflow/solver/parallel/owned_grains.hpp"
+#include "grainflow/solver/parallel/rank_grain_reduction.hpp"
 #include "grainflow/solver/run/collapse_dem.hpp"
 #include "grainflow/solver/run/fluid_on_ranks.hpp"
 
@@ -58,6 +60,9 @@ enum Op : std::int64_t {
   kCoupledAdvance = 32,  // then a broadcast of {t, max_dt}
   kCoupledGather = 33,   // the boxes' fluid state and void fraction to rank 0
   kCoupledLedger = 34,   // the momentum ledger over all ranks
+  // The series measures of the grains, each rank's measured where they are (then a broadcast of the
+  // profile settings):
+  kMeasure = 41,
 };
 constexpr std::int64_t kFromState = 1, kCoupledRun = 2;  // kCreate's arg bits
 using Command = std::array<std::int64_t, 2>;
@@ -92,6 +97,19 @@ double largest_overlap(MPI_Comm control, const parallel::DistributedDem& dem, do
   double all = 0.0;
   MPI_Allreduce(&mine, &all, 1, MPI_DOUBLE, MPI_MAX, control);
   return all;
+}
+
+// Every rank's side of kMeasure: rank 0's profile settings broadcast, then the measures of all grains from
+// each rank's owned grains (every rank gets them; rank 0 writes them).
+collapse::GrainSeries measure_on_ranks(MPI_Comm control, const parallel::DistributedDem& dem,
+                                       collapse::ProfileSettings settings, parallel::OwnedGrains& owned) {
+  double s[6] = {settings.tank_length, settings.slab_width,     settings.grain_diameter,
+                 settings.phi0,        settings.bin_width_in_d, settings.slice_height_in_d};
+  MPI_Bcast(s, 6, MPI_DOUBLE, 0, control);
+  settings = {s[0], s[1], s[2], s[3], s[4], s[5]};
+  parallel::copy_owned_grains(dem, owned);
+  const parallel::RankGrainReduction reduction(control);
+  return collapse::measure_grains(owned.state(), settings, reduction);
 }
 
 [[noreturn]] void abort_run(MPI_Comm comm, const char* who, const char* what) {
@@ -292,6 +310,10 @@ class RankDem final : public CollapseDem, public CoupledOnRanks {
     }
     return grains_;
   }
+  collapse::GrainSeries measure_grains(const collapse::ProfileSettings& settings) override {
+    send(control_, kMeasure);
+    return collective(control_, [&] { return measure_on_ranks(control_, dem(), settings, owned_); });
+  }
   dem::EngineState capture_state() override {
     send(control_, kState);
     return collective(control_, [&] {
@@ -391,6 +413,7 @@ class RankDem final : public CollapseDem, public CoupledOnRanks {
   std::vector<std::string> warnings_;
   dem::ParticleStore grains_;
   bool gathered_ = false;
+  parallel::OwnedGrains owned_;  // of this rank, for the measures
 };
 
 // Rank 0's side of a packing on ranks: dem::pack_column's DEM over a DistributedDem, each collective call
@@ -523,6 +546,7 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
   std::unique_ptr<FluidBoxes> fluid;
   auto the_dem = [&]() -> parallel::DistributedDem& { return coupled ? *coupled->dem : *dem; };
   dem::PackingConfig packing;    // of a packing on ranks
+  parallel::OwnedGrains owned;   // for the measures
   omp_set_num_threads(threads);  // the fluid's loops (the DEM sets its own)
   for (;;) {
     const Command c = receive(control);
@@ -555,6 +579,9 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
           break;
         case kOverlap:
           largest_overlap(control, the_dem(), 0.0);
+          break;
+        case kMeasure:
+          measure_on_ranks(control, the_dem(), {}, owned);
           break;
         case kDestroy:
           coupled.reset();

@@ -12,6 +12,7 @@ add_executable(test_parallel_mpi
   test_fluid_decomposition.cpp
   test_fluid_solver_on_ranks.cpp
   test_halo_exchange.cpp
+  test_rank_grain_reduction.cpp
   test_rank_grid.cpp)
 target_link_libraries(test_parallel_mpi PRIVATE grainflow_parallel grainflow_options GTest::gtest)
 

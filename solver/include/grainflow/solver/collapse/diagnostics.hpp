@@ -5,6 +5,7 @@
 #include <span>
 #include <vector>
 
+#include "grainflow/solver/collapse/grain_reduction.hpp"
 #include "grainflow/solver/mapping/solid_fraction_field.hpp"
 
 namespace grainflow::collapse {
@@ -35,7 +36,10 @@ struct SurfaceProfile {
 // volumes split exactly by slabs, so f is smooth); h is the highest height where f falls through phi0/2,
 // interpolated between slice centres. For a smooth drop this equals the equivalent-volume height
 // integral(f dz) / phi0, and isolated grains above the surface (f ~ 0.05) do not count.
-SurfaceProfile surface_profile(const GrainState& grains, const ProfileSettings& settings);
+// `reduction`: how the parts of the grains combine (collapse/grain_reduction.hpp); the default, all grains
+// given here. The sums are exact (collapse/exact_sum.hpp): the same bits for any split of the grains.
+SurfaceProfile surface_profile(const GrainState& grains, const ProfileSettings& settings,
+                               const GrainReduction& reduction = whole_grains());
 
 // The width of the profile's x bins: tank_length over floor(tank_length / (bin_width_in_d d)) bins.
 double profile_bin_width(const ProfileSettings& settings);
@@ -54,7 +58,9 @@ struct CollapseMeasures {
 
 // Front: the last bin with h >= d, interpolated linearly towards the next bin centre to where h = d
 // (resolution: one bin, ~2 d). A grain counts as moving above 0.01 sqrt(g d) (~1 mm/s for d = 0.8 mm).
+// `profile`: surface_profile of the same grains (all parts' combined).
 CollapseMeasures measure_collapse(const GrainState& grains, const ProfileSettings& settings,
-                                  const SurfaceProfile& profile);
+                                  const SurfaceProfile& profile,
+                                  const GrainReduction& reduction = whole_grains());
 
 }  // namespace grainflow::collapse

@@ -36,9 +36,16 @@ struct DepositFront {
 };
 
 // Bins as surface_profile's (profile_bin_width); `settings.phi0` and `slab_width` scale the thickness.
-DepositFront deposit_front(const GrainState& grains, const ProfileSettings& settings);
+// `reduction`: how the parts of the grains combine (collapse/grain_reduction.hpp); the default, all grains
+// given here. The sums are exact: the same bits for any split of the grains.
+DepositFront deposit_front(const GrainState& grains, const ProfileSettings& settings,
+                           const GrainReduction& reduction = whole_grains());
 
 // The x below which the share q (0 < q < 1) of the grain volume lies (exact sphere caps along x).
-double volume_quantile_x(const GrainState& grains, double q);
+double volume_quantile_x(const GrainState& grains, double q,
+                         const GrainReduction& reduction = whole_grains());
+// The same for several shares at once, one pass over the grains per bisection step (0 for no grains).
+std::vector<double> volume_quantiles_x(const GrainState& grains, std::span<const double> q,
+                                       const GrainReduction& reduction = whole_grains());
 
 }  // namespace grainflow::collapse

@@ -55,7 +55,8 @@ class RestDetector {
   std::deque<RestSample> window_;
 };
 
-// Mass-weighted mean speed sum m |v| / sum m of the grains, m/s (0 for none).
-double bulk_speed(const GrainState& grains);
+// Mass-weighted mean speed sum m |v| / sum m of the grains, m/s (0 for none); `reduction` as in
+// diagnostics.hpp (exact sums, the same bits for any split of the grains).
+double bulk_speed(const GrainState& grains, const GrainReduction& reduction = whole_grains());
 
 }  // namespace grainflow::collapse

@@ -2,7 +2,9 @@
 // What the collapse scenario (solver/run/collapse_case.cpp) needs of the DEM that moves its grains: one
 // process's dem::Engine (the default), or the grains on MPI ranks (parallel::DistributedDem, driven from rank
 // 0 by solver/run/mpi/run_on_ranks.hpp). The run loop, its measures, snapshots and checkpoints are the same
-// code for both: they see the grains through particles(), all of them, on the process that writes the result.
+// code for both: the snapshots and checkpoints see the grains through particles(), all of them, on the
+// process that writes the result; the series measures come from measure_grains(), which on ranks measures
+// each rank's grains where they are.
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -10,6 +12,7 @@
 #include <vector>
 
 #include "grainflow/api/job_spec.hpp"
+#include "grainflow/solver/collapse/grain_series.hpp"
 #include "grainflow/solver/dem/engine.hpp"
 #include "grainflow/solver/dem/engine_state.hpp"
 #include "grainflow/solver/run/coupled_on_ranks.hpp"
@@ -26,6 +29,9 @@ class CollapseDem {
   // Every grain (its order is the engine's: slot order on one process, id order on ranks), valid until the
   // next run().
   virtual const dem::ParticleStore& particles() = 0;
+  // The series measures of all grains (collapse/grain_series.hpp) now. One process: of particles(). On
+  // ranks: each rank measures its owned grains and the ranks' parts are reduced, bitwise the same values.
+  virtual collapse::GrainSeries measure_grains(const collapse::ProfileSettings& settings);
   // The whole DEM as one engine state: what the checkpoint's "dem" section holds. Any rank count (one
   // process included) resumes it.
   virtual dem::EngineState capture_state() = 0;
@@ -49,6 +55,9 @@ class CollapseDem {
   };
   virtual Layout layout() const = 0;
 };
+
+// The grains of a particle store as the measures see them (positions, radii, velocities, masses, spins).
+collapse::GrainState grain_state(const dem::ParticleStore& grains);
 
 // The DEM of a collapse made from its configuration and materials, and from either the packed grains (a
 // fresh start, `resumed` null) or a checkpointed engine state (`grains` then empty).
