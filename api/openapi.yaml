@@ -695,7 +695,7 @@ components:
         projected_imbalance:
           type: number
           minimum: 1
-          description: 'the work imbalance of the ranks (max / mean over their boxes) that projected_wall_s takes: 1 + 0.0196 (ranks / 16)^0.62, fitted to measured collapses (docs/scaling.md); 1 on one rank'
+          description: 'the work imbalance of the ranks (max / mean over their boxes) that projected_wall_s takes, fitted to measured collapses (docs/scaling.md): a dry run, its boxes cut per slab, 1 + 0.033 ranks / sqrt(grains); a run with water or air, on the fluid grid''s brick of boxes, 1 + 0.0196 (ranks / 16)^0.62; 1 on one rank'
         projected_wall_s:
           type: [number, "null"]
           minimum: 0

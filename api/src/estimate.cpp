@@ -43,15 +43,23 @@ constexpr double migration_s_per_grain_step = 0.41e-6 / 122.0 + 0.038 / 1.33e7;
 constexpr double ghost_compute_weight = 0.47;
 
 // The work imbalance of the boxes (max / mean) on `ranks` ranks: the run goes at the pace of its fullest box.
-// 1 + 0.0196 (R / 16)^0.62, fitted to the step-weighted means measured through the full-width walled D1
-// collapse at coarse resolution (d = 2.4 mm, 40 262 grains, the cuts re-placed at each list rebuild;
-// docs/scaling.md "The work imbalance"): on 16, 64 and 256 boxes 1.020, 1.046 and 1.108 measured, 1.020,
-// 1.047 and 1.109 by this form. It does not fall with the grain count: a finer packing measured only a little
-// less (the 0.05 m tank on 8, 16 and 32 boxes: 1.0066, 1.0138, 1.0282 at 2.4 mm, 1.0042, 1.0100, 1.0253 at
-// 1.6 mm), so the form, above both, errs high for the paper's grains and on few ranks.
-double rank_imbalance(std::int64_t ranks) {
+// Step-weighted means measured through the walled D1 collapse at coarse resolution (d = 2.4 mm, the cuts
+// re-placed at each list rebuild; docs/scaling.md "The work imbalance"):
+// - A dry run cuts per slab (each x slab its own y planes): 1 + 0.033 R / sqrt(N) for N grains. What remains
+//   grows in proportion to the boxes and falls with the grain size like a count fluctuation. Measured
+//   1.0019, 1.0081, 1.0294 on 16, 64 and 256 boxes of the full-width tank (40 262 grains), and on 8, 16 and
+//   32 boxes of the 0.05 m tank 1.0017, 1.0035, 1.0072 at 2.4 mm (20 131 grains) and 1.0009, 1.0020, 1.0033
+//   at 1.6 mm (67 943). The form lies above all nine, by at most 0.0127 (256 boxes) and 0.0024 elsewhere.
+// - A run with water or air keeps the fluid grid's brick of boxes: 1 + 0.0196 (R / 16)^0.62, fitted to 1.020,
+//   1.046 and 1.108 on 16, 64 and 256 boxes of the full-width tank (1.020, 1.047, 1.109 by the form). It
+//   does not fall with the grain count: a finer packing measured only a little less (the 0.05 m tank on 8,
+//   16 and 32 boxes: 1.0066, 1.0138, 1.0282 at 2.4 mm, 1.0042, 1.0100, 1.0253 at 1.6 mm), so the form,
+//   above both, errs high for the paper's grains and on few ranks.
+double rank_imbalance(std::int64_t ranks, double grains, bool brick) {
   if (ranks <= 1) return 1.0;
-  return 1.0 + 0.0196 * std::pow(static_cast<double>(ranks) / 16.0, 0.62);
+  const double r = static_cast<double>(ranks);
+  if (brick) return 1.0 + 0.0196 * std::pow(r / 16.0, 0.62);
+  return 1.0 + 0.033 * r / std::sqrt(std::max(grains, 1.0));
 }
 
 double cells_along(double length, double cell) {
@@ -154,7 +162,7 @@ SpecEstimate estimate(const JobSpec& s) {
     const auto grains = static_cast<double>(e.grains);
     const double computed_per_rank = grains * held_share(s, e, ghost_compute_weight);
     const double held_per_rank = grains * held_share(s, e, 1.0);
-    e.projected_imbalance = rank_imbalance(e.ranks);
+    e.projected_imbalance = rank_imbalance(e.ranks, grains, e.solves_fluid);
     const double step_s = computed_per_rank * e.projected_imbalance / (particle_steps_per_core_s * threads) *
                               (e.solves_fluid ? coupling_overhead : 1.0) +
                           (e.ranks > 1 ? held_per_rank * migration_s_per_grain_step : 0.0);

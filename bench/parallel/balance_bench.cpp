@@ -9,9 +9,8 @@
 //   the boxes kept their planes;
 // - new cuts at the quantiles of the work, from histograms of bin width G / 16 with every box at least G
 //   wide (G = 2 r_max + skin, the ghost width): dem::histogram_cuts, as the run on ranks places them.
-//   A grid written PXxPYs is cut per slab instead, which no run on ranks does: the x planes as the brick's,
-//   then each x slab's own y planes at the quantiles of that slab's work (what a decomposition whose boxes
-//   need not line up across slabs would balance).
+//   A grid written PXxPYs is cut per slab (dem::per_slab_cuts), as a dry run on ranks is; PXxPY is the brick
+//   (shared y planes), as a run with water or air is on the fluid's boxes.
 // Prints CSV on stdout, one row per grid:
 //   grid,boxes,grains,grains_per_box,recuts,mean_imbalance,p90_imbalance,worst_imbalance,worst_T
 // mean_imbalance is the step-weighted mean over the run (what the run's wall time goes with), worst_T the
@@ -39,9 +38,8 @@ using namespace grainflow;
 
 struct Grid {
   int px = 1, py = 1;
-  bool per_slab = false;  // "PXxPYs": y planes placed in each x slab on its own work, not one brick
+  bool per_slab = false;  // "PXxPYs": each x slab's own y planes (DistributedDemOptions::cuts_per_slab)
   dem::DomainCuts cuts;
-  std::vector<dem::DomainCuts> slabs;  // per_slab: each x slab's y planes (its x planes the whole tank's)
   bool placed = false;
   std::vector<double> imbalance;  // at each rebuild after the first
   std::vector<double> weight;     // the steps of the period each imbalance closes
@@ -55,43 +53,19 @@ struct Measures {
   std::size_t grains = 0;
 };
 
-// The cuts a run on ranks places from this work (DistributedDem::balanced_cuts_over_ranks on one rank).
-dem::DomainCuts cuts_of(const dem::ParticleStore& p, const std::vector<double>& work,
-                        const dem::TankConfig& tank, int px, int py, double ghost_width,
-                        const std::vector<bool>* only = nullptr) {
-  dem::WorkHistograms h = dem::work_histograms(tank, ghost_width / 16.0);
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (!only || (*only)[i]) dem::add_work(h, p.x[i], p.y[i], work[i]);
-  return dem::histogram_cuts(h, tank, dem::DomainCutOptions{px, py, ghost_width, 0.0});
-}
-
-// A grid's cuts: the brick of a run on ranks, or per slab: the x planes as the brick's, then in each x slab
-// its own py - 1 y planes at the quantiles of that slab's work (every box still at least G wide).
+// The cuts a run on ranks places from this work (DistributedDem::balanced_cuts_over_ranks on one rank): the
+// brick of dem::histogram_cuts, or per slab dem::per_slab_cuts on each x slab's work along y.
 void place_cuts(Grid& g, const dem::ParticleStore& p, const std::vector<double>& work,
                 const dem::TankConfig& tank, double ghost_width) {
-  if (!g.per_slab) {
-    g.cuts = cuts_of(p, work, tank, g.px, g.py, ghost_width);
-    return;
-  }
-  g.cuts = cuts_of(p, work, tank, g.px, 1, ghost_width);
-  g.slabs.assign(static_cast<std::size_t>(g.px), {});
-  std::vector<bool> in(p.size());
-  for (int s = 0; s < g.px; ++s) {
-    for (std::size_t i = 0; i < p.size(); ++i) in[i] = g.cuts.box_of(p.x[i], p.y[i]) == s;
-    g.slabs[static_cast<std::size_t>(s)] = cuts_of(p, work, tank, 1, g.py, ghost_width, &in);
-  }
-}
-
-// The work of each box under the grid's cuts.
-std::vector<double> work_of_boxes(const Grid& g, const dem::ParticleStore& p, const std::vector<double>& work) {
-  if (!g.per_slab) return dem::box_work(g.cuts, p, work);
-  std::vector<double> boxes(static_cast<std::size_t>(g.px * g.py), 0.0);
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const int ix = g.cuts.box_of(p.x[i], p.y[i]);
-    const int iy = g.slabs[static_cast<std::size_t>(ix)].box_of(p.x[i], p.y[i]);
-    boxes[static_cast<std::size_t>(ix + g.px * iy)] += work[i];
-  }
-  return boxes;
+  dem::WorkHistograms h = dem::work_histograms(tank, ghost_width / 16.0);
+  for (std::size_t i = 0; i < p.size(); ++i) dem::add_work(h, p.x[i], p.y[i], work[i]);
+  const dem::DomainCutOptions opt{g.px, g.py, ghost_width, 0.0};
+  g.cuts = dem::histogram_cuts(h, tank, opt);
+  if (!g.per_slab) return;
+  std::vector<std::vector<double>> slabs(static_cast<std::size_t>(g.px),
+                                         std::vector<double>(h.y.size(), 0.0));
+  for (std::size_t i = 0; i < p.size(); ++i) dem::add_slab_work(slabs, g.cuts, h, p.x[i], p.y[i], work[i]);
+  g.cuts = dem::per_slab_cuts(std::move(g.cuts), slabs, h.bin_y, tank, opt);
 }
 
 // The one-process engine, stepped one step at a time so that every rebuild is seen at once.
@@ -132,7 +106,7 @@ class MeasuredDem final : public run::CollapseDem {
     m_.last_step = e.stats().steps;
     for (Grid& g : m_.grids) {
       if (g.placed && period > 0.0) {
-        g.imbalance.push_back(dem::imbalance(work_of_boxes(g, p, work)));
+        g.imbalance.push_back(dem::imbalance(dem::box_work(g.cuts, p, work)));
         g.weight.push_back(period);
         g.time.push_back(e.time());
       }
@@ -239,8 +213,8 @@ int main(int argc, char** argv) {
       std::sort(sorted.begin(), sorted.end());
       const double p90 = sorted.empty() ? 1.0 : sorted[(sorted.size() * 9) / 10];
       const int boxes = g.px * g.py;
-      std::printf("%dx%d%s,%d,%zu,%.0f,%zu,%.4f,%.4f,%.4f,%.2f\n", g.px, g.py, g.per_slab ? "s" : "", boxes, m.grains,
-                  static_cast<double>(m.grains) / boxes, g.imbalance.size(),
+      std::printf("%dx%d%s,%d,%zu,%.0f,%zu,%.4f,%.4f,%.4f,%.2f\n", g.px, g.py, g.per_slab ? "s" : "", boxes,
+                  m.grains, static_cast<double>(m.grains) / boxes, g.imbalance.size(),
                   weights > 0 ? sum / weights : 1.0, p90, worst, worst_t / time_unit);
     }
     return 0;

@@ -32,9 +32,8 @@
 //   wall time of a series row's grain measures as a run on ranks takes them (collapse::measure_grains: the
 //   surface profile, the collapse measures, the deposit fronts, the bulk speed; each rank's owned grains
 //   copied out and measured, the parts reduced over the ranks), the slowest rank's, the mean of 3; recut_s:
-//   the wall time of
-//   placing the cuts at the work's quantiles once (what a migration's re-cut costs:
-//   DistributedDem::balanced_cuts_now), the mean of 3, the slowest rank's;
+//   the wall time of placing the cuts at the work's quantiles once, per slab as a run places them (what a
+//   migration's re-cut costs: DistributedDem::balanced_cuts_now), the mean of 3, the slowest rank's;
 // - peak_rss_mb: the largest peak resident memory of a rank (VmHWM, the process's peak so far: rank 0's
 //   includes the packing it read, and with --chunks both the second row's includes the first run);
 //   last_rank_rss_mb, last_rank_held: the last rank's peak and the grains it holds (owned and ghosts), for
@@ -216,7 +215,7 @@ void run(const Options& o) {
           std::fprintf(stderr, "grainflow-bench-parallel-dem: no front measured\n");
         MPI_Barrier(MPI_COMM_WORLD);
         g0 = Clock::now();
-        for (int k = 0; k < gathers; ++k) (void)d.balanced_cuts_now(0.0, 0.0);
+        for (int k = 0; k < gathers; ++k) (void)d.balanced_cuts_now(0.0, 0.0, true);
         const double recut_s =
             slowest(MPI_COMM_WORLD, std::chrono::duration<double>(Clock::now() - g0).count()) / gathers;
         const double rss = slowest(MPI_COMM_WORLD, peak_rss_mb());

@@ -41,10 +41,12 @@ STEPS_PER_MIGRATION = 122   # 700 migrations in 85140 steps through a collapse t
 # the step-weighted mean through the full-width walled D1 collapse at `coarse` resolution (40 262 grains,
 # d = 2.4 mm, to rest at T = 6.6; 770 re-cuts), measured in one process for every grid at once
 # (grainflow-bench-parallel-balance --preset D1 --resolution coarse --set tank.sides=walls
-# --set tank.width=0.1 --grids 4x4,8x8,16x16). Worst values over the run: 1.026, 1.062, 1.141. A finer
-# packing measured a little less (the 0.05 m tank on 8 x 4 boxes: 1.028 at d = 2.4 mm, 1.025 at 1.6 mm), so
-# the paper's 0.8 mm grains should be a little below these values. Other grids: 1.10 assumed.
-IMBALANCE_BY_GRID = {(4, 4): 1.020, (8, 8): 1.046, (16, 16): 1.108}
+# --set tank.width=0.1 --grids 4x4s,8x8s,16x16s,4x4,8x8,16x16).
+# A dry run cuts per slab (each x slab its own y planes): 1.0019, 1.0081, 1.0294 (worst 1.006, 1.019, 1.077).
+# A run with water or air keeps the fluid grid's brick of boxes, which the grains share: 1.020, 1.046, 1.108
+# (worst 1.026, 1.062, 1.141). Other grids: 1.10 assumed.
+IMBALANCE_PER_SLAB = {(4, 4): 1.0019, (8, 8): 1.0081, (16, 16): 1.0294}
+IMBALANCE_BRICK = {(4, 4): 1.020, (8, 8): 1.046, (16, 16): 1.108}
 IMBALANCE_OTHER = 1.10
 # A ghost's compute relative to an owned grain's, the pairs of two ghosts left out of the list: the reference
 # slab cut across y into two 2 mm boxes (21 742 owned grains and 21 068 ghosts per rank) computes in 0.738 of
@@ -109,7 +111,7 @@ def rank_grid(ranks, length, width):
 
 
 def model(grains, width, ranks, latency, bandwidth, grid=None, migration_factor=1.0, ghost_weight=GHOST_WEIGHT,
-          imbalance_override=None):
+          imbalance_override=None, per_slab=True):
     """Seconds per step on `ranks` single-thread ranks, and the pieces, for the column l0 x h0 x width."""
     px, py = grid if grid else rank_grid(ranks, L0, width)
     # Boxes over the column (the cuts follow the grains): inner faces only; a box has up to 2 along x and
@@ -120,7 +122,8 @@ def model(grains, width, ranks, latency, bandwidth, grid=None, migration_factor=
     ghost_volume = G * H0 * (faces_x * by + faces_y * bx) + (faces_x * faces_y) * G * G * H0
     ghosts = ghost_volume * PHI / grain_volume()
     owned = grains / ranks
-    imbalance = imbalance_override or IMBALANCE_BY_GRID.get((px, py), IMBALANCE_OTHER)
+    imbalances = IMBALANCE_PER_SLAB if per_slab else IMBALANCE_BRICK
+    imbalance = imbalance_override or imbalances.get((px, py), IMBALANCE_OTHER)
     compute = (owned + ghost_weight * ghosts) / RATE_PER_CORE * imbalance
     motion = MOTION_PASS_PARTICLE_STEPS_PER_GRAIN * (owned + ghosts) / RATE_PER_CORE
     neighbours = (3 if px > 1 else 1) * (3 if py > 1 else 1) - 1
@@ -142,21 +145,25 @@ def main():
     ap.add_argument("--ghost-weight", type=float, default=GHOST_WEIGHT,
                     help="a ghost's compute relative to a grain's (1.0: the pairs of two ghosts evaluated)")
     ap.add_argument("--imbalance", type=float, default=None,
-                    help="one imbalance for every grid instead of the measured ones (1.062: 8x8's worst)")
+                    help="one imbalance for every grid and both runs instead of the measured ones")
     a = ap.parse_args()
     lat, bw = a.latency_us * 1e-6, a.bandwidth_gbs * 1e9
     slab = model(43484, 0.004, 2, lat, bw)
     print(f"check, reference slab on 2 ranks: {slab['ghosts']:.0f} ghosts per rank (measured 446)")
     print("cores,grid,imbalance,grains_per_rank,ghosts_per_rank,compute_ms,exchange_ms,migration_ms,step_ms,"
-          "efficiency,outputs_min,D1_T10_min,S1_min")
+          "efficiency,outputs_min,D1_T10_min,S1_imbalance,S1_min")
     grains = 1.09e6
     for ranks in (16, 64, 256):
         m = model(grains, 0.1, ranks, lat, bw, None, a.migration_factor, a.ghost_weight, a.imbalance)
+        # S1: its grains on the fluid's brick of boxes.
+        wet = model(grains, 0.1, ranks, lat, bw, None, a.migration_factor, a.ghost_weight, a.imbalance, False)
         outputs = outputs_s(grains, ranks, m["imbalance"], lat, bw) / 60.0
         steps = m["step"] * STEPS_D1 / 60.0
+        wet_steps = wet["step"] * STEPS_D1 / 60.0
         print(f"{ranks},{m['px']}x{m['py']},{m['imbalance']:.3f},{m['owned']:.0f},{m['ghosts']:.0f},{1e3 * m['compute']:.3f},"
               f"{1e3 * m['exchange']:.3f},{1e3 * m['migration']:.3f},{1e3 * m['step']:.3f},"
-              f"{m['efficiency']:.2f},{outputs:.2f},{steps + outputs:.1f},{S1_OVER_D1 * steps + outputs:.1f}")
+              f"{m['efficiency']:.2f},{outputs:.2f},{steps + outputs:.1f},{wet['imbalance']:.3f},"
+              f"{S1_OVER_D1 * wet_steps + outputs:.1f}")
 
 
 if __name__ == "__main__":

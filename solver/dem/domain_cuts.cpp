@@ -97,7 +97,8 @@ int slab_of(const std::vector<double>& planes, double v) {
 }  // namespace
 
 int DomainCuts::box_of(double xp, double yp) const {
-  return slab_of(x, xp) + px() * slab_of(y, yp);
+  const int ix = slab_of(x, xp);
+  return ix + px() * slab_of(y_of_slab(ix), yp);
 }
 
 DomainCuts equal_cuts(const TankConfig& tank, const DomainCutOptions& opt) {
@@ -155,6 +156,26 @@ DomainCuts histogram_cuts(const WorkHistograms& h, const TankConfig& tank, const
   constrain(cuts.x, tank.length, opt.min_width, opt.snap);
   constrain(cuts.y, tank.width, opt.min_width, opt.snap);
   return cuts;
+}
+
+DomainCuts per_slab_cuts(DomainCuts brick, const std::vector<std::vector<double>>& slab_bins, double bin_y,
+                         const TankConfig& tank, const DomainCutOptions& opt) {
+  check_options(tank, opt);
+  if (brick.px() < 2 || brick.py() < 2) return brick;
+  if (static_cast<int>(slab_bins.size()) != brick.px())
+    throw std::invalid_argument("domain cuts: one y histogram per x slab expected");
+  brick.slab_y.resize(slab_bins.size());
+  for (std::size_t ix = 0; ix < slab_bins.size(); ++ix) {
+    std::vector<double>& planes = brick.slab_y[ix];
+    planes = histogram_planes(slab_bins[ix], bin_y, opt.py, tank.width);
+    constrain(planes, tank.width, opt.min_width, opt.snap);
+  }
+  return brick;
+}
+
+void add_slab_work(std::vector<std::vector<double>>& slab_bins, const DomainCuts& cuts,
+                   const WorkHistograms& h, double x, double y, double work) {
+  slab_bins[static_cast<std::size_t>(slab_of(cuts.x, x))][bin_of(y, h.bin_y, h.y.size())] += work;
 }
 
 std::vector<double> box_work(const DomainCuts& cuts, const ParticleStore& p,

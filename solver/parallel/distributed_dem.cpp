@@ -274,8 +274,9 @@ void DistributedDem::destinations(const dem::DomainCuts& cuts, double x, double 
     if (!(interval_distance(x, cuts.x[static_cast<std::size_t>(ix)],
                             cuts.x[static_cast<std::size_t>(ix) + 1]) < g))
       continue;
+    const std::vector<double>& planes = cuts.y_of_slab(ix);
     for (int iy = 0; iy < py; ++iy) {
-      const double lo = cuts.y[static_cast<std::size_t>(iy)], hi = cuts.y[static_cast<std::size_t>(iy) + 1];
+      const double lo = planes[static_cast<std::size_t>(iy)], hi = planes[static_cast<std::size_t>(iy) + 1];
       double dy = interval_distance(y, lo, hi);
       if (cfg_.tank.periodic_y && py > 1)
         dy = std::min({dy, interval_distance(y - w, lo, hi), interval_distance(y + w, lo, hi)});
@@ -286,13 +287,14 @@ void DistributedDem::destinations(const dem::DomainCuts& cuts, double x, double 
 }
 
 void DistributedDem::recut(const std::vector<double>& xyw) {
-  cuts_ = balanced_cuts_over_ranks(xyw, cut_opt_);
+  cuts_ = balanced_cuts_over_ranks(xyw, cut_opt_, opt_.cuts_per_slab);
   ++stats_.recuts;
   migrations_since_recut_ = 0;
 }
 
 dem::DomainCuts DistributedDem::balanced_cuts_over_ranks(const std::vector<double>& xyw,
-                                                         const dem::DomainCutOptions& opt) const {
+                                                         const dem::DomainCutOptions& opt,
+                                                         bool per_slab) const {
   dem::WorkHistograms h = dem::work_histograms(cfg_.tank, ghost_width_ / 16.0);
   for (std::size_t k = 0; k + 3 < xyw.size(); k += 4) dem::add_work(h, xyw[k], xyw[k + 1], xyw[k + 3]);
   // The work is whole numbers (1 + list entries): the sums are exact, the same in any order.
@@ -301,7 +303,21 @@ dem::DomainCuts DistributedDem::balanced_cuts_over_ranks(const std::vector<doubl
   MPI_Allreduce(MPI_IN_PLACE, bins.data(), static_cast<int>(bins.size()), MPI_DOUBLE, MPI_SUM, comm_);
   std::copy_n(bins.begin(), h.x.size(), h.x.begin());
   std::copy(bins.begin() + static_cast<std::ptrdiff_t>(h.x.size()), bins.end(), h.y.begin());
-  return dem::histogram_cuts(h, cfg_.tank, opt);
+  dem::DomainCuts brick = dem::histogram_cuts(h, cfg_.tank, opt);
+  if (!per_slab || brick.px() < 2 || brick.py() < 2) return brick;
+  // Each x slab's work along y, summed over the ranks in one flat array (slab after slab).
+  const std::size_t ny = h.y.size();
+  std::vector<std::vector<double>> slab_bins(static_cast<std::size_t>(brick.px()),
+                                             std::vector<double>(ny, 0.0));
+  for (std::size_t k = 0; k + 3 < xyw.size(); k += 4)
+    dem::add_slab_work(slab_bins, brick, h, xyw[k], xyw[k + 1], xyw[k + 3]);
+  std::vector<double> flat;
+  flat.reserve(slab_bins.size() * ny);
+  for (const auto& b : slab_bins) flat.insert(flat.end(), b.begin(), b.end());
+  MPI_Allreduce(MPI_IN_PLACE, flat.data(), static_cast<int>(flat.size()), MPI_DOUBLE, MPI_SUM, comm_);
+  for (std::size_t ix = 0; ix < slab_bins.size(); ++ix)
+    std::copy_n(flat.begin() + static_cast<std::ptrdiff_t>(ix * ny), ny, slab_bins[ix].begin());
+  return dem::per_slab_cuts(std::move(brick), slab_bins, h.bin_y, cfg_.tank, opt);
 }
 
 double DistributedDem::work_imbalance() const {
@@ -313,7 +329,7 @@ double DistributedDem::work_imbalance() const {
   return dem::imbalance(per_rank);
 }
 
-dem::DomainCuts DistributedDem::balanced_cuts_now(double min_width, double snap) const {
+dem::DomainCuts DistributedDem::balanced_cuts_now(double min_width, double snap, bool per_slab) const {
   const std::vector<double> work = owned_work();
   std::vector<double> xyw;
   xyw.reserve(4 * work.size());
@@ -327,7 +343,7 @@ dem::DomainCuts DistributedDem::balanced_cuts_now(double min_width, double snap)
   dem::DomainCutOptions opt = cut_opt_;
   opt.min_width = std::max(min_width, ghost_width_);
   opt.snap = snap;
-  return balanced_cuts_over_ranks(xyw, opt);
+  return balanced_cuts_over_ranks(xyw, opt, per_slab);
 }
 
 void DistributedDem::set_fixed_cuts(std::vector<double> x, std::vector<double> y) {

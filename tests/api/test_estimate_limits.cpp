@@ -133,27 +133,45 @@ TEST(EstimateProjection, RanksPayTheirGhostsAndMigrations) {
 // resolution, 16, 64 and 256 boxes: 1.020, 1.046 and 1.108; tolerance 0.005, the fitted form's largest
 // residual (0.001) with a margin. The 0.05 m tank at 1.6 mm grains, 8, 16 and 32 boxes: 1.0042, 1.0100 and
 // 1.0253, which the form must not undercut (it errs high for finer packings).
+// The step-weighted means of grainflow-bench-parallel-balance through the walled D1 collapse at coarse
+// resolution (docs/scaling.md, "The work imbalance"): a dry run's boxes cut per slab, a run with water or air
+// on the fluid's brick. The estimate lies above every measured value and within 0.005 of it (0.015 for the
+// full width cut per slab, whose 256 boxes the form exceeds by 0.0127).
 TEST(EstimateProjection, TheImbalanceOfTheRanksGrowsWithTheirBoxesAsMeasured) {
   JobSpec s = preset("D1", "coarse");
   s.tank.sides = tank_sides::walls;
   s.tank.width = 0.1;
   s.numerics.threads = 1;
   EXPECT_EQ(estimate(s).projected_imbalance, 1.0);  // one rank
-  const std::pair<std::int64_t, double> full_width[] = {{16, 1.020}, {64, 1.046}, {256, 1.108}};
-  for (const auto& [ranks, measured] : full_width) {
+  const std::pair<std::int64_t, double> per_slab[] = {{16, 1.0019}, {64, 1.0081}, {256, 1.0294}};
+  for (const auto& [ranks, measured] : per_slab) {
     s.numerics.ranks = ranks;
-    EXPECT_NEAR(estimate(s).projected_imbalance, measured, 0.005) << ranks;
+    EXPECT_NEAR(estimate(s).projected_imbalance, measured, 0.015) << ranks;
+    EXPECT_GE(estimate(s).projected_imbalance, measured) << ranks;
   }
-  JobSpec finer = preset("D1", "coarse");
-  finer.tank.sides = tank_sides::walls;
-  finer.tank.width = 0.05;
+  JobSpec narrow = preset("D1", "coarse");
+  narrow.tank.sides = tank_sides::walls;
+  narrow.tank.width = 0.05;
+  JobSpec finer = narrow;
   finer.grains.diameter = 0.0016;
-  const std::pair<std::int64_t, double> finer_measured[] = {{8, 1.0042}, {16, 1.0100}, {32, 1.0253}};
-  for (const auto& [ranks, measured] : finer_measured) {
-    finer.numerics.ranks = ranks;
-    EXPECT_GE(estimate(finer).projected_imbalance, measured) << ranks;
-  }
+  const std::pair<std::int64_t, double> narrow_measured[] = {{8, 1.0017}, {16, 1.0035}, {32, 1.0072}};
+  const std::pair<std::int64_t, double> finer_measured[] = {{8, 1.0009}, {16, 1.0020}, {32, 1.0033}};
+  for (auto [spec, measured_values] :
+       {std::pair{&narrow, &narrow_measured}, std::pair{&finer, &finer_measured}})
+    for (const auto& [ranks, measured] : *measured_values) {
+      spec->numerics.ranks = ranks;
+      EXPECT_NEAR(estimate(*spec).projected_imbalance, measured, 0.005) << ranks;
+      EXPECT_GE(estimate(*spec).projected_imbalance, measured) << ranks;
+    }
   EXPECT_EQ(to_json(estimate(finer))["projected_imbalance"], estimate(finer).projected_imbalance);
+  // With water, the grains share the fluid's brick of boxes.
+  JobSpec wet = s;
+  wet.fluid.depth = 0.08;
+  const std::pair<std::int64_t, double> brick[] = {{16, 1.020}, {64, 1.046}, {256, 1.108}};
+  for (const auto& [ranks, measured] : brick) {
+    wet.numerics.ranks = ranks;
+    EXPECT_NEAR(estimate(wet).projected_imbalance, measured, 0.005) << ranks;
+  }
 }
 
 TEST(EstimateProjection, CoupledRunsAddTheCouplingAndScenariosWithoutAColumnHaveNone) {

@@ -157,6 +157,52 @@ TEST(DomainCuts, DeterministicAndIndependentOfSlotOrder) {
   EXPECT_EQ(a.y, b.y);
 }
 
+// A heap whose depth across the width changes along x, as a column's corners and walls do: behind (x < 0.05)
+// most grains lie at small y, ahead most at large y. The brick's shared y plane suits neither slab; each
+// slab's own planes balance it.
+TEST(DomainCuts, CutsPerSlabFollowEachSlabsWorkAcrossTheWidth) {
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  ParticleStore p;
+  for (std::uint32_t i = 0; i < 6000; ++i) {
+    const double x = 0.1 * u(rng);
+    const double skew = u(rng) * u(rng);  // piled towards 0
+    const double y = 0.02 * (x < 0.05 ? skew : 1.0 - skew);
+    p.add(i, {x, y, 0.001}, 4e-4, 2500.0);
+  }
+  const std::vector<double> work(p.size(), 1.0);
+  const DomainCutOptions opt{2, 2, 0.002, 0.0};
+  WorkHistograms h = work_histograms(tank(), 1e-4);
+  for (std::size_t i = 0; i < p.size(); ++i) add_work(h, p.x[i], p.y[i], work[i]);
+  const DomainCuts brick = histogram_cuts(h, tank(), opt);
+  std::vector<std::vector<double>> slabs(2, std::vector<double>(h.y.size(), 0.0));
+  for (std::size_t i = 0; i < p.size(); ++i) add_slab_work(slabs, brick, h, p.x[i], p.y[i], work[i]);
+  const DomainCuts staggered = per_slab_cuts(brick, slabs, h.bin_y, tank(), opt);
+  ASSERT_TRUE(staggered.per_slab());
+  EXPECT_EQ(staggered.x, brick.x);
+  EXPECT_EQ(staggered.y, brick.y);  // the brick's planes kept for the count
+  // The slabs' own planes: below the middle behind, above it ahead.
+  EXPECT_LT(staggered.slab_y[0][1], 0.01);
+  EXPECT_GT(staggered.slab_y[1][1], 0.01);
+  // Within each slab the two boxes hold equal work to within a few bins' grains (~2 % here); the brick
+  // leaves the box behind at small y with far more than its share.
+  const double brick_imbalance = imbalance(box_work(brick, p, work));
+  const double slab_imbalance = imbalance(box_work(staggered, p, work));
+  EXPECT_GT(brick_imbalance, 1.3);
+  EXPECT_LT(slab_imbalance, 1.03);
+  // box_of takes the slab's planes: just below and above slab 1's plane, at x = 0.08.
+  const double plane = staggered.slab_y[1][1];
+  EXPECT_EQ(staggered.box_of(0.08, plane - 1e-6), 1 + 2 * 0);
+  EXPECT_EQ(staggered.box_of(0.08, plane + 1e-6), 1 + 2 * 1);
+  // The width constraint holds in every slab.
+  for (const auto& planes : staggered.slab_y)
+    for (std::size_t k = 1; k < planes.size(); ++k) EXPECT_GE(planes[k] - planes[k - 1], 0.002 - 1e-15);
+  // One box along y: nothing to stagger.
+  EXPECT_FALSE(
+      per_slab_cuts(histogram_cuts(h, tank(), {2, 1, 0.0, 0.0}), slabs, h.bin_y, tank(), {2, 1, 0.0, 0.0})
+          .per_slab());
+}
+
 #else
 // A D1-like collapse (a = h0/l0 = 0.5, ~1800 grains of 0.8 mm, periodic slab) to T = t/sqrt(h0/g) = 8 on
 // 4 x 1 and 2 x 2 boxes: the cuts are re-placed every `recut` steps from the grains' work then, and the

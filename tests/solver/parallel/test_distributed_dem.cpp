@@ -427,6 +427,54 @@ TEST(DistributedDem, SmallRunsWithCutsAcrossAWalledTankAreBitwiseTheSameAsOneRan
                                     opt);
 }
 
+// On 2 x 2 boxes the cuts that follow the work are placed per slab (DistributedDemOptions::cuts_per_slab):
+// each x slab's own y plane. Two blocks of the column in a 20 mm walled tank, the back one against the wall
+// at y = 0 and the front one against the wall at y = 20 mm, put the slabs' planes far apart (the brick's
+// would lie between the blocks). The boxes of one slab then meet both boxes of the other along the cut
+// between the slabs, and their ghosts and migrations must still give the one-rank run bitwise.
+TEST(DistributedDem, CutsPerSlabGiveEachSlabItsOwnPlaneAndTheSameRunAsOneRank) {
+  if (parallel::testing::world_size() != 4) GTEST_SKIP() << "needs 4 ranks (2 x 2 boxes)";
+  constexpr double width = 0.02;
+  const dem::EngineConfig cfg = collapse_config(width, false);
+  const dem::MaterialSet mats = materials(0.1);
+  auto blocks = [&] {
+    const dem::ParticleStore all = column(width, 41);
+    dem::ParticleStore p;
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      const bool back = all.x[i] < 0.5 * kColumnLength;
+      if (back ? all.y[i] < 0.008 : all.y[i] > 0.012)
+        p.add(all.id[i], {all.x[i], all.y[i], all.z[i]}, all.radius[i], 2500.0);
+    }
+    return p;
+  };
+  DistributedDemOptions opt;
+  opt.px = opt.py = 2;
+  ASSERT_TRUE(opt.cuts_per_slab);
+  constexpr std::uint64_t steps = 3000;
+  DistributedDem many(MPI_COMM_WORLD, cfg, mats, world_rank() == 0 ? blocks() : dem::ParticleStore{}, opt);
+  many.run(steps);
+  const dem::DomainCuts& cuts = many.cuts();
+  ASSERT_TRUE(cuts.per_slab());
+  EXPECT_LT(cuts.slab_y[0][1], 0.008) << "the back slab's plane";
+  EXPECT_GT(cuts.slab_y[1][1], 0.012) << "the front slab's plane";
+  const dem::ParticleStore b = many.gather_grains();
+  if (world_rank() != 0) return;
+  DistributedDem one(MPI_COMM_SELF, cfg, mats, blocks(), {});
+  one.run(steps);
+  const dem::ParticleStore a = one.gather_grains();
+  ASSERT_EQ(a.size(), b.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    differ += a.x[i] != b.x[i] || a.vz[i] != b.vz[i] || a.fx[i] != b.fx[i] || a.wy[i] != b.wy[i] ? 1 : 0;
+  std::printf(
+      "two blocks, %llu steps on 2 x 2 boxes per slab (planes %.4f, %.4f m) against 1 rank: %llu "
+      "migrations, worst imbalance %.3f, %zu of %zu grains differ\n",
+      static_cast<unsigned long long>(steps), cuts.slab_y[0][1], cuts.slab_y[1][1],
+      static_cast<unsigned long long>(many.stats().migrations), many.stats().worst_imbalance, differ,
+      a.size());
+  EXPECT_EQ(differ, 0U);
+}
+
 // A column four times as wide (1768 grains), whose engines hold many chunks of unequal sizes on every rank
 // count: with runs of equal rows instead of the slices (DistributedDemOptions::chunks_on_cell_slices = false)
 // the ranks' sums come in other orders and most grains differ within these steps.

@@ -27,11 +27,21 @@ struct DomainCutOptions {
   double snap = 0.0;       // cuts on multiples of this [m]; 0: anywhere
 };
 
-// The brick: x planes 0 = x[0] < x[1] < ... < x[px] = length, y planes likewise over the width.
+// The boxes: x planes 0 = x[0] < x[1] < ... < x[px] = length, y planes likewise over the width. A brick
+// shares its y planes between the x slabs; cuts per slab give each x slab its own y planes, placed on that
+// slab's work (per_slab_cuts), which the column's shape asks for: deeper behind, thinner at the front, each
+// slab's walls and corners packed in their own way.
 struct DomainCuts {
   std::vector<double> x, y;
+  // Per slab: the y planes of x slab ix (py + 1 each); empty for a brick, whose slabs all take `y`. With
+  // them, `y` keeps the brick's planes of the same work (py() counts them).
+  std::vector<std::vector<double>> slab_y;
   int px() const { return static_cast<int>(x.size()) - 1; }
   int py() const { return static_cast<int>(y.size()) - 1; }
+  bool per_slab() const { return !slab_y.empty(); }
+  const std::vector<double>& y_of_slab(int ix) const {
+    return slab_y.empty() ? y : slab_y[static_cast<std::size_t>(ix)];
+  }
   // Box (ix, iy) of a position, as index ix + px iy; a position outside the tank goes to the nearest box.
   int box_of(double px_pos, double py_pos) const;
 };
@@ -65,6 +75,16 @@ void add_work(WorkHistograms& h, double x, double y, double work);
 // running sum reaches k W / boxes, linear within its bin (balanced_cuts' quantiles to within a bin). Throws
 // std::invalid_argument as balanced_cuts.
 DomainCuts histogram_cuts(const WorkHistograms& h, const TankConfig& tank, const DomainCutOptions& opt);
+
+// Cuts per slab: the x planes of `brick` (histogram_cuts' cuts of the same work) and, in each x slab ix, its
+// own py - 1 y planes at the quantiles of slab_bins[ix], the work of that slab's grains binned along y in
+// bins of bin_y from the tank's origin (add_slab_work), constrained as histogram_cuts'. A brick with one box
+// along x or y is returned as it is (its slabs cannot differ).
+DomainCuts per_slab_cuts(DomainCuts brick, const std::vector<std::vector<double>>& slab_bins, double bin_y,
+                         const TankConfig& tank, const DomainCutOptions& opt);
+// Adds `work` at (x, y) to the y bins of its x slab under `cuts` (slab_bins: px lists of `h`'s y bins).
+void add_slab_work(std::vector<std::vector<double>>& slab_bins, const DomainCuts& cuts,
+                   const WorkHistograms& h, double x, double y, double work);
 
 // Work per box under `cuts` (index ix + px iy), and its max / mean.
 std::vector<double> box_work(const DomainCuts& cuts, const ParticleStore& p, const std::vector<double>& work);

@@ -76,6 +76,12 @@ struct DistributedDemOptions {
   // with false: every grain goes to every rank where it belongs, with its histories, and each rank rebuilds
   // its list from them (the benchmark measures what moving only the changes saves).
   bool migration_in_place = true;
+  // The cuts that follow the work are placed per slab (dem::per_slab_cuts): the x planes at the quantiles of
+  // the work along x, then each x slab's own y planes at the quantiles of its grains' work along y. A brick
+  // (false) shares the y planes between the slabs; it cannot follow a column that is deeper behind than at
+  // its front, and leaves 1.046 max / mean work on 8 x 8 boxes where the slabs' own planes leave 1.008
+  // (docs/scaling.md, "The work imbalance"). Fixed cuts are always a brick (the fluid grid's boxes).
+  bool cuts_per_slab = true;
 };
 
 struct DistributedDemStats {
@@ -149,9 +155,9 @@ class DistributedDem {
   // owns now. Collective.
   double work_imbalance() const;
   // Cuts whose boxes would hold equal shares of the owned grains' work now (balanced_cuts_over_ranks), every
-  // box at least max(min_width, ghost width) wide and every plane on a multiple of snap (when > 0); the same
-  // on every rank. Collective.
-  dem::DomainCuts balanced_cuts_now(double min_width, double snap) const;
+  // box at least max(min_width, ghost width) wide and every plane on a multiple of snap (when > 0); a brick,
+  // or per slab; the same on every rank. Collective.
+  dem::DomainCuts balanced_cuts_now(double min_width, double snap, bool per_slab = false) const;
   // A run on fixed cuts (DistributedDemOptions::fixed_cuts_x/y) moves them: the planes from now on, the
   // grains redistributed at once (a migration). Collective; throws std::invalid_argument for planes that do
   // not fit (as the constructor) and std::logic_error on cuts that follow the work.
@@ -184,9 +190,11 @@ class DistributedDem {
   void migrate();
   void recut(const std::vector<double>& xyw);  // x, y, id, work of every owned grain
   // dem::histogram_cuts of every rank's xyw under `opt`: the work binned along x and y in bins of a
-  // sixteenth of the ghost width, the bins summed over the ranks (one MPI_Allreduce). Collective.
-  dem::DomainCuts balanced_cuts_over_ranks(const std::vector<double>& xyw,
-                                           const dem::DomainCutOptions& opt) const;
+  // sixteenth of the ghost width, the bins summed over the ranks (one MPI_Allreduce). Per slab, then
+  // dem::per_slab_cuts: each x slab's work binned along y, summed over the ranks (a second MPI_Allreduce).
+  // Collective.
+  dem::DomainCuts balanced_cuts_over_ranks(const std::vector<double>& xyw, const dem::DomainCutOptions& opt,
+                                           bool per_slab) const;
   void measure_imbalance(const std::vector<double>& owned_work);
   std::vector<double> owned_work() const;
   void destinations(double x, double y, std::vector<int>& out) const;  // owner first, then ghost ranks
