@@ -35,11 +35,11 @@ constexpr double bytes_per_series_row = 16.0 * 8.0;
 // rank computes its share of the grains and its ghosts (held_share below), a ghost at 0.47 of a grain's cost
 // (a rank's list leaves out the pairs of two ghosts; measured, docs/scaling.md "A scaling model"), and pays
 // the migrations: 0.41 us per grain it holds (a migration in place costs 5.5 particle-steps of the 1-thread
-// rate per grain held, at that machine's 1.33e7 particle-steps/s), one migration every 122 steps, and the
+// rate per grain held, at that machine's 1.33e7 particle-steps/s), one migration every 120 steps, and the
 // pass for the migration test after every step (0.038 particle-steps per grain held, at the same rate).
 constexpr double particle_steps_per_core_s = 9.47e6 / 2.0;
 constexpr double coupling_overhead = 1.03;
-constexpr double migration_s_per_grain_step = 0.41e-6 / 122.0 + 0.038 / 1.33e7;
+constexpr double migration_s_per_grain_step = 0.41e-6 / 120.0 + 0.038 / 1.33e7;
 constexpr double ghost_compute_weight = 0.47;
 
 // The work imbalance of the boxes (max / mean) on `ranks` ranks: the run goes at the pace of its fullest box.

@@ -36,7 +36,7 @@ MIGRATION_S_PER_GRAIN = MIGRATION_PARTICLE_STEPS_PER_GRAIN / RATE_PER_CORE
 # time, three launches) 0.32-0.34 s in 3000 steps of 43 484 grains at 1.43-1.52e7 particle-steps/s, 0.037-0.040.
 # The engine steps themselves take as long as Engine::run's (compute_s 0.99-1.02 of it) at 1 thread.
 MOTION_PASS_PARTICLE_STEPS_PER_GRAIN = 0.038
-STEPS_PER_MIGRATION = 122   # 700 migrations in 85140 steps through a collapse to T = 8 (slow MPI test)
+STEPS_PER_MIGRATION = 120   # 711 migrations in 85140 steps through a collapse to T = 8 (slow MPI test)
 # The work imbalance (max / mean over the boxes) of the cuts a run re-places at each migration, by rank grid:
 # the step-weighted mean through the full-width walled D1 collapse at `coarse` resolution (40 262 grains,
 # d = 2.4 mm, to rest at T = 6.6; 770 re-cuts), measured in one process for every grid at once
