@@ -3,26 +3,23 @@
 namespace grainflow::parallel {
 
 void copy_owned_grains(const DistributedDem& dem, OwnedGrains& out) {
+  std::vector<double>* const to[] = {&out.x,  &out.y,    &out.z,  &out.radius, &out.vx, &out.vy,
+                                     &out.vz, &out.mass, &out.wx, &out.wy,     &out.wz};
   const dem::Engine* engine = dem.local_engine();
-  const std::vector<std::uint32_t> none;
-  const std::vector<std::uint32_t>& slots = engine ? dem.owned_slots() : none;
-  const dem::ParticleStore* p = engine ? &engine->particles() : nullptr;
-  const bool spins = p && !p->wx.empty();
-  auto copy = [&](const std::vector<double>* from, std::vector<double>& to) {
-    to.resize(from ? slots.size() : 0);
-    for (std::size_t k = 0; from && k < slots.size(); ++k) to[k] = (*from)[slots[k]];
-  };
-  copy(p ? &p->x : nullptr, out.x);
-  copy(p ? &p->y : nullptr, out.y);
-  copy(p ? &p->z : nullptr, out.z);
-  copy(p ? &p->radius : nullptr, out.radius);
-  copy(p ? &p->vx : nullptr, out.vx);
-  copy(p ? &p->vy : nullptr, out.vy);
-  copy(p ? &p->vz : nullptr, out.vz);
-  copy(p ? &p->mass : nullptr, out.mass);
-  copy(spins ? &p->wx : nullptr, out.wx);
-  copy(spins ? &p->wy : nullptr, out.wy);
-  copy(spins ? &p->wz : nullptr, out.wz);
+  if (!engine) {
+    for (std::vector<double>* v : to) v->clear();
+    return;
+  }
+  const dem::ParticleStore& p = engine->particles();
+  const std::vector<double>* const from[] = {&p.x,  &p.y,    &p.z,  &p.radius, &p.vx, &p.vy,
+                                             &p.vz, &p.mass, &p.wx, &p.wy,     &p.wz};
+  const std::vector<std::uint32_t>& slots = dem.owned_slots();
+  for (std::size_t a = 0; a < std::size(to); ++a) {
+    std::vector<double>& v = *to[a];
+    const std::vector<double>& src = *from[a];
+    v.resize(src.empty() ? 0 : slots.size());  // the spins stay empty when the engine keeps none
+    for (std::size_t k = 0; k < v.size(); ++k) v[k] = src[slots[k]];
+  }
 }
 
 }  // namespace grainflow::parallel
