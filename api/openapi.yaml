@@ -709,7 +709,7 @@ components:
         T: {type: number}
         wall_s: {type: number}
         eta_s: {type: number, description: 's left in the phase; 0 when unknown'}
-        particle_steps_per_s: {type: number}
+        particle_steps_per_s: {type: number, description: 'the DEM rate of the phase so far (packing: placed grains x steps / the packing''s wall time)'}
         packing:
           type: [object, "null"]
           description: the packing phase only

@@ -925,6 +925,18 @@ std::vector<std::string> error_lines(unsigned status, const std::string& body) {
   return lines;
 }
 
+std::string ranks_text(const json& ranks) {
+  if (!ranks.is_object()) return "";
+  std::ostringstream os;
+  os << ranks.value("ranks", 0) << " ranks";
+  const json grid = ranks.value("rank_grid", json());
+  if (grid.is_array() && grid.size() == 2 && grid[0].is_number_integer() && grid[1].is_number_integer())
+    os << " (" << grid[0].get<long long>() << " x " << grid[1].get<long long>() << ")";
+  if (ranks.contains("imbalance") && ranks["imbalance"].is_number())  // max / mean work at the last migration
+    os << ", imbalance " << std::fixed << std::setprecision(2) << ranks["imbalance"].get<double>();
+  return os.str();
+}
+
 std::string progress_text(const json& job) {
   const json p = job.is_object() && job.contains("progress") ? job["progress"] : json();
   if (!p.is_object()) return str(job, "status") == "queued" ? "waiting for a worker" : "";
@@ -945,6 +957,7 @@ std::string progress_text(const json& job) {
     os << "-";
   os << "  " << std::scientific << std::setprecision(2) << p.value("particle_steps_per_s", 0.0)
      << " particle-steps/s";
+  if (p.contains("ranks") && p["ranks"].is_object()) os << "  " << ranks_text(p["ranks"]);
   return os.str();
 }
 

@@ -42,8 +42,11 @@ int exit_code_for_job(const std::string& status);
 bool is_terminal(const std::string& status);
 // The lines a failed reply prints ("error: <field>: <reason>" for field errors, as the server wrote them).
 std::vector<std::string> error_lines(unsigned status, const std::string& body);
-// "collapse  45.3%  T 1.23  ETA 12 s  3.40e+06 particle-steps/s" from a job's progress object.
+// "collapse  45.3%  T 1.23  ETA 12 s  3.40e+06 particle-steps/s" from a job's progress object, with
+// ranks_text at the end for a run on ranks.
 std::string progress_text(const nlohmann::json& job);
+// "4 ranks (2 x 2), imbalance 1.03" from a progress object's `ranks` (the imbalance: a collapse's grains).
+std::string ranks_text(const nlohmann::json& ranks);
 // A 30-character bar "[########......................]".
 std::string progress_bar(double fraction, int width = 30);
 // The series reply {"series": {name: [..]}, "units": {name: unit}} as CSV: a header "name [unit]" and one

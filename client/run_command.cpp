@@ -10,6 +10,7 @@
 #include <iomanip>
 #include <iostream>
 
+#include "daemon_commands.hpp"
 #include "grainflow/api/presets.hpp"
 #include "grainflow/api/spec_io.hpp"
 #include "grainflow/solver/run/job_runner.hpp"
@@ -67,11 +68,7 @@ void print_progress(const run::Progress& p, bool json, bool tty) {
   }
   if (p.particle_steps_per_s > 0.0)
     line << "  " << std::setprecision(2) << std::scientific << p.particle_steps_per_s << " particle-steps/s";
-  if (p.ranks.is_object()) {
-    line << "  " << p.ranks.value("ranks", 0) << " ranks";
-    if (p.ranks.contains("imbalance"))  // the grains' work imbalance (max / mean) at the last migration
-      line << ", imbalance " << std::fixed << std::setprecision(2) << p.ranks.value("imbalance", 1.0);
-  }
+  if (p.ranks.is_object()) line << "  " << ranks_text(p.ranks);
   if (tty) {
     const int width = 30;
     const int filled = static_cast<int>(p.fraction * width);

@@ -67,17 +67,22 @@ double cells_along(double length, double cell) {
 }
 
 // The grains a rank holds, as a share of all: its own and its ghosts, these counted `ghost_weight` times.
-// The rank grid px x py = ranks with the least cut length over the column (l0 x width), as DistributedDem
-// chooses it; the ghosts of a cut are the grains within the ghost width G on either side, 2 G x cut length
-// x h0 at phi0, shared by the ranks.
+// The rank grid px x py = ranks asked for (numerics.ranks_x, ranks_y), else the one with the least cut
+// length over the column (l0 x width), as DistributedDem chooses it; the ghosts of a cut are the grains
+// within the ghost width G on either side, 2 G x cut length x h0 at phi0, shared by the ranks.
 double held_share(const JobSpec& s, const SpecEstimate& e, double ghost_weight) {
   const auto ranks = static_cast<double>(e.ranks);
   if (e.ranks <= 1) return 1.0;
   const double l = s.column.l0, w = s.tank.width;
+  const auto cut_of = [&](std::int64_t px, std::int64_t py) {
+    return static_cast<double>(px - 1) * w + static_cast<double>(py - 1) * l;
+  };
   double cut = (ranks - 1.0) * w;  // px = ranks, py = 1
-  for (std::int64_t px = 1; px <= e.ranks; ++px)
-    if (e.ranks % px == 0)
-      cut = std::min(cut, static_cast<double>(px - 1) * w + static_cast<double>(e.ranks / px - 1) * l);
+  if (s.numerics.ranks_x > 0 && s.numerics.ranks_x * s.numerics.ranks_y == e.ranks)
+    cut = cut_of(s.numerics.ranks_x, s.numerics.ranks_y);
+  else
+    for (std::int64_t px = 1; px <= e.ranks; ++px)
+      if (e.ranks % px == 0) cut = std::min(cut, cut_of(px, e.ranks / px));
   return std::min(1.0, 1.0 / ranks + ghost_weight * 2.0 * e.ghost_width * cut / (ranks * l * w));
 }
 

@@ -94,13 +94,32 @@ void check_dam_break(const JobSpec& s, SpecReport& r) {
 }
 
 // numerics.ranks: what runs on ranks (the collapse, the dam break), the limit, and a rank grid px x py =
-// ranks that fits: for the dry collapse every box at least one ghost width G wide (parallel::DistributedDem's
+// ranks that fits (numerics.ranks_x x ranks_y when asked for, both set and their product the ranks; else some
+// factorisation): for the dry collapse every box at least one ghost width G wide (parallel::DistributedDem's
 // condition: px <= L / G and py <= W / G, each at least 1); for the dam break and a collapse in water or air
 // (whose grains run on the fluid's boxes) every box of the fluid grid at least 3 cells wide along a cut
 // (kGhost + 1 = parallel::MpiFluidDecomposition::kMinCutWidth: a halo of two layers never reaches past the
 // neighbour box).
 void check_ranks(const JobSpec& s, const SpecEstimate& e, const ValidationLimits& limits, SpecReport& r) {
   const std::int64_t ranks = s.numerics.ranks;
+  // numerics.ranks_x, ranks_y: a rank grid asked for, both or neither, whose boxes are the ranks.
+  const std::int64_t gx = s.numerics.ranks_x, gy = s.numerics.ranks_y;
+  const bool grid_asked = gx > 0 || gy > 0;
+  if ((gx > 0) != (gy > 0)) {
+    const char* given = gx > 0 ? "numerics.ranks_x" : "numerics.ranks_y";
+    const char* missing = gx > 0 ? "numerics.ranks_y" : "numerics.ranks_x";
+    r.error(missing, std::string(missing) + ": 0 (chosen by the run) while " + given + " is " +
+                         std::to_string(gx > 0 ? gx : gy) +
+                         "; set both (their product numerics.ranks) or neither");
+    return;
+  }
+  if (grid_asked && gx * gy != ranks) {
+    r.error("numerics.ranks_x", "numerics.ranks_x: the rank grid " + std::to_string(gx) + " x " +
+                                    std::to_string(gy) + " (ranks_x x ranks_y) = " + std::to_string(gx * gy) +
+                                    " boxes, not the numerics.ranks of " + std::to_string(ranks) +
+                                    " (one box per rank)");
+    return;
+  }
   if (ranks <= 1) return;
   const std::string asked = "numerics.ranks: " + std::to_string(ranks);
   if (ranks > limits.max_ranks) {
@@ -116,11 +135,19 @@ void check_ranks(const JobSpec& s, const SpecEstimate& e, const ValidationLimits
                 " runs on one process); use 1");
     return;
   }
-  const auto fits = [ranks](std::int64_t nx, std::int64_t ny) {
+  // A grid asked for must fit itself; else some px x py = ranks must.
+  const auto fits = [ranks, grid_asked, gx, gy](std::int64_t nx, std::int64_t ny) {
+    if (grid_asked) return gx <= nx && gy <= ny;
     for (std::int64_t px = 1; px <= ranks; ++px)
       if (ranks % px == 0 && px <= nx && ranks / px <= ny) return true;
     return false;
   };
+  // A grid asked for that does not fit is that grid's error, else the rank count's.
+  const std::string grid_field = grid_asked ? "numerics.ranks_x" : "numerics.ranks";
+  const std::string cut_by =
+      grid_asked ? "numerics.ranks_x: the rank grid " + std::to_string(gx) + " x " + std::to_string(gy)
+                 : asked + " ranks";
+  const std::string grids = grid_asked ? "" : ", px x py = ranks";
   // A collapse in water or air: the grains run on the fluid's boxes, so both conditions hold (a box of 3
   // cells is wider than the ghost width whenever the cells are wider than a grain, as validation wants).
   const bool coupled = !dam_break && e.solves_fluid;
@@ -135,10 +162,10 @@ void check_ranks(const JobSpec& s, const SpecEstimate& e, const ValidationLimits
     const std::int64_t nx = std::max<std::int64_t>(1, e.cells[0] / min_width),
                        ny = std::max<std::int64_t>(1, e.cells[1] / min_width);
     if (!fits(nx, ny))
-      r.error("numerics.ranks", asked + " ranks cannot cut the " + std::to_string(e.cells[0]) + " x " +
-                                    std::to_string(e.cells[1]) + " cell fluid grid into boxes of at least " +
-                                    std::to_string(min_width) + " cells: at most " + std::to_string(nx) +
-                                    " along x and " + std::to_string(ny) + " along y, px x py = ranks");
+      r.error(grid_field, cut_by + " cannot cut the " + std::to_string(e.cells[0]) + " x " +
+                              std::to_string(e.cells[1]) + " cell fluid grid into boxes of at least " +
+                              std::to_string(min_width) + " cells: at most " + std::to_string(nx) +
+                              " along x and " + std::to_string(ny) + " along y" + grids);
     return;
   }
   const auto fit = [&](double extent) {
@@ -146,9 +173,9 @@ void check_ranks(const JobSpec& s, const SpecEstimate& e, const ValidationLimits
   };
   const std::int64_t nx = fit(s.tank.length), ny = fit(s.tank.width);
   if (!fits(nx, ny))
-    r.error("numerics.ranks", asked + " ranks cannot cut the tank into boxes of at least the ghost width " +
-                                  m(e.ghost_width) + " (d_max + skin): at most " + std::to_string(nx) +
-                                  " along x and " + std::to_string(ny) + " along y, px x py = ranks");
+    r.error(grid_field, cut_by + " cannot cut the tank into boxes of at least the ghost width " +
+                            m(e.ghost_width) + " (d_max + skin): at most " + std::to_string(nx) +
+                            " along x and " + std::to_string(ny) + " along y" + grids);
   else if (e.grains < 1000 * ranks)
     r.warn("numerics.ranks", asked + " ranks for about " + num(static_cast<double>(e.grains)) +
                                  " grains: under 1000 grains a rank, the exchanges cost more than they save");

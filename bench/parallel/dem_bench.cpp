@@ -1,8 +1,9 @@
 // grainflow-bench-parallel-dem: the DEM on MPI ranks (parallel::DistributedDem) on the reference case, for
 // comparing R ranks × 1 thread with 1 rank × T threads. --case: `reference` (the D1 slab, 43 484 grains),
 // `1M` (its packing tiled 23 times across a 92 mm slab) or `full-width` (tiled 25 times between side walls
-// 0.1 m apart, bench::tile_between_walls: the full-width tank at paper resolution). Prints CSV rows (header
-// first) on rank 0:
+// 0.1 m apart, bench::tile_between_walls: the full-width tank at paper resolution; with --packing FILE the
+// grains of FILE instead, a packing file of the packing cache, e.g. the walled full-width D1 column's, and
+// the case is printed as `full-width-packed`). Prints CSV rows (header first) on rank 0:
 //   case,runner,grains,ranks,threads,grid,chunks,ghost_pairs,migration,steps,rate,migrations,ghosts_mean,
 //   ghost_values_per_step,entries_mean,imbalance,compute_s,migration_s,grains_sent_per_migration,exchange_s,
 //   gather_grains_s,
@@ -40,7 +41,7 @@
 //   the memory per held grain.
 // Usage: mpirun -np R grainflow-bench-parallel-dem [--case reference|1M|full-width] [--threads T] [--steps N]
 //        [--grid PXxPY] [--chunks slices|rows|both] [--ghost-pairs out|in|both] [--migration
-//        in-place|full|both]
+//        in-place|full|both] [--packing FILE]
 // The packing is the one `grainflow-bench dem` caches (GRAINFLOW_BENCH_CACHE or next to that binary, passed
 // here as --cache DIR when it is not the current directory); run that once first.
 #include <mpi.h>
@@ -69,6 +70,7 @@ struct Options {
   std::uint64_t steps = 0;
   int px = 0, py = 0;
   std::string cache;
+  std::string packing;  // --packing: the full-width case's grains from this packing file
   std::string chunks = "slices";
   std::string ghost_pairs = "out";
   std::string migration = "in-place";
@@ -97,23 +99,29 @@ void run(const Options& o) {
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
   const bool walls = o.which == "full-width";
   const bool big = o.which == "1M" || walls;
+  const std::string label = o.packing.empty() ? o.which : "full-width-packed";
   const int tiles = walls ? bench::kFullWidthCopies : big ? 23 : 1;
   const double width = tiles * bench::kReferenceWidth;
   const std::uint64_t steps = o.steps ? o.steps : (big ? 100 : 2000);
   dem::ParticleStore grains;
   std::size_t n = 0;
   if (rank == 0) {
-    std::filesystem::path dir = o.cache;
-    if (dir.empty()) dir = std::getenv("GRAINFLOW_BENCH_CACHE") ? std::getenv("GRAINFLOW_BENCH_CACHE") : ".";
-    const auto path = dir / "dem_reference_packing.bin";
-    if (!std::filesystem::exists(path)) {
-      std::fprintf(stderr,
-                   "no %s: run `grainflow-bench dem --threads 2 --steps 10` first (it packs and caches)\n",
-                   path.c_str());
-      MPI_Abort(MPI_COMM_WORLD, 2);
+    if (!o.packing.empty()) {
+      grains = dem::load_packing(o.packing);
+    } else {
+      std::filesystem::path dir = o.cache;
+      if (dir.empty())
+        dir = std::getenv("GRAINFLOW_BENCH_CACHE") ? std::getenv("GRAINFLOW_BENCH_CACHE") : ".";
+      const auto path = dir / "dem_reference_packing.bin";
+      if (!std::filesystem::exists(path)) {
+        std::fprintf(stderr,
+                     "no %s: run `grainflow-bench dem --threads 2 --steps 10` first (it packs and caches)\n",
+                     path.c_str());
+        MPI_Abort(MPI_COMM_WORLD, 2);
+      }
+      const dem::ParticleStore slab = dem::load_packing(path.string());
+      grains = walls ? bench::tile_between_walls(slab) : bench::tile_y(slab, tiles);
     }
-    const dem::ParticleStore slab = dem::load_packing(path.string());
-    grains = walls ? bench::tile_between_walls(slab) : bench::tile_y(slab, tiles);
     n = grains.size();
   }
   MPI_Bcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
@@ -135,7 +143,7 @@ void run(const Options& o) {
     const double s = std::chrono::duration<double>(Clock::now() - t0).count();
     std::printf(
         "%s,engine,%zu,1,%d,1x1,rows,-,-,%llu,%.6g,%llu,0,0,%zu,1,%.3f,0,0,0,0,0,0,0,0,%.0f,%.0f,%zu\n",
-        o.which.c_str(), n, o.threads, static_cast<unsigned long long>(steps),
+        label.c_str(), n, o.threads, static_cast<unsigned long long>(steps),
         static_cast<double>(n) * static_cast<double>(steps) / s,
         static_cast<unsigned long long>(e.stats().rebuilds), e.neighbors().entries(), s, peak_rss_mb(),
         peak_rss_mb(), n);
@@ -229,7 +237,7 @@ void run(const Options& o) {
           std::printf(
               "%s,ranks,%zu,%d,%d,%dx%d,%s,%s,%s,%llu,%.6g,%llu,%.0f,%.0f,%.0f,%.3f,%.3f,%.3f,%.0f,%.3f,%.4f,"
               "%.4f,%.4f,%.4f,%.0f,%.0f,%.0f\n",
-              o.which.c_str(), n, ranks, o.threads, d.px(), d.py(),
+              label.c_str(), n, ranks, o.threads, d.px(), d.py(),
               opt.chunks_on_cell_slices ? "slices" : "rows", left_out ? "out" : "in",
               in_place ? "in-place" : "full", static_cast<unsigned long long>(steps),
               static_cast<double>(n) * static_cast<double>(steps) / s,
@@ -265,6 +273,8 @@ int main(int argc, char** argv) {
       o.ghost_pairs = v;
     else if (k == "--migration")
       o.migration = v;
+    else if (k == "--packing")
+      o.packing = v;
   }
   int code = 0;
   if (o.which != "reference" && o.which != "1M" && o.which != "full-width") {
@@ -282,6 +292,12 @@ int main(int argc, char** argv) {
   } else if (o.migration != "in-place" && o.migration != "full" && o.migration != "both") {
     std::fprintf(stderr, "grainflow-bench-parallel-dem: --migration must be in-place, full or both, not %s\n",
                  o.migration.c_str());
+    code = 2;
+  } else if (!o.packing.empty() && o.which != "full-width") {
+    std::fprintf(stderr, "grainflow-bench-parallel-dem: --packing needs --case full-width\n");
+    code = 2;
+  } else if (!o.packing.empty() && !std::filesystem::is_regular_file(o.packing)) {
+    std::fprintf(stderr, "grainflow-bench-parallel-dem: --packing %s: no such file\n", o.packing.c_str());
     code = 2;
   } else if (o.threads < 1) {
     std::fprintf(stderr, "grainflow-bench-parallel-dem: --threads must be >= 1\n");

@@ -38,15 +38,16 @@ RankGrid choose_rank_grid(int ranks, std::array<int, 3> n, int min_width) {
   return best;
 }
 
-RankGrid checked_rank_grid(RankGrid g, int ranks, std::array<int, 3> n) {
+RankGrid checked_rank_grid(RankGrid g, int ranks, std::array<int, 3> n, int min_width) {
   if (g.px < 1 || g.py < 1) throw std::invalid_argument("rank grid: px and py must be >= 1");
   if (g.ranks() != ranks)
     throw std::invalid_argument("rank grid: " + std::to_string(g.px) + " x " + std::to_string(g.py) +
                                 " is not the " + std::to_string(ranks) + " ranks of the run");
-  if (!fits(g, n))
+  if (!fits(g, n, min_width))
     throw std::invalid_argument("rank grid: " + std::to_string(g.px) + " x " + std::to_string(g.py) +
-                                " leaves a rank without cells on a " + std::to_string(n[0]) + " x " +
-                                std::to_string(n[1]) + " cell grid");
+                                " leaves a rank fewer than " + std::to_string(min_width) + " cell" +
+                                (min_width == 1 ? "" : "s") + " along a cut of a " + std::to_string(n[0]) +
+                                " x " + std::to_string(n[1]) + " cell grid");
   return g;
 }
 

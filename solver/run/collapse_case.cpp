@@ -74,11 +74,15 @@ std::optional<dem::ParticleStore> pack_fresh(const ScenarioSetup& setup, const d
   PackingProgressEstimate estimate;
   watched.should_stop = [&](const dem::PackingProgress& p) {
     const auto now = std::chrono::steady_clock::now();
-    estimate.update(p, std::chrono::duration<double>(now - start).count());
+    const double packing_s = std::chrono::duration<double>(now - start).count();
+    estimate.update(p, packing_s);
     if (std::chrono::duration<double>(now - last_report).count() >= options.progress_interval_s) {
       last_report = now;
+      // The packing's rate so far: every placed grain moves in every step of the fill and the restore.
+      const double rate =
+          packing_s > 0.0 ? static_cast<double>(p.grains) * static_cast<double>(p.steps) / packing_s : 0.0;
       Progress report{
-          "packing", estimate.fraction(), 0.0, 0.0, setup.wall_s(), estimate.eta_s(), 0.0, nullptr, nullptr};
+          "packing", estimate.fraction(), 0.0, 0.0, setup.wall_s(), estimate.eta_s(), rate, nullptr, nullptr};
       report.packing = estimate.to_json();
       setup.report(report);
     }

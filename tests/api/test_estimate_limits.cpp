@@ -126,6 +126,15 @@ TEST(EstimateProjection, RanksPayTheirGhostsAndMigrations) {
   const double eight = estimate(s).projected_wall_s;
   EXPECT_LT(eight, two.projected_wall_s);
   EXPECT_GT(eight, two.projected_wall_s / 4.0);
+  // A rank grid asked for (numerics.ranks_x x ranks_y) is the one whose ghosts are paid: the slab's 8 x 1
+  // cuts across its 4 mm (7 cuts of 4 mm), 2 x 4 also along its 97.5 mm column (1 cut of 4 mm and 3 of
+  // 97.5 mm): about 10 times the cut length, so more ghosts and a longer projection.
+  s.numerics.ranks_x = 8;
+  s.numerics.ranks_y = 1;
+  EXPECT_EQ(estimate(s).projected_wall_s, eight);  // the grid the run would choose
+  s.numerics.ranks_x = 2;
+  s.numerics.ranks_y = 4;
+  EXPECT_GT(estimate(s).projected_wall_s, 1.2 * eight);
 }
 
 // The ranks' imbalance against the step-weighted means measured through walled D1 collapses

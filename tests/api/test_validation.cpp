@@ -198,6 +198,38 @@ TEST(Validation, RanksWithinTheLimitForADryCollapseThatTheTankCanCut) {
   expect_warning(tiny, "numerics.ranks");
 }
 
+// numerics.ranks_x x ranks_y: a rank grid asked for, both or neither, its product the rank count, and each of
+// its boxes at least a ghost width (the dry slab: 300 along x, 4 across its 4 mm) or 3 fluid cells wide.
+TEST(Validation, ARankGridAskedForIsBothFactorsOfTheRanksAndFitsTheTank) {
+  auto s = preset("D1");
+  s.numerics.ranks = 8;
+  s.numerics.ranks_x = 2;
+  s.numerics.ranks_y = 4;
+  EXPECT_TRUE(validate(s).ok()) << validate(s).to_json().dump(2);
+  s.numerics.ranks_y = 0;
+  expect_error(s, "numerics.ranks_y", "0 (chosen by the run) while numerics.ranks_x is 2; set both");
+  s.numerics.ranks_y = 3;
+  expect_error(s, "numerics.ranks_x", "2 x 3 (ranks_x x ranks_y) = 6 boxes, not the numerics.ranks of 8");
+  s.numerics.ranks_x = 1;
+  s.numerics.ranks_y = 8;  // 8 boxes across 4 ghost widths
+  expect_error(s, "numerics.ranks_x",
+               "numerics.ranks_x: the rank grid 1 x 8 cannot cut the tank into boxes of at least the ghost "
+               "width");
+  s.numerics.ranks = 1;  // a grid on one process: only 1 x 1
+  expect_error(s, "numerics.ranks_x", "not the numerics.ranks of 1");
+  s.numerics.ranks_y = 1;
+  EXPECT_TRUE(validate(s).ok());
+  // A collapse in water: the fluid's 120 x 1 x 60 cells of the slab, boxes of at least 3 cells.
+  auto submerged = preset("S1");
+  submerged.numerics.ranks = 2;
+  submerged.numerics.ranks_x = 2;
+  submerged.numerics.ranks_y = 1;
+  EXPECT_TRUE(validate(submerged).ok()) << validate(submerged).to_json().dump(2);
+  submerged.numerics.ranks_x = 1;
+  submerged.numerics.ranks_y = 2;
+  expect_error(submerged, "numerics.ranks_x", "cell fluid grid into boxes of at least 3 cells");
+}
+
 TEST(Validation, LimitsOnGrainsCellsTimeAndMemory) {
   ValidationLimits limits;
   limits.max_grains = 10000;

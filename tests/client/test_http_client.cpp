@@ -110,6 +110,12 @@ TEST(Progress, TextAndBar) {
                       {"particle_steps_per_s", 3.4e6}}}};
   EXPECT_EQ(progress_text(job), "collapse  45.3%  T 1.23  ETA 12 s  3.40e+06 particle-steps/s");
   EXPECT_EQ(progress_text({{"status", "queued"}, {"progress", nullptr}}), "waiting for a worker");
+  json on_ranks = job;  // a run on ranks: its boxes and the grains' imbalance at the end
+  on_ranks["progress"]["ranks"] = {
+      {"ranks", 4}, {"rank_grid", {2, 2}}, {"migrations", 7}, {"imbalance", 1.034}, {"worst_imbalance", 1.2}};
+  EXPECT_EQ(progress_text(on_ranks),
+            "collapse  45.3%  T 1.23  ETA 12 s  3.40e+06 particle-steps/s  4 ranks (2 x 2), imbalance 1.03");
+  EXPECT_EQ(ranks_text({{"ranks", 2}, {"rank_grid", {2, 1}}}), "2 ranks (2 x 1)");  // a dam break's boxes
   EXPECT_EQ(progress_bar(0.5, 10), "[#####.....]");
   EXPECT_EQ(progress_bar(2.0, 4), "[####]");
   EXPECT_EQ(progress_bar(std::nan(""), 4), "[....]");

@@ -141,13 +141,12 @@ TEST(DaemonRanks, RanksAboveTheLimitOrForAScenarioThatCannotUseThemAreFieldError
 
   Daemon two(daemon_args(2));
   ASSERT_NE(two.port(), 0) << two.output();
-  const Reply submerged =
+  const Reply settling =
       request_once(two.port(), http::verb::post, "/api/v1/jobs",
                    R"({"preset": "settling", "resolution": "tiny", "set": {"numerics.ranks": 2}})");
-  EXPECT_EQ(submerged.status, 400u) << submerged.body;
-  EXPECT_NE(submerged.body.find("only the collapse and the dam break run on several ranks"),
-            std::string::npos)
-      << submerged.body;
+  EXPECT_EQ(settling.status, 400u) << settling.body;
+  EXPECT_NE(settling.body.find("only the collapse and the dam break run on several ranks"), std::string::npos)
+      << settling.body;
 }
 
 }  // namespace

@@ -112,6 +112,20 @@ collapse::GrainSeries measure_on_ranks(MPI_Comm control, const parallel::Distrib
   return collapse::measure_grains(owned.state(), settings, reduction);
 }
 
+// The rank grid the spec asks for (numerics.ranks_x x ranks_y), or {0, 0}: chosen by the run. Validation
+// holds the product to numerics.ranks; the DEM and the fluid's boxes check that it fits their grids.
+parallel::RankGrid asked_rank_grid(const api::JobSpec& spec) {
+  return {static_cast<int>(spec.numerics.ranks_x), static_cast<int>(spec.numerics.ranks_y)};
+}
+
+// The options of a dry collapse's DEM on ranks: the asked rank grid, the rest the defaults.
+parallel::DistributedDemOptions dry_dem_options(parallel::RankGrid asked) {
+  parallel::DistributedDemOptions opt;
+  opt.px = asked.px;
+  opt.py = asked.py;
+  return opt;
+}
+
 [[noreturn]] void abort_run(MPI_Comm comm, const char* who, const char* what) {
   std::fprintf(stderr, "grainflow: %s failed inside a collective call of the DEM on ranks: %s\n", who, what);
   MPI_Abort(comm, 2);
@@ -137,14 +151,14 @@ auto collective(MPI_Comm comm, F&& call) {
   }
 }
 
-// The fluid grid's boxes on the ranks of `comm`, one per rank: the decomposition (the rank grid of least cut
-// area with every box at least MpiFluidDecomposition::kMinCutWidth cells wide along a cut), the box's
-// solver and the transfer to and from rank 0's whole grid.
+// The fluid grid's boxes on the ranks of `comm`, one per rank: the decomposition (the rank grid asked for,
+// else the one of least cut area, with every box at least MpiFluidDecomposition::kMinCutWidth cells wide
+// along a cut), the box's solver and the transfer to and from rank 0's whole grid.
 struct FluidBoxes {
-  FluidBoxes(MPI_Comm comm, const fluid::FluidConfig& cfg)
+  FluidBoxes(MPI_Comm comm, const fluid::FluidConfig& cfg, parallel::RankGrid asked)
       : whole(fluid::FluidSolver::normalized_config(cfg)),
         dec(comm, whole.grid.n, {whole.bc.periodic(0), whole.bc.periodic(1), whole.bc.periodic(2)},
-            rank_grid(comm, whole.grid.n)),
+            rank_grid(comm, whole.grid.n, asked)),
         boxes(dec, whole.grid, whole.bc),
         solver(cfg, boxes),
         transfer(dec) {}
@@ -155,10 +169,12 @@ struct FluidBoxes {
         boxes(dec, whole.grid, whole.bc),
         solver(cfg, boxes),
         transfer(dec) {}
-  static parallel::RankGrid rank_grid(MPI_Comm comm, std::array<int, 3> cells) {
+  static parallel::RankGrid rank_grid(MPI_Comm comm, std::array<int, 3> cells, parallel::RankGrid asked) {
     int size = 1;
     MPI_Comm_size(comm, &size);
-    return parallel::choose_rank_grid(size, cells, parallel::MpiFluidDecomposition::kMinCutWidth);
+    constexpr int min_width = parallel::MpiFluidDecomposition::kMinCutWidth;
+    return asked.px > 0 ? parallel::checked_rank_grid(asked, size, cells, min_width)
+                        : parallel::choose_rank_grid(size, cells, min_width);
   }
   double suggest_time_step() { return solver.suggest_time_step().chosen; }
 
@@ -184,7 +200,9 @@ struct CoupledBoxes {
 
   CoupledBoxes(MPI_Comm comm, const api::JobSpec& spec, const CollapseDemSetup& setup,
                const dem::ParticleStore& grains, const dem::EngineState* resumed)
-      : comm(comm), spec(spec), fluid(std::make_unique<FluidBoxes>(comm, tank_fluid_config(spec))) {
+      : comm(comm),
+        spec(spec),
+        fluid(std::make_unique<FluidBoxes>(comm, tank_fluid_config(spec), asked_rank_grid(spec))) {
     const parallel::DistributedDemOptions opt = parallel::coupled_dem_options(fluid->dec, fluid->whole.grid);
     dem = resumed
               ? std::make_unique<parallel::DistributedDem>(comm, setup.config, setup.materials, *resumed, opt)
@@ -260,7 +278,8 @@ struct CoupledBoxes {
 class RankDem final : public CollapseDem, public CoupledOnRanks {
  public:
   RankDem(MPI_Comm control, double time_scale, const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
-          const dem::ParticleStore& grains, const dem::EngineState* resumed, const api::JobSpec* coupled_spec)
+          const dem::ParticleStore& grains, const dem::EngineState* resumed, const api::JobSpec* coupled_spec,
+          parallel::RankGrid asked)
       : control_(control), time_scale_(time_scale) {
     send(control_, kCreate, (resumed ? kFromState : 0) | (coupled_spec ? kCoupledRun : 0));
     collective(control_, [&] {
@@ -269,8 +288,9 @@ class RankDem final : public CollapseDem, public CoupledOnRanks {
                                                   grains, resumed);
         return 0;
       }
-      dem_ = resumed ? std::make_unique<parallel::DistributedDem>(control_, cfg, mats, *resumed)
-                     : std::make_unique<parallel::DistributedDem>(control_, cfg, mats, grains);
+      const parallel::DistributedDemOptions opt = dry_dem_options(asked);
+      dem_ = resumed ? std::make_unique<parallel::DistributedDem>(control_, cfg, mats, *resumed, opt)
+                     : std::make_unique<parallel::DistributedDem>(control_, cfg, mats, grains, opt);
       return 0;
     });
     if (resumed) {
@@ -492,9 +512,9 @@ double double_of(std::int64_t b) {
 // Rank 0's side of the fluid on ranks, each collective call announced to the other ranks first.
 class RankFluid final : public FluidOnRanks {
  public:
-  RankFluid(MPI_Comm control, const fluid::FluidConfig& cfg) : control_(control) {
+  RankFluid(MPI_Comm control, const fluid::FluidConfig& cfg, parallel::RankGrid asked) : control_(control) {
     send(control_, kFluidCreate);
-    boxes_ = collective(control_, [&] { return std::make_unique<FluidBoxes>(control_, cfg); });
+    boxes_ = collective(control_, [&] { return std::make_unique<FluidBoxes>(control_, cfg, asked); });
   }
   ~RankFluid() override {
     send(control_, kFluidDestroy);
@@ -560,11 +580,13 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
           if (c[1] & kCoupledRun)
             coupled = std::make_unique<CoupledBoxes>(control, spec, setup, dem::ParticleStore{},
                                                      (c[1] & kFromState) ? &none : nullptr);
+          else if (c[1] & kFromState)
+            dem = std::make_unique<parallel::DistributedDem>(control, setup.config, setup.materials, none,
+                                                             dry_dem_options(asked_rank_grid(spec)));
           else
-            dem = (c[1] & kFromState) ? std::make_unique<parallel::DistributedDem>(control, setup.config,
-                                                                                   setup.materials, none)
-                                      : std::make_unique<parallel::DistributedDem>(
-                                            control, setup.config, setup.materials, dem::ParticleStore{});
+            dem = std::make_unique<parallel::DistributedDem>(control, setup.config, setup.materials,
+                                                             dem::ParticleStore{},
+                                                             dry_dem_options(asked_rank_grid(spec)));
           break;
         }
         case kRun:
@@ -625,7 +647,7 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
           break;
         case kFluidCreate:
           fluid.reset();
-          fluid = std::make_unique<FluidBoxes>(control, tank_fluid_config(spec));
+          fluid = std::make_unique<FluidBoxes>(control, tank_fluid_config(spec), asked_rank_grid(spec));
           break;
         case kFluidScatter:
           fluid->transfer.scatter(nullptr, fluid->solver);
@@ -712,13 +734,14 @@ std::optional<RunSummary> run_job_on_ranks(MPI_Comm comm, const api::JobSpec& sp
   }
   const double time_scale = std::sqrt(spec.column.h0 / physical_constants::gravity);
   const api::JobSpec* coupled = spec.fluid.depth > 0.0 || spec.fluid.air_in_dry_runs ? &spec : nullptr;
-  ranked.collapse_dem = [control, time_scale, coupled](
+  const parallel::RankGrid asked = asked_rank_grid(spec);
+  ranked.collapse_dem = [control, time_scale, coupled, asked](
                             const dem::EngineConfig& cfg, const dem::MaterialSet& mats,
                             dem::ParticleStore grains, const dem::EngineState* resumed) {
-    return std::make_unique<RankDem>(control, time_scale, cfg, mats, grains, resumed, coupled);
+    return std::make_unique<RankDem>(control, time_scale, cfg, mats, grains, resumed, coupled, asked);
   };
-  ranked.fluid_on_ranks = [control](const fluid::FluidConfig& cfg) {
-    return std::make_unique<RankFluid>(control, cfg);
+  ranked.fluid_on_ranks = [control, asked](const fluid::FluidConfig& cfg) {
+    return std::make_unique<RankFluid>(control, cfg, asked);
   };
   ranked.packing_dem = [control](const dem::PackingConfig& cfg, dem::ParticleStore lattice) {
     return std::make_unique<RankPackingDem>(control, cfg, std::move(lattice));

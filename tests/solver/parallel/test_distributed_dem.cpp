@@ -617,7 +617,7 @@ TEST(DistributedDem, AMigrationInPlaceChangesNothingAndSendsOnlyWhatARankLacked)
   }
 }
 
-TEST(DistributedDem, SameRanksAndThreadsAreBitwiseReproducible) {
+TEST(DistributedDem, SameRanksAndThreadsAreBitwiseReproducibleAndTwoThreadsARankGiveTheSameBits) {
   const dem::EngineConfig cfg = collapse_config(0.004, true);
   const dem::MaterialSet mats = materials(0.1);
   const dem::ParticleStore grains = column(0.004, 23);
@@ -632,6 +632,18 @@ TEST(DistributedDem, SameRanksAndThreadsAreBitwiseReproducible) {
   EXPECT_EQ(pa.fx, pb.fx);
   EXPECT_EQ(pa.wy, pb.wy);
   EXPECT_EQ(a.kinetic_energy(), b.kinetic_energy());
+  // Two OpenMP threads on every rank: the same bits as one (each rank's force loop cut on the cell grid's
+  // slices sums every grain's terms in one order whatever the threads, engine.hpp).
+  dem::EngineConfig two_threads = cfg;
+  two_threads.threads = 2;
+  DistributedDem c(MPI_COMM_WORLD, two_threads, mats, root ? grains : dem::ParticleStore{});
+  c.run(1500);
+  const dem::ParticleStore pc = c.gather_grains();
+  EXPECT_EQ(pa.x, pc.x);
+  EXPECT_EQ(pa.vz, pc.vz);
+  EXPECT_EQ(pa.fx, pc.fx);
+  EXPECT_EQ(pa.wy, pc.wy);
+  EXPECT_EQ(a.stats().migrations, c.stats().migrations);
 }
 
 // A state gathered from the ranks resumes on one process and on the ranks; both continue the run (to

@@ -31,6 +31,10 @@ TEST(RankGrid, TooManyRanksOrAWrongRequestThrow) {
   EXPECT_THROW(checked_rank_grid({2, 2}, 3, {10, 10, 1}), std::invalid_argument);
   EXPECT_THROW(checked_rank_grid({1, 2}, 2, {10, 1, 1}), std::invalid_argument);
   EXPECT_EQ(checked_rank_grid({1, 2}, 2, {10, 4, 1}).py, 2);
+  // With a least box width (the fluid's 3 cells along a cut): 2 boxes across 5 cells leave one of 2.
+  EXPECT_THROW(checked_rank_grid({1, 2}, 2, {10, 5, 1}, 3), std::invalid_argument);
+  EXPECT_EQ(checked_rank_grid({1, 2}, 2, {10, 6, 1}, 3).py, 2);
+  EXPECT_EQ(checked_rank_grid({2, 1}, 2, {6, 1, 1}, 3).px, 2);  // an uncut direction needs no width
 }
 
 TEST(RankGrid, EvenSplitCoversTheGrid) {

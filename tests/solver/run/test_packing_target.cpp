@@ -119,9 +119,20 @@ TEST(PACKING_TARGET_SUITE, TinyColumnsReachTheirTargetAndReportIt) {
     options.output = out;
     options.threads = 2;
     options.packing_cache_dir = cache;  // shared by both targets: the second must not load the first
+    options.progress_interval_s = 0.0;
+    Progress last_fill;  // the last report of the packing's fill or restore
+    options.on_progress = [&](const Progress& p) {
+      if (p.phase == "packing" && p.packing.is_object()) last_fill = p;
+    };
     const RunSummary summary = run_job(spec, options);
     ASSERT_EQ(summary.status, "succeeded");
     EXPECT_FALSE(summary.packing_from_cache) << "target " << target;
+    // The packing's reports carry its rate so far: the placed grains times the steps done over the wall
+    // time since the packing started, which is at most the whole packing's.
+    ASSERT_TRUE(last_fill.packing.is_object());
+    const double grain_steps = static_cast<double>(summary.grains) * last_fill.packing["steps"].get<double>();
+    EXPECT_GT(last_fill.particle_steps_per_s, 0.0);
+    EXPECT_GE(last_fill.particle_steps_per_s, grain_steps / summary.packing_wall_s);
     std::printf(
         "target %.2f: reached %.4f (spread %.4f, boxes %.4f-%.4f), fill friction %.3f rolling %.3f, "
         "%lld grains, packing %.1f s\n",

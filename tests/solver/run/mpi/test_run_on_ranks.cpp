@@ -3,10 +3,11 @@
 // of the run and on one process, the dam break (its fluid on the ranks) with checkpoints both ways, and the
 // refusal of what does not run on ranks. Run by mpirun on 2–4 ranks.
 //
-// Across rank counts the runs are not bitwise (docs/parallel.md "Determinism": the force on a grain sums the
-// same contact terms in its rank's slot order), so the equivalence asserted is statistical: the runout series
-// on R ranks stays within the spread of the packing seeds of the one-process run, and so does the kinetic
-// energy. One rank runs the one-process code itself (bitwise).
+// The one-process run (`Engine::run`, which reorders its grains at its own list rebuilds) and the DEM on
+// ranks sum a grain's contact terms in different orders (docs/parallel.md "Determinism"; the DEM on ranks is
+// bitwise the same on any rank count and rank grid), so the equivalence with one process asserted here is
+// statistical: the runout series on R ranks stays within the spread of the packing seeds of the one-process
+// run, and so does the kinetic energy. One rank runs the one-process code itself (bitwise).
 #include <mpi.h>
 #include <unistd.h>
 
@@ -581,6 +582,43 @@ TEST(RunOnRanks, TheSubmergedCollapseRunsOnTheRanksAndItsCheckpointsMoveToAndFro
 
 // What runs on one process only (the settling grain) is refused on every rank, before any rank starts (so
 // none waits for another).
+// numerics.ranks_x x ranks_y: the run takes the rank grid asked for, one box along x and all the ranks across
+// the walled tank's 20 mm (4 ghost widths of 5 mm, so up to 4 boxes fit), against the grid the run chooses
+// (all boxes along x). A dry collapse is bitwise the same on any boxes (docs/parallel.md "Determinism"), so
+// the series must be the same bits; the boxes asked for must be the summary's and the result's.
+TEST(RunOnRanks, TheRankGridAskedForIsTheRunsAndGivesTheSameBits) {
+  if (world_size() < 2) GTEST_SKIP() << "one rank has one box";
+  const int n = world_size();
+  auto spec_with = [n](bool ask) {
+    std::vector<std::string> sets = {"numerics.end_T=1", "numerics.threads=1", "tank.sides=walls",
+                                     "numerics.ranks=" + std::to_string(n)};
+    if (ask) sets.insert(sets.end(), {"numerics.ranks_x=1", "numerics.ranks_y=" + std::to_string(n)});
+    api::SpecRequest request{"D1", "tiny", nullptr, sets, nullptr};
+    api::JobSpec spec;
+    const api::SpecReport report = api::build_spec(request, spec);
+    EXPECT_TRUE(report.ok());
+    spec.output.snapshot_interval_T = 1.0;
+    return spec;
+  };
+  const auto chosen = run_job_on_ranks(MPI_COMM_WORLD, spec_with(false), options_for("grid-chosen"));
+  const auto asked = run_job_on_ranks(MPI_COMM_WORLD, spec_with(true), options_for("grid-asked"));
+  if (world_rank() != 0) return;
+  ASSERT_TRUE(chosen && asked);
+  ASSERT_EQ(chosen->status, "succeeded");
+  ASSERT_EQ(asked->status, "succeeded");
+  EXPECT_EQ(chosen->ranks.px, n);  // the least cut area across the 20 mm column: cuts along x
+  EXPECT_EQ(asked->ranks.px, 1);
+  EXPECT_EQ(asked->ranks.py, n);
+  EXPECT_GT(asked->ranks.migrations, 0U);
+  io::ResultReader r(work_dir() / "grid-asked.h5");
+  EXPECT_EQ(r.string_attribute("rank_grid"), "1 x " + std::to_string(n));
+  const Series a = read_series(work_dir() / "grid-chosen.h5"), b = read_series(work_dir() / "grid-asked.h5");
+  ASSERT_FALSE(a.T.empty());
+  EXPECT_EQ(a.T, b.T);
+  EXPECT_EQ(a.front, b.front);
+  EXPECT_EQ(a.energy, b.energy);
+}
+
 TEST(RunOnRanks, ScenariosThatRunOnOneProcessAreRefusedOnEveryRank) {
   if (world_size() < 2) GTEST_SKIP() << "one rank runs every scenario";
   for (const char* preset : {"settling"}) {

@@ -20,9 +20,9 @@ struct RankGrid {
 // when no factorisation fits the grid.
 RankGrid choose_rank_grid(int ranks, std::array<int, 3> cells, int min_width = 1);
 
-// A requested rank grid (px, py > 0) checked against the rank count and the grid; throws
-// std::invalid_argument naming what does not fit.
-RankGrid checked_rank_grid(RankGrid requested, int ranks, std::array<int, 3> cells);
+// A requested rank grid (px, py > 0) checked against the rank count and the grid (every box at least
+// `min_width` cells wide along a cut direction); throws std::invalid_argument naming what does not fit.
+RankGrid checked_rank_grid(RankGrid requested, int ranks, std::array<int, 3> cells, int min_width = 1);
 
 // Cells [lo, hi) along a direction of n cells owned by rank coordinate r of p.
 struct CellRange {
