@@ -238,6 +238,27 @@ try {
   check(true, 'status filter applies');
   await page.selectOption('#flt-status', '');
   await page.screenshot({ path: path.join(artifacts, 'jobs-1280.png'), fullPage: true });
+
+  // ---- a job on 2 MPI ranks (the daemon's local executor through mpirun): its page shows the ranks, their
+  // boxes, the migrations and the worst work imbalance with its T
+  const submitted = await fetch(`${base}/api/v1/jobs`, {
+    method: 'POST', headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ preset: 'D1', resolution: 'tiny', set: { 'numerics.end_T': 0.5, 'numerics.ranks': 2 } }),
+  });
+  check(submitted.status === 201, `a job on 2 ranks is accepted (${submitted.status})`);
+  const rankedId = (await submitted.json()).id;
+  let ranked = {};
+  for (const until = Date.now() + 180000; Date.now() < until;) {
+    ranked = await (await fetch(`${base}/api/v1/jobs/${rankedId}`)).json();
+    if (['succeeded', 'failed', 'cancelled'].includes(ranked.status)) break;
+    await new Promise((r) => setTimeout(r, 1000));
+  }
+  check(ranked.status === 'succeeded', `the job on 2 ranks succeeded (${ranked.status})`);
+  await page.goto(`${base}/#/job/${rankedId}`);
+  await page.waitForSelector('#job-ranks', { timeout: 15000 });
+  const ranksText = (await page.textContent('#job-ranks')).replace(/\s+/g, ' ').trim();
+  check(/^2 \(2 × 1\), [1-9]\d* migrations, worst imbalance 1\.\d+ at T = \d/.test(ranksText),
+    `the job page shows the ranks, their boxes and the worst imbalance: "${ranksText}"`);
   check(consoleErrors.length === 0, `no console errors${consoleErrors.length ? `:\n  ${consoleErrors.join('\n  ')}` : ''}`);
 } catch (e) {
   failures += 1;
