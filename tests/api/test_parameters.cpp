@@ -106,7 +106,8 @@ TEST(Parameters, AllowedTextShowsBracketsAndUnits) {
 TEST(Parameters, OnlyExecutionAndOutputSettingsAreNonPhysics) {
   for (const auto& p : parameters()) {
     const bool execution = p.group == "output" || p.path == "numerics.threads" ||
-                           p.path == "numerics.ranks" || p.path == "scenario.preset" ||
+                           p.path == "numerics.ranks" || p.path == "numerics.ranks_x" ||
+                           p.path == "numerics.ranks_y" || p.path == "scenario.preset" ||
                            p.path == "scenario.resolution";
     EXPECT_EQ(p.physics, !execution) << p.path;
   }
