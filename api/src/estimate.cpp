@@ -16,8 +16,9 @@ constexpr double bytes_per_grain = 1024.0;
 // A grain held by a rank of a run on ranks (owned or ghost): the engine's ~1 KiB plus the buffers the DEM on
 // ranks keeps between migrations (its grains and contacts as the owned set, the packed records sent and
 // received, the received set and the engine state built from it, reused rather than faulted in again; the
-// gathers share them). Measured: the full-width D1 packing (1.09 M grains) on 2 ranks after 4 min of its fill
-// held 1.55 GB on rank 1 and 1.81 GB on rank 0 (peak RSS), 2.8 KB per held grain; rounded up to 3 KiB.
+// gathers share them). Measured (docs/scaling.md): the full-width D1 packing (1.09 M grains) on 2 ranks
+// peaked at 1.6 KB per grain held on rank 1 over 66 000 steps of its fill, and its collapse (from a tiled
+// packing of the same column) at 2.2 KB; taken as 3 KiB, above both, as a memory estimate should be.
 constexpr double bytes_per_grain_on_ranks = 3072.0;
 constexpr double gathered_bytes_per_grain = 256.0;
 constexpr double bytes_per_cell = 40.0 * 8.0;
