@@ -113,32 +113,46 @@ CollapseMeasures measure_collapse(const GrainState& g, const ProfileSettings& s,
     }
     return e;
   };
-  // The maxima, and the scales of the sums: the largest radius and the largest grain energy.
-  double maxima[4] = {0.0, 0.0, 0.0, 0.0};  // furthest x + r, fastest speed, largest r, largest energy
+  // A grain's potential energy above the floor, m g z.
+  auto height_energy = [&](std::size_t p) { return g.mass[p] * gravity * g.z[p]; };
+  // The maxima, and the scales of the sums: the largest radius, grain energies and momentum component.
+  // furthest x + r, fastest speed, largest r, largest kinetic energy, largest |m g z|, largest |m v_a|
+  double maxima[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   for (std::size_t p = 0; p < g.x.size(); ++p) {
     const double v2 = g.vx[p] * g.vx[p] + g.vy[p] * g.vy[p] + g.vz[p] * g.vz[p];
     maxima[0] = std::max(maxima[0], g.x[p] + g.radius[p]);
     maxima[1] = std::max(maxima[1], std::sqrt(v2));
     maxima[2] = std::max(maxima[2], g.radius[p]);
     maxima[3] = std::max(maxima[3], energy(p));
+    maxima[4] = std::max(maxima[4], std::fabs(height_energy(p)));
+    const double largest_v = std::max({std::fabs(g.vx[p]), std::fabs(g.vy[p]), std::fabs(g.vz[p])});
+    maxima[5] = std::max(maxima[5], g.mass[p] * largest_v);
   }
   reduction.max(maxima);
   m.furthest_grain_x = maxima[0];
   m.max_speed = maxima[1];
 
   const double moving_speed = 0.01 * std::sqrt(gravity * d);
-  const ExactScale volume_scale(sphere_volume(maxima[2])), energy_scale(maxima[3]), count_scale(1.0);
-  ExactSum sums[4];  // solid volume, kinetic energy, moving grains, grains
+  const ExactScale volume_scale(sphere_volume(maxima[2])), energy_scale(maxima[3]), count_scale(1.0),
+      height_scale(maxima[4]), momentum_scale(maxima[5]);
+  // solid volume, kinetic energy, moving grains, grains, potential energy, momentum x, y, z
+  ExactSum sums[8];
   for (std::size_t p = 0; p < g.x.size(); ++p) {
     volume_scale.add(sums[0], sphere_volume(g.radius[p]));
     energy_scale.add(sums[1], energy(p));
     const double v2 = g.vx[p] * g.vx[p] + g.vy[p] * g.vy[p] + g.vz[p] * g.vz[p];
     if (std::sqrt(v2) > moving_speed) count_scale.add(sums[2], 1.0);
     count_scale.add(sums[3], 1.0);
+    height_scale.add(sums[4], height_energy(p));
+    momentum_scale.add(sums[5], g.mass[p] * g.vx[p]);
+    momentum_scale.add(sums[6], g.mass[p] * g.vy[p]);
+    momentum_scale.add(sums[7], g.mass[p] * g.vz[p]);
   }
   reduction.sum(sums);
   m.solid_volume = volume_scale.value(sums[0]);
   m.kinetic_energy = energy_scale.value(sums[1]);
+  m.potential_energy = height_scale.value(sums[4]);
+  for (int a = 0; a < 3; ++a) m.momentum[a] = momentum_scale.value(sums[5 + a]);
   const double moving = count_scale.value(sums[2]), grains = count_scale.value(sums[3]);
   if (grains > 0.0) m.moving_fraction = moving / grains;
   if (m.volume_under_surface > 0.0) m.phi_mean = m.solid_volume / m.volume_under_surface;

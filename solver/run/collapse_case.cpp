@@ -37,6 +37,10 @@ const SeriesColumns collapse_series = {
     {"phi_mean_over_phi0", "1"},
     {"phi_mean", "1"},
     {"kinetic_energy", "J"},
+    {"potential_energy", "J"},
+    {"momentum_x", "kg m/s"},
+    {"momentum_y", "kg m/s"},
+    {"momentum_z", "kg m/s"},
     {"max_speed", "m/s"},
     {"moving_fraction", "1"},
 };
@@ -309,6 +313,10 @@ SeriesRow CollapseScenario::measure(io::ResultWriter& writer, RunState& state, b
                    {"phi_mean_over_phi0", last.phi_mean / phi0_},
                    {"phi_mean", last.phi_mean},
                    {"kinetic_energy", last.kinetic_energy},
+                   {"potential_energy", last.potential_energy},
+                   {"momentum_x", last.momentum[0]},
+                   {"momentum_y", last.momentum[1]},
+                   {"momentum_z", last.momentum[2]},
                    {"max_speed", last.max_speed},
                    {"moving_fraction", last.moving_fraction}};
   deposit_->measure(measured.deposit, measured.bulk_speed, T, last.max_height, row);

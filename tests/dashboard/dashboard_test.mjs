@@ -239,14 +239,25 @@ try {
   await page.selectOption('#flt-status', '');
   await page.screenshot({ path: path.join(artifacts, 'jobs-1280.png'), fullPage: true });
 
-  // ---- a job on 2 MPI ranks (the daemon's local executor through mpirun): its page shows the ranks, their
-  // boxes, the migrations and the worst work imbalance with its T
+  // ---- a job on 2 MPI ranks (the daemon's local executor through mpirun): while it runs, its page shows the
+  // ranks, their boxes, the migrations and the work imbalance at the last migration with the worst so far,
+  // live from the progress; once it has ended, the worst imbalance with its T from the summary
   const submitted = await fetch(`${base}/api/v1/jobs`, {
     method: 'POST', headers: { 'Content-Type': 'application/json' },
-    body: JSON.stringify({ preset: 'D1', resolution: 'tiny', set: { 'numerics.end_T': 0.5, 'numerics.ranks': 2 } }),
+    body: JSON.stringify({ preset: 'D1', resolution: 'tiny', set: { 'numerics.end_T': 10, 'numerics.stop_at_rest': false, 'numerics.ranks': 2 } }),
   });
   check(submitted.status === 201, `a job on 2 ranks is accepted (${submitted.status})`);
   const rankedId = (await submitted.json()).id;
+  // To T = 10 without the rest stop: about 10 s of running here (1.1 s a unit of T), against progress events
+  // every 0.5 s.
+  await page.goto(`${base}/#/job/${rankedId}`);
+  await page.waitForFunction(() => {
+    const e = document.querySelector('#job-ranks');
+    return e !== null && /worst so far/.test(e.textContent);
+  }, null, { timeout: 120000 });
+  const liveText = (await page.textContent('#job-ranks')).replace(/\s+/g, ' ').trim();
+  check(/^2 \(2 × 1\), [1-9]\d* migrations, imbalance 1\.\d{3} \(worst so far 1\.\d{3}\)$/.test(liveText),
+    `while it runs the job page shows the live imbalance: "${liveText}"`);
   let ranked = {};
   for (const until = Date.now() + 180000; Date.now() < until;) {
     ranked = await (await fetch(`${base}/api/v1/jobs/${rankedId}`)).json();
@@ -254,7 +265,7 @@ try {
     await new Promise((r) => setTimeout(r, 1000));
   }
   check(ranked.status === 'succeeded', `the job on 2 ranks succeeded (${ranked.status})`);
-  await page.goto(`${base}/#/job/${rankedId}`);
+  await page.reload();
   await page.waitForSelector('#job-ranks', { timeout: 15000 });
   const ranksText = (await page.textContent('#job-ranks')).replace(/\s+/g, ' ').trim();
   check(/^2 \(2 × 1\), [1-9]\d* migrations, worst imbalance 1\.\d+ at T = \d/.test(ranksText),

@@ -114,5 +114,33 @@ TEST(CollapseDiagnostics, KineticEnergyAndMovingFraction) {
   EXPECT_NEAR(m.moving_fraction, 0.5, 1e-15);
 }
 
+// The balances' terms: E_p = sum m g z and p = sum m v, against the sums written out (9.81 m/s^2, the
+// solver's g). The sums are exact to the last bits of the largest term (collapse/exact_sum.hpp), so 1e-15
+// relative.
+TEST(CollapseDiagnostics, PotentialEnergyAndMomentumAreTheGrainsSums) {
+  Grains g;
+  g.add(0.01, 0.0025, 0.0005, 0.2);
+  g.add(0.02, 0.0025, 0.0035, -0.5);
+  g.add(0.03, 0.0025, 0.0105, 0.0);
+  g.vz[1] = 0.3;
+  g.vy[2] = -0.1;
+  const auto s = settings();
+  const auto m = measure_collapse(g.state(), s, surface_profile(g.state(), s));
+  const double mass = g.mass[0];
+  const double energy = mass * 9.81 * (0.0005 + 0.0035 + 0.0105);
+  EXPECT_NEAR(m.potential_energy, energy, 1e-15 * energy);
+  EXPECT_NEAR(m.momentum[0], mass * (0.2 - 0.5), 1e-15 * mass);
+  EXPECT_NEAR(m.momentum[1], mass * -0.1, 1e-15 * mass);
+  EXPECT_NEAR(m.momentum[2], mass * 0.3, 1e-15 * mass);
+  // At rest the momentum is zero exactly, and the energy of grains on the floor is m g r each.
+  Grains rest;
+  rest.add(0.01, 0.0025, r);
+  rest.add(0.02, 0.0025, r);
+  const auto m0 = measure_collapse(rest.state(), s, surface_profile(rest.state(), s));
+  EXPECT_EQ(m0.momentum[0], 0.0);
+  EXPECT_EQ(m0.momentum[2], 0.0);
+  EXPECT_NEAR(m0.potential_energy, 2.0 * mass * 9.81 * r, 1e-15 * mass * 9.81 * r);
+}
+
 }  // namespace
 }  // namespace grainflow::collapse

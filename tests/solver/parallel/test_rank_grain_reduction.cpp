@@ -20,12 +20,22 @@ bool same_bits(double a, double b) {
 }
 
 std::vector<double> flat(const collapse::GrainSeries& m) {
-  std::vector<double> v = {m.collapse.front_x,    m.collapse.furthest_grain_x,
-                           m.collapse.max_height, m.collapse.solid_volume,
-                           m.collapse.phi_mean,   m.collapse.kinetic_energy,
-                           m.collapse.max_speed,  m.collapse.moving_fraction,
-                           m.deposit.connected_x, m.deposit.x99,
-                           m.deposit.x999,        m.bulk_speed};
+  std::vector<double> v = {m.collapse.front_x,
+                           m.collapse.furthest_grain_x,
+                           m.collapse.max_height,
+                           m.collapse.solid_volume,
+                           m.collapse.phi_mean,
+                           m.collapse.kinetic_energy,
+                           m.collapse.max_speed,
+                           m.collapse.moving_fraction,
+                           m.deposit.connected_x,
+                           m.deposit.x99,
+                           m.deposit.x999,
+                           m.bulk_speed,
+                           m.collapse.potential_energy,
+                           m.collapse.momentum[0],
+                           m.collapse.momentum[1],
+                           m.collapse.momentum[2]};
   v.insert(v.end(), m.profile.h.begin(), m.profile.h.end());
   v.insert(v.end(), m.deposit.thickness.begin(), m.deposit.thickness.end());
   return v;

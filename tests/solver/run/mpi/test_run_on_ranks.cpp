@@ -7,7 +7,8 @@
 // ranks sum a grain's contact terms in different orders (docs/parallel.md "Determinism"; the DEM on ranks is
 // bitwise the same on any rank count and rank grid), so the equivalence with one process asserted here is
 // statistical: the runout series on R ranks stays within the spread of the packing seeds of the one-process
-// run, and so does the kinetic energy. One rank runs the one-process code itself (bitwise).
+// run, and so do the kinetic energy and the balances (the potential energy, the x momentum and the energy
+// dissipated). One rank runs the one-process code itself (bitwise).
 #include <mpi.h>
 #include <unistd.h>
 
@@ -90,11 +91,17 @@ RunOptions options_for(const std::string& name) {
 }
 
 struct Series {
-  std::vector<double> T, front, energy;
+  std::vector<double> T, front, energy, potential, momentum_x;
+  // The energy the grains have lost since the first row, E(0) - E(t) with E = E_k + E_p: what the contacts
+  // dissipated, less the lifting gate's work.
+  double lost_energy() const {
+    return energy.empty() ? 0.0 : energy.front() + potential.front() - energy.back() - potential.back();
+  }
 };
 Series read_series(const std::filesystem::path& path) {
   io::ResultReader r(path);
-  return {r.series("T"), r.series("front_x"), r.series("kinetic_energy")};
+  return {r.series("T"), r.series("front_x"), r.series("kinetic_energy"), r.series("potential_energy"),
+          r.series("momentum_x")};
 }
 
 double max_difference(const std::vector<double>& a, const std::vector<double>& b) {
@@ -152,11 +159,16 @@ double time_mean(const std::vector<double>& v) {
 // run (the largest difference between two of them: the variation a user already accepts between runs):
 // - the front (the runout series): the largest difference from the one-process run
 //   over the series within the seeds' largest difference;
-// - the kinetic energy history: its mean over the series within the seeds' spread of that mean.
+// - the kinetic energy history: its mean over the series within the seeds' spread of that mean;
+// - the balances: the potential energy's and the x momentum's means over the series, and the energy lost
+//   by the end (E_k + E_p at the first row less at the last: the dissipation), each within the seeds'
+//   spread of the same quantity.
 // Once rounding differences have grown through the flow (here after T ~ 1: the rows agree to 6 digits
 // before) a run on ranks is one more realisation of the same collapse. The kinetic energy row by row is not
-// asserted: at T = 2 it is still rising and set by a few fast grains, and the walled tank on 3 ranks ends
-// 6 % outside the seeds' largest row difference while its time mean is within half their spread.
+// asserted: at T = 2 it is still rising and set by a few fast grains. Measured on 2-4 ranks
+// (docs/parallel.md, "Agreement of a run on ranks with one process"): each difference about a tenth of the
+// seeds' spread or less, but the front's (0.48 of it in the slab, 0.92 between walls) and the walled tank's
+// energy lost (0.2).
 
 TEST_P(RunOnRanksCollapse, AgreesWithOneProcessWithinTheSpreadOfThreeSeeds) {
   const bool walls = GetParam();
@@ -174,12 +186,18 @@ TEST_P(RunOnRanksCollapse, AgreesWithOneProcessWithinTheSpreadOfThreeSeeds) {
   const Series ranks = read_series(work_dir() / (tag + "-ranks.h5"));
   ASSERT_EQ(ranks.T, one->T);  // the same output times
   const double front_spread = seed_spread(seeds, &Series::front);
-  double energy_spread = 0.0;
-  for (const Series& x : seeds)
-    for (const Series& y : seeds)
-      energy_spread = std::max(energy_spread, time_mean(x.energy) - time_mean(y.energy));
+  // The largest difference of a quantity of the run between two seeds, and between the ranks and one.
+  auto spread_of = [&](auto&& quantity) {
+    double spread = 0.0;
+    for (const Series& x : seeds)
+      for (const Series& y : seeds) spread = std::max(spread, quantity(x) - quantity(y));
+    return spread;
+  };
+  auto difference_of = [&](auto&& quantity) { return std::abs(quantity(ranks) - quantity(*one)); };
+  const auto mean_energy = [](const Series& x) { return time_mean(x.energy); };
+  const double energy_spread = spread_of(mean_energy);
   const double front_diff = max_difference(ranks.front, one->front);
-  const double energy_diff = std::abs(time_mean(ranks.energy) - time_mean(one->energy));
+  const double energy_diff = difference_of(mean_energy);
   std::printf(
       "[ %s on %d ranks (%d x %d), %llu migrations, worst imbalance %.3f ] front: max |ranks - one| "
       "%.3e m, spread of 3 seeds %.3e m; mean kinetic energy: |ranks - one| %.3e J, spread of 3 seeds %.3e "
@@ -190,6 +208,21 @@ TEST_P(RunOnRanksCollapse, AgreesWithOneProcessWithinTheSpreadOfThreeSeeds) {
   EXPECT_GT(front_spread, 0.0);  // the seeds do differ (else the criterion would be bitwise identity)
   EXPECT_LE(front_diff, front_spread);
   EXPECT_LE(energy_diff, energy_spread);
+  // The balances.
+  const auto mean_potential = [](const Series& x) { return time_mean(x.potential); };
+  const auto mean_momentum = [](const Series& x) { return time_mean(x.momentum_x); };
+  const auto lost = [](const Series& x) { return x.lost_energy(); };
+  std::printf(
+      "[ %s on %d ranks ] mean potential energy: |ranks - one| %.3e J, spread %.3e J; mean x momentum: "
+      "%.3e kg m/s, spread %.3e kg m/s; energy lost by T = %.1f: one %.4e J, ranks %.4e J, |ranks - one| "
+      "%.3e J, spread %.3e J\n",
+      tag.c_str(), world_size(), difference_of(mean_potential), spread_of(mean_potential),
+      difference_of(mean_momentum), spread_of(mean_momentum), end_T, one->lost_energy(), ranks.lost_energy(),
+      difference_of(lost), spread_of(lost));
+  EXPECT_GT(one->lost_energy(), 0.0);  // the collapse dissipates
+  EXPECT_LE(difference_of(mean_potential), spread_of(mean_potential));
+  EXPECT_LE(difference_of(mean_momentum), spread_of(mean_momentum));
+  EXPECT_LE(difference_of(lost), spread_of(lost));
   // Before the rounding differences have grown (T <= 0.5, ~3500 steps: the gate still lifting, the column
   // barely moving) the run on ranks is the one-process run to rounding. Measured on 2-4 ranks: the front
   // within 4e-16 m of the one-process run's (1e-13 d), the kinetic energy within 1e-10 of its
@@ -197,17 +230,27 @@ TEST_P(RunOnRanksCollapse, AgreesWithOneProcessWithinTheSpreadOfThreeSeeds) {
   // largest measured, for other builds). Catches a systematic error (a ghost force lost or doubled, a
   // history dropped at a migration) that the seed spread would hide.
   double early_front_diff = 0.0, early_energy_diff = 0.0, early_energy_max = 0.0;
+  // The potential energy's and the x momentum's largest differences and largest values there.
+  double early_potential_diff = 0.0, early_potential_max = 0.0, early_momentum_diff = 0.0,
+         early_momentum_max = 0.0;
   for (std::size_t i = 0; i < std::min(ranks.T.size(), one->T.size()) && one->T[i] <= 0.5 + 1e-9; ++i) {
     early_front_diff = std::max(early_front_diff, std::abs(ranks.front[i] - one->front[i]));
     early_energy_diff = std::max(early_energy_diff, std::abs(ranks.energy[i] - one->energy[i]));
     early_energy_max = std::max(early_energy_max, one->energy[i]);
+    early_potential_diff = std::max(early_potential_diff, std::abs(ranks.potential[i] - one->potential[i]));
+    early_potential_max = std::max(early_potential_max, one->potential[i]);
+    early_momentum_diff = std::max(early_momentum_diff, std::abs(ranks.momentum_x[i] - one->momentum_x[i]));
+    early_momentum_max = std::max(early_momentum_max, std::abs(one->momentum_x[i]));
   }
   std::printf(
       "[ %s on %d ranks ] T <= 0.5: front max |ranks - one| %.3e m, kinetic energy max |ranks - one| / "
-      "max %.3e\n",
-      tag.c_str(), world_size(), early_front_diff, early_energy_diff / early_energy_max);
+      "max %.3e, potential energy %.3e, x momentum %.3e\n",
+      tag.c_str(), world_size(), early_front_diff, early_energy_diff / early_energy_max,
+      early_potential_diff / early_potential_max, early_momentum_diff / early_momentum_max);
   EXPECT_LE(early_front_diff, 1e-6 * spec.grains.diameter);
   EXPECT_LE(early_energy_diff, 1e-8 * early_energy_max);
+  EXPECT_LE(early_potential_diff, 1e-8 * early_potential_max);
+  EXPECT_LE(early_momentum_diff, 1e-8 * early_momentum_max);
   io::ResultReader r(work_dir() / (tag + "-ranks.h5"));
   EXPECT_EQ(r.number_attribute("ranks"), world_size());
   // Every grain in the snapshots, each once (the gathered grains of every rank).

@@ -52,10 +52,15 @@ struct CollapseMeasures {
   double volume_under_surface = 0.0;  // integral of h(x) dx times the slab width, m^3
   double phi_mean = 0.0;              // solid_volume / volume_under_surface (paper Fig. 13 before / phi0)
   double kinetic_energy = 0.0;        // J
-  double max_speed = 0.0;             // m/s
-  double moving_fraction = 0.0;       // share of grains faster than moving_speed
+  double potential_energy = 0.0;      // sum m g z of the grains' centres above the floor (z = 0), J
+  double momentum[3] = {0.0, 0.0, 0.0};  // sum m v along x, y, z, kg m/s
+  double max_speed = 0.0;                // m/s
+  double moving_fraction = 0.0;          // share of grains faster than moving_speed
 };
 
+// The energies and the momentum give the balances of a run: E_k + E_p falls by what the contacts and the
+// fluid dissipate (less the work of the lifting gate), and the momentum changes by the impulse of gravity,
+// the floor, the walls and the gate.
 // Front: the last bin with h >= d, interpolated linearly towards the next bin centre to where h = d
 // (resolution: one bin, ~2 d). A grain counts as moving above 0.01 sqrt(g d) (~1 mm/s for d = 0.8 mm).
 // `profile`: surface_profile of the same grains (all parts' combined).
