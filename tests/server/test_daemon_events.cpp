@@ -181,8 +181,11 @@ TEST(DaemonEvents, StreamLimitAndASlowReaderIsDroppedWithoutHurtingOthers) {
             "--stream-queue-bytes", "262144", "--read-timeout", "2", "--max-queued", "100000"});
   ASSERT_NE(d.port(), 0) << d.output();
   SseClient fast(d.port(), "/api/v1/events");
-  SseClient slow(d.port(), "/api/v1/events", 4096);  // never read
+  SseClient slow(d.port(), "/api/v1/events", 4096);  // never read after its head
   ASSERT_EQ(fast.read_head(), 200u);
+  // The slow stream is one of the three once its head has come: without waiting for it, a loaded machine may
+  // admit the fourth stream before the server has read the slow one's request.
+  ASSERT_EQ(slow.read_head(), 200u);
   {
     SseClient third(d.port(), "/api/v1/events");
     ASSERT_EQ(third.read_head(), 200u);
