@@ -6,7 +6,9 @@
 namespace grainflow::run {
 
 void PackingProgressEstimate::update(const dem::PackingProgress& p, double wall_s) {
-  if (p.stage != last_.stage) history_.clear();
+  // A new stage, or the same stage settled again from its start (the restore after every grain was
+  // stopped): the decay so far is another settle's.
+  if (p.stage != last_.stage || p.stage_steps < last_.stage_steps) history_.clear();
   last_ = p;
   history_.emplace_back(p.stage_steps, std::log(std::max(p.kinetic_ratio, 1e-300)));
   constexpr std::size_t window = 5;  // checks the decay rate is taken over

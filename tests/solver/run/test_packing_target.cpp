@@ -110,6 +110,34 @@ TEST(PACKING_TARGET_SUITE, ProgressExtrapolatesTheDecayOfTheSettlingEnergy) {
   EXPECT_EQ(e.fraction(), before);
 }
 
+// The restore that ends its 20 000 steps with a grain still too fast stops every grain and settles again
+// from step 0 of the same stage (dem::pack_column). Seen on the full-width column: the next report said
+// 18446744073709532616 steps left (the last check's steps taken from the new count) and an ETA of 1.8e18 s.
+// The new settle's first check below the threshold: one check left at most, the ETA one check's wall time.
+TEST(PACKING_TARGET_SUITE, ARestoreSettledAgainFromItsStartKeepsAFiniteEstimate) {
+  PackingProgressEstimate e;
+  dem::PackingProgress p;
+  p.stage = dem::PackingProgress::Stage::restore;
+  p.grains = 100;
+  p.kinetic_tolerance = 1e-5;
+  p.stage_min_steps = 1000;
+  p.stage_max_steps = 20000;
+  for (std::uint64_t s = 18000; s <= 20000; s += 1000) {
+    p.steps = 72000 + s;
+    p.stage_steps = s;
+    p.kinetic_ratio = 4e-6;
+    e.update(p, static_cast<double>(p.steps) / 10.0);
+  }
+  p.steps = 93000;
+  p.stage_steps = 1000;  // every grain stopped, settling again
+  p.kinetic_ratio = 1e-7;
+  e.update(p, 9300.0);
+  const auto left = e.to_json()["steps_left"];
+  ASSERT_TRUE(left.is_number());
+  EXPECT_LE(left.get<double>(), 1000.0);
+  EXPECT_LE(e.eta_s(), 100.0 + 1e-9);  // 1000 steps at the run's 10 steps per wall second
+}
+
 TEST(PACKING_TARGET_SUITE, TinyColumnsReachTheirTargetAndReportIt) {
   const auto cache = temp_path("cache");
   for (const double target : {0.56, 0.60}) {
