@@ -225,10 +225,11 @@ TEST_P(RunOnRanksCollapse, AgreesWithOneProcessWithinTheSpreadOfThreeSeeds) {
   EXPECT_LE(difference_of(lost), spread_of(lost));
   // Before the rounding differences have grown (T <= 0.5, ~3500 steps: the gate still lifting, the column
   // barely moving) the run on ranks is the one-process run to rounding. Measured on 2-4 ranks: the front
-  // within 4e-16 m of the one-process run's (1e-13 d), the kinetic energy within 1e-10 of its
-  // largest value there. Asserted: the front within 1e-6 d and the kinetic energy within 1e-8 (100 times the
-  // largest measured, for other builds). Catches a systematic error (a ghost force lost or doubled, a
-  // history dropped at a migration) that the seed spread would hide.
+  // within 4e-16 m of the one-process run's (1e-13 d), the kinetic energy within 1e-10 of its largest value
+  // there, the potential energy within 8e-15 and the x momentum within 5e-11 of theirs. Asserted: the front
+  // within 1e-6 d and the others within 1e-8 (100 times the largest measured, for other builds). Catches a
+  // systematic error (a ghost force lost or doubled, a history dropped at a migration) that the seed spread
+  // would hide.
   double early_front_diff = 0.0, early_energy_diff = 0.0, early_energy_max = 0.0;
   // The potential energy's and the x momentum's largest differences and largest values there.
   double early_potential_diff = 0.0, early_potential_max = 0.0, early_momentum_diff = 0.0,
