@@ -356,6 +356,14 @@ double Engine::max_speed() const {
   return std::sqrt(m);
 }
 
+std::size_t Engine::grains_faster_than(double speed) const {
+  std::size_t n = 0;
+  const double s2 = speed * speed;
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    n += p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i] >= s2 ? 1 : 0;
+  return n;
+}
+
 Vec3 Engine::momentum() const {
   const int nt = threads();
   return {block_sum(p_.size(), nt, [this](std::size_t i) { return p_.mass[i] * p_.vx[i]; }),

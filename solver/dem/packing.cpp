@@ -104,6 +104,7 @@ class OneProcessPackingDem final : public PackingDem {
   double time() const override { return engine_.time(); }
   double kinetic_energy() override { return engine_.kinetic_energy(); }
   double max_speed() override { return engine_.max_speed(); }
+  std::uint64_t grains_faster_than(double speed) override { return engine_.grains_faster_than(speed); }
   double total_mass() const override {
     double m = 0.0;
     for (double mass : engine_.particles().mass) m += mass;
@@ -133,6 +134,8 @@ PackingResult pack_column(const PackingConfig& cfg) {
     throw std::invalid_argument("packing: lattice_spacing must exceed 1 + 2 jitter (no initial overlap)");
   if (!(cfg.phi_target > 0.0 && cfg.phi_target < 0.74))
     throw std::invalid_argument("packing: phi_target must be in (0, 0.74)");
+  if (!(cfg.fast_grain_share >= 0.0 && cfg.fast_grain_share <= 1e-2))
+    throw std::invalid_argument("packing: fast_grain_share must be in [0, 0.01]");
   const double spread = cfg.size_spread;
   if (!(spread >= 0.0 && spread <= 0.5))
     throw std::invalid_argument("packing: size_spread must be in [0, 0.5]");
@@ -182,6 +185,9 @@ PackingResult pack_column(const PackingConfig& cfg) {
   const double ke_scale = eng.total_mass() * g * d;  // N m g d with m the mean grain mass
   PackingResult res;
   std::uint64_t total_steps = 0;
+  // Grains allowed at the speed threshold or above when the restore ends (0 below 1 / fast_grain_share).
+  const auto fast_allowed =
+      static_cast<std::uint64_t>(std::floor(cfg.fast_grain_share * static_cast<double>(placed)));
   auto settle = [&](std::uint64_t max_steps, std::uint64_t min_steps, bool check_speed) {
     std::uint64_t done = 0;
     while (done < max_steps && !res.cancelled) {
@@ -209,7 +215,7 @@ PackingResult pack_column(const PackingConfig& cfg) {
         std::fprintf(stderr, "  packing: t = %.4f s, step %llu, KE/(N m g d) = %.3e\n", eng.time(),
                      static_cast<unsigned long long>(done), ke);
       if (done >= min_steps && ke < cfg.ke_tolerance &&
-          (!check_speed || eng.max_speed() < cfg.speed_tolerance))
+          (!check_speed || eng.grains_faster_than(cfg.speed_tolerance) <= fast_allowed))
         return std::pair{done, true};
     }
     return std::pair{done, false};
@@ -241,6 +247,7 @@ PackingResult pack_column(const PackingConfig& cfg) {
   }
   res.final_kinetic_ratio = eng.kinetic_energy() / ke_scale;
   res.max_speed = eng.max_speed();
+  res.fast_grains = eng.grains_faster_than(cfg.speed_tolerance);
   // The settled column behind the closed gate, run on with its contact histories: it must stay at rest.
   eng.run(cfg.rest_check_steps);
   res.rest_max_speed = eng.max_speed();

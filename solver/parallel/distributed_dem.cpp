@@ -881,6 +881,19 @@ double DistributedDem::max_speed() const {
   return std::sqrt(all);
 }
 
+std::uint64_t DistributedDem::grains_faster_than(double speed) const {
+  std::uint64_t n = 0;
+  if (engine_) {
+    const dem::ParticleStore& p = engine_->particles();
+    const double s2 = speed * speed;
+    for (std::uint32_t s : owned_slot_)
+      n += p.vx[s] * p.vx[s] + p.vy[s] * p.vy[s] + p.vz[s] * p.vz[s] >= s2 ? 1 : 0;
+  }
+  std::uint64_t all = 0;
+  MPI_Allreduce(&n, &all, 1, MPI_UINT64_T, MPI_SUM, comm_);
+  return all;
+}
+
 void DistributedDem::set_materials(const dem::MaterialSet& mats) {
   mats_ = mats;
   if (engine_) engine_->set_materials(mats);

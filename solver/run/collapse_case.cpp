@@ -97,7 +97,9 @@ std::optional<dem::ParticleStore> pack_fresh(const ScenarioSetup& setup, const d
   if (!packed.settled)
     summary.warnings.push_back("the packing did not settle fully (kinetic energy ratio " +
                                std::to_string(packed.final_kinetic_ratio) + ", fastest grain " +
-                               std::to_string(packed.max_speed) + " m/s)");
+                               std::to_string(packed.max_speed) + " m/s, " +
+                               std::to_string(packed.fast_grains) + " grains at " +
+                               std::to_string(watched.speed_tolerance) + " m/s or faster)");
   const std::string key = packing_key(setup.spec, options.packing_dem ? options.packing_ranks : 1);
   const auto cache_dir = options.packing_cache_dir.empty()
                              ? std::filesystem::path(options.output).parent_path() / ".packing-tmp"

@@ -16,8 +16,10 @@ std::string packing_key(const api::JobSpec& s, int ranks) {
   const nlohmann::json full = api::to_json(s);
   nlohmann::json key;
   // Bump when the packer changes what it produces (2: fill friction by size spread; 3: the fill friction
-  // calibrated against the target column.phi0, and phi's spread in the metadata).
-  key["format"] = 3;
+  // calibrated against the target column.phi0, and phi's spread in the metadata; 4: the restore ends with
+  // a share of 1e-5 of the grains still above the speed threshold, which changes columns of 100 000 grains
+  // or more).
+  key["format"] = 4;
   key["grains"] = full["grains"];
   key["column"] = full["column"];
   key["tank"] = {{"width", s.tank.width}, {"sides", s.tank.sides}};
@@ -67,7 +69,9 @@ void store_cached_packing(const std::filesystem::path& dir, const std::string& k
                           {"phi_max", result.phi_max},
                           {"grains", result.particles.size()},
                           {"surface_height", result.surface_height},
-                          {"settled", result.settled}}
+                          {"settled", result.settled},
+                          {"max_speed", result.max_speed},
+                          {"fast_grains", result.fast_grains}}
                .dump();
   }
   // Data first, metadata second: a reader that finds the metadata finds the data it describes.

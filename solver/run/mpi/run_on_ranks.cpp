@@ -55,6 +55,7 @@ enum Op : std::int64_t {
   kPackSpeed = 23,      // the largest speed
   kPackMaterials = 24,  // arg: 1 the fill's materials, 0 the true ones
   kPackStop = 25,       // every grain at rest
+  kPackFast = 26,       // arg: a speed, the bits of the double; how many grains move that fast or faster
   // The coupling of a collapse with water or air (kCreate's arg bit 1: the DEM on the fluid's boxes):
   kCoupledStart = 31,    // arg 1: resuming; rank 0's whole-grid fluid scattered, then the coupling made
   kCoupledAdvance = 32,  // then a broadcast of {t, max_dt}
@@ -272,6 +273,17 @@ struct CoupledBoxes {
   std::uint64_t rebalances = 0;
 };
 
+std::int64_t bits_of(double x) {
+  std::int64_t b = 0;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+double double_of(std::int64_t b) {
+  double x = 0.0;
+  std::memcpy(&x, &b, sizeof x);
+  return x;
+}
+
 // Rank 0's side: the collapse's DEM on ranks, each collective call announced to the other ranks first. With
 // `coupled_spec` (a collapse with water or air) the DEM runs on the fluid's boxes and the coupling between
 // them is this object's CoupledOnRanks side.
@@ -472,6 +484,10 @@ class RankPackingDem final : public dem::PackingDem {
     send(control_, kPackSpeed);
     return collective(control_, [&] { return dem_->max_speed(); });
   }
+  std::uint64_t grains_faster_than(double speed) override {
+    send(control_, kPackFast, bits_of(speed));
+    return collective(control_, [&] { return dem_->grains_faster_than(speed); });
+  }
   double total_mass() const override { return mass_; }
   void set_materials(bool filling) override {
     send(control_, kPackMaterials, filling ? 1 : 0);
@@ -497,17 +513,6 @@ class RankPackingDem final : public dem::PackingDem {
   double mass_ = 0.0;  // of the lattice's grains, summed on rank 0
   std::unique_ptr<parallel::DistributedDem> dem_;
 };
-
-std::int64_t bits_of(double x) {
-  std::int64_t b = 0;
-  std::memcpy(&b, &x, sizeof b);
-  return b;
-}
-double double_of(std::int64_t b) {
-  double x = 0.0;
-  std::memcpy(&x, &b, sizeof x);
-  return x;
-}
 
 // Rank 0's side of the fluid on ranks, each collective call announced to the other ranks first.
 class RankFluid final : public FluidOnRanks {
@@ -638,6 +643,9 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
           break;
         case kPackSpeed:
           dem->max_speed();
+          break;
+        case kPackFast:
+          dem->grains_faster_than(double_of(c[1]));
           break;
         case kPackMaterials:
           dem->set_materials(dem::packing_materials(packing, c[1] != 0));

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 
 #include "dem_test_util.hpp"
 #include "grainflow/solver/dem/packing.hpp"
@@ -96,6 +97,75 @@ TEST(DemPacking, DeterministicForASeedAndThreadCount) {
   cfg.seed = 2;
   const PackingResult c = pack_column(cfg);
   EXPECT_NE(0, std::memcmp(a.particles.z.data(), c.particles.z.data(), a.particles.size() * sizeof(double)));
+}
+
+namespace {
+
+// The column's DEM with `rattlers` grains more that never come to rest (at 1 mm/s, twice the restore's speed
+// threshold): what a million-grain column looks like to the restore, where some grain always moves.
+class WithRattlers final : public PackingDem {
+ public:
+  WithRattlers(std::unique_ptr<PackingDem> dem, std::uint64_t rattlers)
+      : dem_(std::move(dem)), rattlers_(rattlers) {}
+  void run(std::uint64_t steps) override { dem_->run(steps); }
+  double time() const override { return dem_->time(); }
+  double kinetic_energy() override { return dem_->kinetic_energy(); }
+  double max_speed() override { return std::max(dem_->max_speed(), 1e-3); }
+  std::uint64_t grains_faster_than(double speed) override {
+    return dem_->grains_faster_than(speed) + (speed <= 1e-3 ? rattlers_ : 0);
+  }
+  double total_mass() const override { return dem_->total_mass(); }
+  void set_materials(bool filling) override { dem_->set_materials(filling); }
+  void stop_grains() override { dem_->stop_grains(); }
+  ParticleStore grains() override { return dem_->grains(); }
+
+ private:
+  std::unique_ptr<PackingDem> dem_;
+  std::uint64_t rattlers_;
+};
+
+}  // namespace
+
+// The restore ends once at most floor(fast_grain_share N) grains are at the speed threshold or above: one
+// grain that never stops holds the every-grain test (share 0) to its whole restore, twice (every grain
+// stopped in between), and the packing is reported unsettled; a share that allows one grain ends the restore
+// at the first check where the other grains are below the threshold, and the column is at rest behind the
+// gate and at phi0 like the one-process packing above.
+TEST(DemPacking, TheRestoreEndsWithAShareOfTheGrainsStillAboveTheSpeedThreshold) {
+  PackingConfig cfg = small_column(kL0, kH0);
+  cfg.restore_steps = 6000;
+  cfg.make_dem = [](const PackingConfig& c, ParticleStore lattice) -> std::unique_ptr<PackingDem> {
+    return std::make_unique<WithRattlers>(one_process_packing_dem(c, std::move(lattice)), 1);
+  };
+  cfg.fast_grain_share = 0.0;
+  const PackingResult every = pack_column(cfg);
+  const double n = static_cast<double>(every.particles.size());
+  cfg.fast_grain_share = 1.5 / n;  // floor(1.5) = 1 grain allowed
+  const PackingResult share = pack_column(cfg);
+  // The real grains after the rest check (share.rest_max_speed includes the rattler).
+  double rest_speed = 0.0;
+  const ParticleStore& q = share.particles;
+  for (std::size_t i = 0; i < q.size(); ++i)
+    rest_speed = std::max(rest_speed, std::sqrt(q.vx[i] * q.vx[i] + q.vy[i] * q.vy[i] + q.vz[i] * q.vz[i]));
+  std::printf(
+      "%zu grains and a rattler: every grain below 5e-4 m/s: settled %d after %llu restore steps (velocities "
+      "reset %d); all but one: settled %d after %llu, phi0 %.4f, rest max speed %.3g m/s\n",
+      every.particles.size(), every.settled, static_cast<unsigned long long>(every.restore_steps),
+      every.velocities_reset, share.settled, static_cast<unsigned long long>(share.restore_steps), share.phi,
+      rest_speed);
+  EXPECT_FALSE(every.settled);
+  EXPECT_TRUE(every.velocities_reset);
+  EXPECT_EQ(every.restore_steps, 2 * cfg.restore_steps);
+  EXPECT_EQ(every.fast_grains, 1u);  // the rattler
+  EXPECT_TRUE(share.settled);
+  EXPECT_FALSE(share.velocities_reset);
+  EXPECT_LT(share.restore_steps, cfg.restore_steps);
+  EXPECT_EQ(share.fast_grains, 1u);
+  EXPECT_NEAR(share.phi, 0.61, 0.01) << "interior phi0";  // as above (paper: 0.61 +- 0.005)
+  // The real grains at rest behind the closed gate (the packing's rest criterion, max speed < 1e-3 m/s).
+  EXPECT_LT(rest_speed, 1e-3);
+  cfg.fast_grain_share = 0.02;
+  EXPECT_THROW(pack_column(cfg), std::invalid_argument);
 }
 
 TEST(DemPacking, SaveLoadRoundTrip) {

@@ -420,6 +420,22 @@ TEST(DemEvents, LostParticleIsNamedWithTimeAndCause) {
   }
 }
 
+// The packing's restore counts the grains at or above its speed threshold (pack_column).
+TEST(DemDiagnostics, GrainsFasterThanCountsTheGrainsAtOrAboveASpeed) {
+  ParticleStore p;
+  p.add(0, {0.01, 0.01, 0.01}, 4e-4, 2500.0);
+  p.add(1, {0.02, 0.01, 0.01}, 4e-4, 2500.0);
+  p.add(2, {0.03, 0.01, 0.01}, 4e-4, 2500.0);
+  p.set_velocity(0, {3e-4, 0.0, 4e-4});  // 5e-4 m/s
+  p.set_velocity(1, {0.0, -1e-3, 0.0});  // 1e-3 m/s
+  const Engine eng(free_space(1e-5), glass_set(), std::move(p));
+  EXPECT_EQ(eng.grains_faster_than(0.0), 3u);     // the grain at rest too: "at or above"
+  EXPECT_EQ(eng.grains_faster_than(4.9e-4), 2u);  // 5e-4 and 1e-3
+  EXPECT_EQ(eng.grains_faster_than(6e-4), 1u);
+  EXPECT_EQ(eng.grains_faster_than(1.1e-3), 0u);
+  EXPECT_NEAR(eng.max_speed(), 1e-3, 1e-18);
+}
+
 TEST(DemPreflight, RejectsImpossibleAndWarnsOnRiskyTimeSteps) {
   ParticleStore p;
   p.add(0, {0.005, 0.005, 0.005}, 4e-4, 2500.0);

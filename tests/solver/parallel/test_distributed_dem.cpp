@@ -490,6 +490,33 @@ TEST(DistributedDem, ASmallFallingLatticeIsBitwiseTheSameOnAnyRankCount) {
   expect_bitwise_across_rank_counts({"fresh lattice, periodic slab", 0.004, true, 0.0, false}, 8000, {});
 }
 
+// pack_column's restore on ranks counts the grains at or above its speed threshold over all ranks: the counts
+// of a falling column (most grains moving, each at its own speed) against the gathered grains counted on one.
+TEST(DistributedDem, TheGrainsAtOrAboveASpeedAreCountedOverAllRanks) {
+  const dem::EngineConfig cfg = collapse_config(0.005, false);
+  DistributedDem run(MPI_COMM_WORLD, cfg, materials(0.1),
+                     world_rank() == 0 ? column(0.005, 41) : dem::ParticleStore{}, {});
+  run.run(1500);
+  const double vmax = run.max_speed();
+  const double speeds[] = {0.0, 0.25 * vmax, 0.5 * vmax, 0.9 * vmax, 2.0 * vmax};
+  std::uint64_t counted[5];
+  for (int k = 0; k < 5; ++k) counted[k] = run.grains_faster_than(speeds[k]);
+  const dem::ParticleStore g = run.gather_grains();
+  if (world_rank() != 0) return;
+  for (int k = 0; k < 5; ++k) {
+    std::uint64_t n = 0;
+    for (std::size_t i = 0; i < g.size(); ++i)
+      n += g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i] >= speeds[k] * speeds[k] ? 1 : 0;
+    EXPECT_EQ(counted[k], n) << "at " << speeds[k] << " m/s";
+  }
+  EXPECT_EQ(counted[0], g.size());
+  EXPECT_EQ(counted[4], 0u);
+  EXPECT_GT(counted[2], 0u);        // the case tells counts apart: some grains above half the top speed ...
+  EXPECT_LT(counted[2], g.size());  // ... and some below it
+  std::printf("%zu grains on %d ranks, top speed %.3e m/s: %llu at or above half of it\n", g.size(),
+              parallel::testing::world_size(), vmax, static_cast<unsigned long long>(counted[2]));
+}
+
 // The pairs of two ghosts are left out of every rank's list (DistributedDemOptions::ghost_pairs_left_out):
 // the same run with them evaluated gives bitwise the same grains, and its lists hold exactly those pairs
 // more.

@@ -179,6 +179,8 @@ class Engine {
   // Diagnostics (fixed-order block sums: identical for any thread count).
   double kinetic_energy() const;  // translational + rotational (J)
   double max_speed() const;
+  // How many grains move at `speed` or faster (m/s).
+  std::size_t grains_faster_than(double speed) const;
   Vec3 momentum() const;
   std::size_t memory_bytes() const;
 

@@ -37,10 +37,11 @@ class PackingDem {
  public:
   virtual ~PackingDem() = default;
   virtual void run(std::uint64_t steps) = 0;
-  virtual double time() const = 0;        // [s]
-  virtual double kinetic_energy() = 0;    // translational and rotational [J]
-  virtual double max_speed() = 0;         // [m/s]
-  virtual double total_mass() const = 0;  // [kg]
+  virtual double time() const = 0;                             // [s]
+  virtual double kinetic_energy() = 0;                         // translational and rotational [J]
+  virtual double max_speed() = 0;                              // [m/s]
+  virtual std::uint64_t grains_faster_than(double speed) = 0;  // how many move at `speed` [m/s] or faster
+  virtual double total_mass() const = 0;                       // [kg]
   // packing_materials(cfg, filling) from now on.
   virtual void set_materials(bool filling) = 0;
   // Every grain's velocity and spin to zero.
@@ -83,7 +84,12 @@ struct PackingConfig {
   double lattice_spacing = 1.05;  // insertion lattice spacing / d (> 1 + 2 jitter)
   double jitter = 0.02;           // insertion jitter amplitude / d
   double ke_tolerance = 1e-5;     // settled when KE / (N m g d) below this
-  double speed_tolerance = 5e-4;  // ... and, once mu is restored, every grain slower than this (m/s)
+  double speed_tolerance = 5e-4;  // ... and, once mu is restored, the grains slower than this (m/s)
+  // ... all but this share of them: floor(share N) grains may still move faster. 1e-5 keeps "every grain"
+  // below 100 000 grains; at a million grains some grain somewhere (a sphere rolling on the floor, a
+  // rattler) is always above the threshold, and the every-grain test never ended the restore of the
+  // full-width paper-resolution D1 column (1 087 081 grains: 20 000 steps, every grain stopped, 4 000 more).
+  double fast_grain_share = 1e-5;
   std::uint64_t rest_check_steps =
       3000;  // after settling: steps run on, gate closed, to check the column stays at rest
   std::uint64_t check_every = 1000;
@@ -122,6 +128,7 @@ struct PackingResult {
   bool cancelled = false;  // stopped by PackingConfig::should_stop: the grains are not a usable packing
   double final_kinetic_ratio = 0.0;  // KE / (N m g d) at the end
   double max_speed = 0.0;            // m/s at the end
+  std::uint64_t fast_grains = 0;     // grains at speed_tolerance or faster at the end
   double rest_max_speed =
       0.0;  // max grain speed after rest_check_steps more steps (same engine, gate closed)
 };

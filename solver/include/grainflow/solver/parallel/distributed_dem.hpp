@@ -151,6 +151,8 @@ class DistributedDem {
   dem::Vec3 momentum() const;
   // The largest grain speed over all ranks (exact in any order). Collective.
   double max_speed() const;
+  // How many grains, over all ranks, move at `speed` or faster (m/s). Collective.
+  std::uint64_t grains_faster_than(double speed) const;
   // Max / mean over the ranks of the work (1 + list entries per grain, dem::grain_work) of the grains each
   // owns now. Collective.
   double work_imbalance() const;
