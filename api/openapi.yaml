@@ -719,6 +719,8 @@ components:
             steps: {type: integer}
             kinetic_ratio: {type: number, description: 'settling kinetic energy KE / (N m g d)'}
             kinetic_tolerance: {type: number, description: 'the stage ends below this'}
+            fast_grains: {type: [integer, "null"], minimum: 0, description: 'the restore: grains at the speed threshold (5e-4 m/s) or faster now; null in the fill'}
+            fast_grains_allowed: {type: [integer, "null"], minimum: 0, description: 'the restore ends with at most this many fast grains (floor(1e-5 grains)); null in the fill'}
             steps_left: {type: [integer, "null"], description: 'extrapolated from the decay of ln KE; null when unknown'}
         ranks:
           type: [object, "null"]

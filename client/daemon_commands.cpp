@@ -944,11 +944,15 @@ std::string progress_text(const json& job) {
   os << std::fixed << std::setprecision(1) << str(p, "phase") << " " << std::setw(5)
      << 100.0 * p.value("fraction", 0.0) << "%";
   const json k = p.contains("packing") ? p["packing"] : json();
-  if (k.is_object())  // the packing phase: its settling energy against the threshold that ends it
+  if (k.is_object()) {  // the packing phase: its settling energy against the threshold that ends it
     os << "  " << str(k, "stage") << ", " << k.value("grains", 0) << " grains, KE " << std::scientific
        << std::setprecision(1) << k.value("kinetic_ratio", 0.0) << " / " << k.value("kinetic_tolerance", 0.0)
-       << std::fixed << "  ETA ";
-  else
+       << std::fixed;
+    const auto fast = k.find("fast_grains"), allowed = k.find("fast_grains_allowed");
+    if (fast != k.end() && fast->is_number_integer() && allowed != k.end() && allowed->is_number_integer())
+      os << ", fast grains " << fast->get<std::uint64_t>() << " / " << allowed->get<std::uint64_t>();
+    os << "  ETA ";
+  } else
     os << "  T " << std::setprecision(2) << p.value("T", 0.0) << "  ETA ";
   const double eta = p.value("eta_s", 0.0);
   if (eta > 0.0)

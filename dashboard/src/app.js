@@ -21,6 +21,8 @@ function progressCell(job) {
     const k = p.packing;  // the packing phase: its settling energy against the threshold that ends it
     const detail = k && typeof k.kinetic_ratio === 'number'
       ? ` ${esc(k.stage || '')}, ${esc(k.grains)} grains, KE ${k.kinetic_ratio.toExponential(1)} / ${Number(k.kinetic_tolerance).toExponential(0)}` +
+        (Number.isInteger(k.fast_grains) && Number.isInteger(k.fast_grains_allowed)
+          ? `, fast grains ${k.fast_grains} / ${k.fast_grains_allowed}` : '') +
         (p.eta_s > 0 ? `, ETA ${Math.round(p.eta_s)} s` : '')
       : (typeof p.T === 'number' ? ` T=${p.T.toFixed(2)}` : '');
     const r = p.ranks;  // a run on MPI ranks: the grains' work imbalance (max / mean) at the last migration

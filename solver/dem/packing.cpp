@@ -195,6 +195,7 @@ PackingResult pack_column(const PackingConfig& cfg) {
       done += cfg.check_every;
       total_steps += cfg.check_every;
       const double ke = eng.kinetic_energy() / ke_scale;
+      const std::uint64_t fast = check_speed ? eng.grains_faster_than(cfg.speed_tolerance) : 0;
       if (cfg.should_stop) {
         PackingProgress progress;
         progress.stage = check_speed ? PackingProgress::Stage::restore : PackingProgress::Stage::fill;
@@ -205,6 +206,8 @@ PackingResult pack_column(const PackingConfig& cfg) {
         progress.stage_max_steps = max_steps;
         progress.kinetic_ratio = ke;
         progress.kinetic_tolerance = cfg.ke_tolerance;
+        progress.fast_grains = fast;
+        progress.fast_grains_allowed = fast_allowed;
         progress.sim_time = eng.time();
         if (cfg.should_stop(progress)) {
           res.cancelled = true;
@@ -214,8 +217,7 @@ PackingResult pack_column(const PackingConfig& cfg) {
       if (cfg.verbose)
         std::fprintf(stderr, "  packing: t = %.4f s, step %llu, KE/(N m g d) = %.3e\n", eng.time(),
                      static_cast<unsigned long long>(done), ke);
-      if (done >= min_steps && ke < cfg.ke_tolerance &&
-          (!check_speed || eng.grains_faster_than(cfg.speed_tolerance) <= fast_allowed))
+      if (done >= min_steps && ke < cfg.ke_tolerance && (!check_speed || fast <= fast_allowed))
         return std::pair{done, true};
     }
     return std::pair{done, false};

@@ -18,7 +18,7 @@ void PackingProgressEstimate::update(const dem::PackingProgress& p, double wall_
   known_ = false;
   if (p.kinetic_ratio < p.kinetic_tolerance) {
     // Below the threshold: the stage ends at its next check once its minimum is done (the restore stage also
-    // waits for the fastest grain, so at least one more check).
+    // waits for the fast grains, so at least one more check).
     const std::uint64_t one_check =
         history_.size() >= 2 ? p.stage_steps - history_[history_.size() - 2].first : 0;
     steps_left_ = std::max(floor_left, one_check);
@@ -43,11 +43,14 @@ void PackingProgressEstimate::update(const dem::PackingProgress& p, double wall_
 }
 
 nlohmann::json PackingProgressEstimate::to_json() const {
-  return {{"stage", last_.stage == dem::PackingProgress::Stage::fill ? "fill" : "restore"},
+  const bool restore = last_.stage == dem::PackingProgress::Stage::restore;
+  return {{"stage", restore ? "restore" : "fill"},
           {"grains", last_.grains},
           {"steps", last_.steps},
           {"kinetic_ratio", last_.kinetic_ratio},
           {"kinetic_tolerance", last_.kinetic_tolerance},
+          {"fast_grains", restore ? nlohmann::json(last_.fast_grains) : nlohmann::json()},
+          {"fast_grains_allowed", restore ? nlohmann::json(last_.fast_grains_allowed) : nlohmann::json()},
           {"steps_left", known_ ? nlohmann::json(steps_left_) : nlohmann::json()}};
 }
 

@@ -19,8 +19,9 @@ class PackingProgressEstimate {
   double fraction() const { return fraction_; }
   // Wall time left (s): 0 when unknown (the kinetic energy not decaying yet).
   double eta_s() const { return eta_s_; }
-  // {"stage", "grains", "steps", "kinetic_ratio", "kinetic_tolerance", "steps_left"} (steps_left null when
-  // unknown), the packing part of a progress report.
+  // {"stage", "grains", "steps", "kinetic_ratio", "kinetic_tolerance", "fast_grains", "fast_grains_allowed",
+  // "steps_left"} (the fast grains null in the fill, steps_left null when unknown), the packing part of a
+  // progress report.
   nlohmann::json to_json() const;
 
  private:

@@ -116,6 +116,30 @@ TEST(Progress, TextAndBar) {
   EXPECT_EQ(progress_text(on_ranks),
             "collapse  45.3%  T 1.23  ETA 12 s  3.40e+06 particle-steps/s  4 ranks (2 x 2), imbalance 1.03");
   EXPECT_EQ(ranks_text({{"ranks", 2}, {"rank_grid", {2, 1}}}), "2 ranks (2 x 1)");  // a dam break's boxes
+  // The packing: the settling energy against its threshold, and in the restore the grains still above the
+  // speed threshold against how many may be left (null in the fill: left out).
+  json packing = {{"status", "running"},
+                  {"progress",
+                   {{"phase", "packing"},
+                    {"fraction", 0.8},
+                    {"eta_s", 600.0},
+                    {"particle_steps_per_s", 1.01e7},
+                    {"packing",
+                     {{"stage", "fill"},
+                      {"grains", 1087081},
+                      {"kinetic_ratio", 2.4e-5},
+                      {"kinetic_tolerance", 1e-5},
+                      {"fast_grains", nullptr},
+                      {"fast_grains_allowed", nullptr}}}}}};
+  EXPECT_EQ(
+      progress_text(packing),
+      "packing  80.0%  fill, 1087081 grains, KE 2.4e-05 / 1.0e-05  ETA 600 s  1.01e+07 particle-steps/s");
+  packing["progress"]["packing"]["stage"] = "restore";
+  packing["progress"]["packing"]["fast_grains"] = 37;
+  packing["progress"]["packing"]["fast_grains_allowed"] = 10;
+  EXPECT_EQ(progress_text(packing),
+            "packing  80.0%  restore, 1087081 grains, KE 2.4e-05 / 1.0e-05, fast grains 37 / 10  ETA 600 s  "
+            "1.01e+07 particle-steps/s");
   EXPECT_EQ(progress_bar(0.5, 10), "[#####.....]");
   EXPECT_EQ(progress_bar(2.0, 4), "[####]");
   EXPECT_EQ(progress_bar(std::nan(""), 4), "[....]");

@@ -79,6 +79,7 @@ TEST(PACKING_TARGET_SUITE, ProgressExtrapolatesTheDecayOfTheSettlingEnergy) {
   e.update(p, 1.0);
   EXPECT_EQ(e.eta_s(), 0.0) << "one check: no rate yet";
   EXPECT_TRUE(e.to_json()["steps_left"].is_null());
+  EXPECT_TRUE(e.to_json()["fast_grains"].is_null()) << "the fill counts no fast grains";
   for (std::uint64_t s = 2000; s <= 5000; s += 1000) {
     p.steps = p.stage_steps = s;
     p.kinetic_ratio = 1e-2 * std::exp(-1e-4 * static_cast<double>(s - 1000));
@@ -131,8 +132,12 @@ TEST(PACKING_TARGET_SUITE, ARestoreSettledAgainFromItsStartKeepsAFiniteEstimate)
   p.steps = 93000;
   p.stage_steps = 1000;  // every grain stopped, settling again
   p.kinetic_ratio = 1e-7;
+  p.fast_grains = 3;
+  p.fast_grains_allowed = 10;
   e.update(p, 9300.0);
   const auto left = e.to_json()["steps_left"];
+  EXPECT_EQ(e.to_json()["fast_grains"], 3) << "the restore reports its fast grains";
+  EXPECT_EQ(e.to_json()["fast_grains_allowed"], 10);
   ASSERT_TRUE(left.is_number());
   EXPECT_LE(left.get<double>(), 1000.0);
   EXPECT_LE(e.eta_s(), 100.0 + 1e-9);  // 1000 steps at the run's 10 steps per wall second

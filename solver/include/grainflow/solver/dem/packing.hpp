@@ -26,7 +26,10 @@ struct PackingProgress {
   std::uint64_t stage_max_steps = 0;  // nor after
   double kinetic_ratio = 0.0;         // KE / (N m g d) now
   double kinetic_tolerance = 0.0;     // the stage ends once kinetic_ratio is below this (and min_steps done)
-  double sim_time = 0.0;              // simulated time of the packing (s)
+  // The restore only: the grains at the speed threshold or above now, and how many of them may be left
+  // when it ends (PackingConfig::fast_grain_share).
+  std::uint64_t fast_grains = 0, fast_grains_allowed = 0;
+  double sim_time = 0.0;  // simulated time of the packing (s)
 };
 
 struct PackingConfig;
