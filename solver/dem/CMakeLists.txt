@@ -15,6 +15,7 @@ target_sources(grainflow_solver PRIVATE
   engine_state.cpp
   grain_exchange.cpp
   packing.cpp
+  packing_checkpoint.cpp
   domain_cuts.cpp)
 # The force loop's schedule and its passes as one translation unit (the schedule can then inline them).
 option(GRAINFLOW_UNITY_FORCE_LOOP "compile the DEM force schedule and its passes as one translation unit" OFF)

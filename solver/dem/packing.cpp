@@ -99,27 +99,33 @@ namespace {
 class OneProcessPackingDem final : public PackingDem {
  public:
   OneProcessPackingDem(const PackingConfig& cfg, ParticleStore lattice)
-      : cfg_(cfg), engine_(packing_engine_config(cfg), packing_materials(cfg, true), std::move(lattice)) {}
-  void run(std::uint64_t steps) override { engine_.run(steps); }
-  double time() const override { return engine_.time(); }
-  double kinetic_energy() override { return engine_.kinetic_energy(); }
-  double max_speed() override { return engine_.max_speed(); }
-  std::uint64_t grains_faster_than(double speed) override { return engine_.grains_faster_than(speed); }
+      : cfg_(cfg),
+        engine_(std::make_unique<Engine>(packing_engine_config(cfg), packing_materials(cfg, true),
+                                         std::move(lattice))) {}
+  void run(std::uint64_t steps) override { engine_->run(steps); }
+  double time() const override { return engine_->time(); }
+  double kinetic_energy() override { return engine_->kinetic_energy(); }
+  double max_speed() override { return engine_->max_speed(); }
+  std::uint64_t grains_faster_than(double speed) override { return engine_->grains_faster_than(speed); }
   double total_mass() const override {
     double m = 0.0;
-    for (double mass : engine_.particles().mass) m += mass;
+    for (double mass : engine_->particles().mass) m += mass;
     return m;
   }
-  void set_materials(bool filling) override { engine_.set_materials(packing_materials(cfg_, filling)); }
+  void set_materials(bool filling) override { engine_->set_materials(packing_materials(cfg_, filling)); }
   void stop_grains() override {
-    ParticleStore& q = engine_.particles();
+    ParticleStore& q = engine_->particles();
     for (auto* v : {&q.vx, &q.vy, &q.vz, &q.wx, &q.wy, &q.wz}) std::fill(v->begin(), v->end(), 0.0);
   }
-  ParticleStore grains() override { return engine_.particles(); }
+  ParticleStore grains() override { return engine_->particles(); }
+  EngineState state() override { return engine_->capture_state(); }
+  void resume(const EngineState& state, bool filling) override {
+    engine_ = std::make_unique<Engine>(packing_engine_config(cfg_), packing_materials(cfg_, filling), state);
+  }
 
  private:
   const PackingConfig& cfg_;
-  Engine engine_;
+  std::unique_ptr<Engine> engine_;
 };
 
 }  // namespace
@@ -184,69 +190,129 @@ PackingResult pack_column(const PackingConfig& cfg) {
   const double g = physical_constants::gravity;
   const double ke_scale = eng.total_mass() * g * d;  // N m g d with m the mean grain mass
   PackingResult res;
-  std::uint64_t total_steps = 0;
+  using Stage = PackingCheckpoint::Stage;
+  using Moment = PackingConfig::CheckpointMoment;
+  Stage stage = Stage::fill;
+  std::uint64_t total_steps = 0, stage_start = 0, first_restore_steps = 0;
+  bool fill_ok = false;
+  if (cfg.resume_from) {
+    const PackingCheckpoint& c = *cfg.resume_from;
+    if (c.grains != placed)
+      throw std::invalid_argument("packing: the checkpoint holds " + std::to_string(c.grains) +
+                                  " grains, this column's lattice " + std::to_string(placed));
+    eng.resume(c.state, c.stage == Stage::fill);
+    stage = c.stage;
+    total_steps = c.total_steps;
+    stage_start = c.stage_steps;
+    res.fill_steps = c.fill_steps;
+    fill_ok = c.fill_settled;
+    first_restore_steps = c.first_restore_steps;
+    res.velocities_reset = stage == Stage::restore_after_stop;
+    res.resumed_at_step = c.total_steps;
+  }
+  auto save_checkpoint = [&](std::uint64_t stage_steps) {
+    PackingCheckpoint c;
+    c.stage = stage;
+    c.grains = placed;
+    c.stage_steps = stage_steps;
+    c.total_steps = total_steps;
+    c.fill_steps = res.fill_steps;
+    c.fill_settled = fill_ok;
+    c.first_restore_steps = first_restore_steps;
+    c.state = eng.state();
+    cfg.save_checkpoint(c);
+    ++res.checkpoints_written;
+  };
+  const bool checkpoints = cfg.checkpoint_due && cfg.save_checkpoint;
   // Grains allowed at the speed threshold or above when the restore ends (0 below 1 / fast_grain_share).
   const auto fast_allowed =
       static_cast<std::uint64_t>(std::floor(cfg.fast_grain_share * static_cast<double>(placed)));
-  auto settle = [&](std::uint64_t max_steps, std::uint64_t min_steps, bool check_speed) {
-    std::uint64_t done = 0;
-    while (done < max_steps && !res.cancelled) {
+  PackingProgress progress;
+  // One stage from `done` steps on: until settled (and min_steps done), max_steps, or a cancel.
+  auto settle = [&](std::uint64_t done, std::uint64_t max_steps, std::uint64_t min_steps) {
+    const bool check_speed = stage != Stage::fill;
+    while (done < max_steps) {
       eng.run(cfg.check_every);
       done += cfg.check_every;
       total_steps += cfg.check_every;
       const double ke = eng.kinetic_energy() / ke_scale;
       const std::uint64_t fast = check_speed ? eng.grains_faster_than(cfg.speed_tolerance) : 0;
-      if (cfg.should_stop) {
-        PackingProgress progress;
-        progress.stage = check_speed ? PackingProgress::Stage::restore : PackingProgress::Stage::fill;
-        progress.grains = placed;
-        progress.steps = total_steps;
-        progress.stage_steps = done;
-        progress.stage_min_steps = min_steps;
-        progress.stage_max_steps = max_steps;
-        progress.kinetic_ratio = ke;
-        progress.kinetic_tolerance = cfg.ke_tolerance;
-        progress.fast_grains = fast;
-        progress.fast_grains_allowed = fast_allowed;
-        progress.sim_time = eng.time();
-        if (cfg.should_stop(progress)) {
-          res.cancelled = true;
-          break;
-        }
+      const bool settled =
+          done >= min_steps && ke < cfg.ke_tolerance && (!check_speed || fast <= fast_allowed);
+      progress.stage = check_speed ? PackingProgress::Stage::restore : PackingProgress::Stage::fill;
+      progress.grains = placed;
+      progress.steps = total_steps;
+      progress.stage_steps = done;
+      progress.stage_min_steps = min_steps;
+      progress.stage_max_steps = max_steps;
+      progress.kinetic_ratio = ke;
+      progress.kinetic_tolerance = cfg.ke_tolerance;
+      progress.fast_grains = fast;
+      progress.fast_grains_allowed = fast_allowed;
+      progress.sim_time = eng.time();
+      if (cfg.should_stop && cfg.should_stop(progress)) {
+        res.cancelled = true;
+        // A checkpoint resumes with the next check's steps, so none where this check ended the stage.
+        if (checkpoints && !settled && done < max_steps && cfg.checkpoint_due(progress, Moment::cancel))
+          save_checkpoint(done);
+        break;
       }
       if (cfg.verbose)
         std::fprintf(stderr, "  packing: t = %.4f s, step %llu, KE/(N m g d) = %.3e\n", eng.time(),
                      static_cast<unsigned long long>(done), ke);
-      if (done >= min_steps && ke < cfg.ke_tolerance && (!check_speed || fast <= fast_allowed))
-        return std::pair{done, true};
+      if (settled) return std::pair{done, true};
+      if (checkpoints && done < max_steps && cfg.checkpoint_due(progress, Moment::check))
+        save_checkpoint(done);
     }
     return std::pair{done, false};
   };
-  // Filling: at least the free-fall time from the lattice top to the expected surface.
-  const double lattice_top = 0.5 * a + a * static_cast<double>(layers);
-  const double drop = std::max(lattice_top - cfg.column_height, d);
-  const auto min_fill = static_cast<std::uint64_t>(std::sqrt(2.0 * drop / g) / cfg.dt);
-  const auto [fill_steps, fill_ok] = settle(cfg.max_fill_steps, min_fill, false);
-  res.fill_steps = fill_steps;
-  eng.set_materials(false);  // restore mu and e
-  auto [restore_steps, restore_ok] = settle(cfg.restore_steps, cfg.check_every, true);
-  if (!restore_ok && !res.cancelled && eng.kinetic_energy() / ke_scale < cfg.ke_tolerance) {
-    // Settled but for a few grains still rolling: without rolling resistance (mu_r = 0) nothing stops a
-    // sphere rolling on the floor under a void of the pile (seen in a polydisperse column: a small grain at
-    // ~0.8 mm/s, w r = v). Stop every grain once and settle again: the rest check below then shows whether
-    // the column stays at rest on its own.
-    eng.stop_grains();
-    res.velocities_reset = true;
-    const auto [more_steps, ok] = settle(cfg.restore_steps, cfg.check_every, true);
+  auto stage_ends = [&](Stage next) {
+    stage = next;
+    if (checkpoints && cfg.checkpoint_due(progress, Moment::stage_end)) save_checkpoint(0);
+  };
+  auto cancelled_result = [&] {
+    res.particles = eng.grains();
+    return res;
+  };
+  if (stage == Stage::fill) {
+    // Filling: at least the free-fall time from the lattice top to the expected surface.
+    const double lattice_top = 0.5 * a + a * static_cast<double>(layers);
+    const double drop = std::max(lattice_top - cfg.column_height, d);
+    const auto min_fill = static_cast<std::uint64_t>(std::sqrt(2.0 * drop / g) / cfg.dt);
+    const auto [fill_steps, ok] = settle(stage_start, cfg.max_fill_steps, min_fill);
+    if (res.cancelled) return cancelled_result();
+    res.fill_steps = fill_steps;
+    fill_ok = ok;
+    eng.set_materials(false);  // restore mu and e
+    stage_start = 0;
+    stage_ends(Stage::restore);
+  }
+  bool restore_ok = false;
+  if (stage == Stage::restore) {
+    const auto [steps, ok] = settle(stage_start, cfg.restore_steps, cfg.check_every);
+    if (res.cancelled) return cancelled_result();
+    first_restore_steps = steps;
+    restore_ok = ok;
+    if (!ok && eng.kinetic_energy() / ke_scale < cfg.ke_tolerance) {
+      // Settled but for a few grains still rolling: without rolling resistance (mu_r = 0) nothing stops a
+      // sphere rolling on the floor under a void of the pile (seen in a polydisperse column: a small grain at
+      // ~0.8 mm/s, w r = v). Stop every grain once and settle again: the rest check below then shows whether
+      // the column stays at rest on its own.
+      eng.stop_grains();
+      res.velocities_reset = true;
+      stage_start = 0;
+      stage_ends(Stage::restore_after_stop);
+    }
+  }
+  std::uint64_t restore_steps = first_restore_steps;
+  if (stage == Stage::restore_after_stop) {
+    const auto [more_steps, ok] = settle(stage_start, cfg.restore_steps, cfg.check_every);
+    if (res.cancelled) return cancelled_result();
     restore_steps += more_steps;
     restore_ok = ok;
   }
   res.restore_steps = restore_steps;
-  res.settled = fill_ok && restore_ok && !res.cancelled;
-  if (res.cancelled) {
-    res.particles = eng.grains();
-    return res;
-  }
+  res.settled = fill_ok && restore_ok;
   res.final_kinetic_ratio = eng.kinetic_energy() / ke_scale;
   res.max_speed = eng.max_speed();
   res.fast_grains = eng.grains_faster_than(cfg.speed_tolerance);

@@ -74,8 +74,38 @@ std::optional<dem::ParticleStore> pack_fresh(const ScenarioSetup& setup, const d
   dem::PackingConfig watched = packing;
   watched.make_dem = options.packing_dem;
   const auto start = std::chrono::steady_clock::now();
-  auto last_report = start;
+  auto last_report = start, last_checkpoint = start;
+  const std::string key = packing_key(setup.spec, options.packing_dem ? options.packing_ranks : 1);
+  auto notice = [&](const std::string& m) {
+    if (options.on_notice) options.on_notice(m);
+  };
   PackingProgressEstimate estimate;
+  std::uint64_t steps0 = 0;  // the steps of the checkpoint this packing continues from
+  if (!options.packing_cache_dir.empty()) {
+    std::string why;
+    if (auto c = load_packing_checkpoint(options.packing_cache_dir, key, why)) {
+      steps0 = c->total_steps;
+      notice("the packing continues from its checkpoint at step " + std::to_string(steps0) + " (" +
+             (c->stage == dem::PackingCheckpoint::Stage::fill ? "fill" : "restore") + ")");
+      watched.resume_from = std::make_shared<const dem::PackingCheckpoint>(std::move(*c));
+    } else if (!why.empty()) {
+      notice("the packing checkpoint was not used (" + why + "): packing from the start");
+    }
+    const double interval =
+        options.packing_checkpoint_interval_s < 0.0 ? 600.0 : options.packing_checkpoint_interval_s;
+    watched.checkpoint_due = [&, interval](const dem::PackingProgress&,
+                                           dem::PackingConfig::CheckpointMoment m) {
+      const auto now = std::chrono::steady_clock::now();
+      const auto since = [&](auto t) { return std::chrono::duration<double>(now - t).count(); };
+      return m == dem::PackingConfig::CheckpointMoment::check ? since(last_checkpoint) >= interval
+                                                              : since(start) >= interval;
+    };
+    watched.save_checkpoint = [&](const dem::PackingCheckpoint& c) {
+      store_packing_checkpoint(options.packing_cache_dir, key, c);
+      last_checkpoint = std::chrono::steady_clock::now();
+    };
+  }
+  estimate.resumed_at(steps0);
   watched.should_stop = [&](const dem::PackingProgress& p) {
     const auto now = std::chrono::steady_clock::now();
     const double packing_s = std::chrono::duration<double>(now - start).count();
@@ -84,7 +114,8 @@ std::optional<dem::ParticleStore> pack_fresh(const ScenarioSetup& setup, const d
       last_report = now;
       // The packing's rate so far: every placed grain moves in every step of the fill and the restore.
       const double rate =
-          packing_s > 0.0 ? static_cast<double>(p.grains) * static_cast<double>(p.steps) / packing_s : 0.0;
+          packing_s > 0.0 ? static_cast<double>(p.grains) * static_cast<double>(p.steps - steps0) / packing_s
+                          : 0.0;
       Progress report{
           "packing", estimate.fraction(), 0.0, 0.0, setup.wall_s(), estimate.eta_s(), rate, nullptr, nullptr};
       report.packing = estimate.to_json();
@@ -100,14 +131,18 @@ std::optional<dem::ParticleStore> pack_fresh(const ScenarioSetup& setup, const d
                                std::to_string(packed.max_speed) + " m/s, " +
                                std::to_string(packed.fast_grains) + " grains at " +
                                std::to_string(watched.speed_tolerance) + " m/s or faster)");
-  const std::string key = packing_key(setup.spec, options.packing_dem ? options.packing_ranks : 1);
   const auto cache_dir = options.packing_cache_dir.empty()
                              ? std::filesystem::path(options.output).parent_path() / ".packing-tmp"
                              : options.packing_cache_dir;
   store_cached_packing(cache_dir, key, packed, setup.spec.grains.density);
   auto reloaded = load_cached_packing(cache_dir, key);
   if (!reloaded) throw std::runtime_error("cannot read back the packing written to " + cache_dir.string());
-  if (options.packing_cache_dir.empty()) std::filesystem::remove_all(cache_dir);
+  if (options.packing_cache_dir.empty()) {
+    std::filesystem::remove_all(cache_dir);
+  } else {
+    std::error_code ec;  // the packing is stored: its checkpoint has served
+    std::filesystem::remove(packing_checkpoint_path(cache_dir, key), ec);
+  }
   summary.phi0_achieved = packed.phi;
   summary.phi0_spread = packed.phi_spread;
   summary.phi0_min = packed.phi_min;

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <fstream>
+#include <iterator>
 
 #include <nlohmann/json.hpp>
 
@@ -11,6 +12,13 @@
 #include "grainflow/api/spec_io.hpp"
 
 namespace grainflow::run {
+
+namespace {
+std::string unique_suffix() {
+  static std::atomic<int> counter{0};
+  return ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+}
+}  // namespace
 
 std::string packing_key(const api::JobSpec& s, int ranks) {
   const nlohmann::json full = api::to_json(s);
@@ -56,8 +64,7 @@ std::optional<CachedPacking> load_cached_packing(const std::filesystem::path& di
 void store_cached_packing(const std::filesystem::path& dir, const std::string& key,
                           const dem::PackingResult& result, double density) {
   std::filesystem::create_directories(dir);
-  static std::atomic<int> counter{0};
-  const std::string unique = ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+  const std::string unique = unique_suffix();
   const auto data = dir / (key + ".packing"), meta = dir / (key + ".json");
   const auto data_tmp = dir / (key + ".packing" + unique), meta_tmp = dir / (key + ".json" + unique);
   dem::save_packing(data_tmp.string(), result.particles, density);
@@ -77,6 +84,48 @@ void store_cached_packing(const std::filesystem::path& dir, const std::string& k
   // Data first, metadata second: a reader that finds the metadata finds the data it describes.
   std::filesystem::rename(data_tmp, data);
   std::filesystem::rename(meta_tmp, meta);
+}
+
+std::filesystem::path packing_checkpoint_path(const std::filesystem::path& dir, const std::string& key) {
+  return dir / (key + ".packing-checkpoint");
+}
+
+void store_packing_checkpoint(const std::filesystem::path& dir, const std::string& key,
+                              const dem::PackingCheckpoint& checkpoint) {
+  std::filesystem::create_directories(dir);
+  const auto path = packing_checkpoint_path(dir, key);
+  const auto tmp = std::filesystem::path(path.string() + unique_suffix());
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    const std::string bytes = dem::encode_packing_checkpoint(checkpoint);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.flush();
+    if (!out) {
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw std::runtime_error("cannot write the packing checkpoint " + tmp.string());
+    }
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+std::optional<dem::PackingCheckpoint> load_packing_checkpoint(const std::filesystem::path& dir,
+                                                              const std::string& key, std::string& why) {
+  why.clear();
+  const auto path = packing_checkpoint_path(dir, key);
+  if (!std::filesystem::exists(path)) return std::nullopt;
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  if (!in.good() && !in.eof()) {
+    why = "cannot read " + path.string();
+    return std::nullopt;
+  }
+  try {
+    return dem::decode_packing_checkpoint(bytes, path.string());
+  } catch (const dem::StateFormatError& e) {
+    why = e.what();
+    return std::nullopt;
+  }
 }
 
 }  // namespace grainflow::run

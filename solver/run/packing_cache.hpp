@@ -25,4 +25,14 @@ std::optional<CachedPacking> load_cached_packing(const std::filesystem::path& di
 void store_cached_packing(const std::filesystem::path& dir, const std::string& key,
                           const dem::PackingResult& result, double density);
 
+// The checkpoint of a packing still under way (dem::PackingCheckpoint), <key>.packing-checkpoint beside the
+// packing it will become; written as the packing is (a unique temporary file renamed into place), so a reader
+// sees the old checkpoint or the new one, never a part. A run with the same key continues from it.
+std::filesystem::path packing_checkpoint_path(const std::filesystem::path& dir, const std::string& key);
+void store_packing_checkpoint(const std::filesystem::path& dir, const std::string& key,
+                              const dem::PackingCheckpoint& checkpoint);
+// None there: nullopt. An unreadable, truncated or corrupt one: nullopt and `why` says what is wrong.
+std::optional<dem::PackingCheckpoint> load_packing_checkpoint(const std::filesystem::path& dir,
+                                                              const std::string& key, std::string& why);
+
 }  // namespace grainflow::run

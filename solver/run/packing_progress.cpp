@@ -39,7 +39,8 @@ void PackingProgressEstimate::update(const dem::PackingProgress& p, double wall_
   }
   const double done = static_cast<double>(p.steps), left = static_cast<double>(steps_left_);
   fraction_ = std::max(fraction_, done + left > 0.0 ? done / (done + left) : 0.0);
-  eta_s_ = done > 0.0 ? wall_s / done * left : 0.0;
+  const double done_here = done - static_cast<double>(steps0_);
+  eta_s_ = done_here > 0.0 ? wall_s / done_here * left : 0.0;
 }
 
 nlohmann::json PackingProgressEstimate::to_json() const {

@@ -13,7 +13,10 @@ namespace grainflow::run {
 
 class PackingProgressEstimate {
  public:
+  // `wall_s`: the wall time of this process's part of the packing, whose steps start at the steps set by
+  // resumed_at() (a packing continued from its checkpoint; 0 by default).
   void update(const dem::PackingProgress& p, double wall_s);
+  void resumed_at(std::uint64_t steps) { steps0_ = steps; }
   // Fraction of the packing's estimated steps done, 0..1: 0 until the decay rate is first known, then the
   // largest estimate so far (it holds while the energy rises again, as when a new layer of grains lands).
   double fraction() const { return fraction_; }
@@ -30,6 +33,7 @@ class PackingProgressEstimate {
   double fraction_ = 0.0, eta_s_ = 0.0;
   bool known_ = false;
   std::uint64_t steps_left_ = 0;
+  std::uint64_t steps0_ = 0;
 };
 
 }  // namespace grainflow::run

@@ -56,6 +56,8 @@ enum Op : std::int64_t {
   kPackMaterials = 24,  // arg: 1 the fill's materials, 0 the true ones
   kPackStop = 25,       // every grain at rest
   kPackFast = 26,       // arg: a speed, the bits of the double; how many grains move that fast or faster
+  kPackState = 27,      // gather_state() on rank 0, for a checkpoint
+  kPackResume = 28,     // from a checkpoint's state on rank 0; arg: 1 the fill's materials, 0 the true ones
   // The coupling of a collapse with water or air (kCreate's arg bit 1: the DEM on the fluid's boxes):
   kCoupledStart = 31,    // arg 1: resuming; rank 0's whole-grid fluid scattered, then the coupling made
   kCoupledAdvance = 32,  // then a broadcast of {t, max_dt}
@@ -506,6 +508,18 @@ class RankPackingDem final : public dem::PackingDem {
     });
     return all;
   }
+  dem::EngineState state() override {
+    send(control_, kPackState);
+    return collective(control_, [&] { return dem_->gather_state(); });
+  }
+  void resume(const dem::EngineState& state, bool filling) override {
+    send(control_, kPackResume, filling ? 1 : 0);
+    dem_.reset();
+    dem_ = collective(control_, [&] {
+      return std::make_unique<parallel::DistributedDem>(control_, dem::packing_engine_config(cfg_),
+                                                        dem::packing_materials(cfg_, filling), state);
+    });
+  }
 
  private:
   MPI_Comm control_;
@@ -653,6 +667,15 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
         case kPackStop:
           dem->stop_grains();
           break;
+        case kPackState:
+          dem->gather_state();
+          break;
+        case kPackResume:
+          dem.reset();
+          dem = std::make_unique<parallel::DistributedDem>(control, dem::packing_engine_config(packing),
+                                                           dem::packing_materials(packing, c[1] != 0),
+                                                           dem::EngineState{});
+          break;
         case kFluidCreate:
           fluid.reset();
           fluid = std::make_unique<FluidBoxes>(control, tank_fluid_config(spec), asked_rank_grid(spec));
@@ -680,7 +703,7 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
     } catch (const dem::ParticleLostError& e) {
       if (c[0] != kRun && c[0] != kCoupledAdvance) abort_run(control, "a rank", e.what());
     } catch (const std::invalid_argument& e) {
-      if (c[0] != kCreate && c[0] != kFluidCreate && c[0] != kPackCreate)
+      if (c[0] != kCreate && c[0] != kFluidCreate && c[0] != kPackCreate && c[0] != kPackResume)
         abort_run(control, "a rank", e.what());
     } catch (const std::exception& e) {
       abort_run(control, "a rank", e.what());

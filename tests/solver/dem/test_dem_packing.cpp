@@ -118,6 +118,8 @@ class WithRattlers final : public PackingDem {
   void set_materials(bool filling) override { dem_->set_materials(filling); }
   void stop_grains() override { dem_->stop_grains(); }
   ParticleStore grains() override { return dem_->grains(); }
+  EngineState state() override { return dem_->state(); }
+  void resume(const EngineState& state, bool filling) override { dem_->resume(state, filling); }
 
  private:
   std::unique_ptr<PackingDem> dem_;
@@ -166,6 +168,116 @@ TEST(DemPacking, TheRestoreEndsWithAShareOfTheGrainsStillAboveTheSpeedThreshold)
   EXPECT_LT(rest_speed, 1e-3);
   cfg.fast_grain_share = 0.02;
   EXPECT_THROW(pack_column(cfg), std::invalid_argument);
+}
+
+namespace {
+
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+}  // namespace
+
+// A packing continued from any of its checkpoints is bitwise the packing it was cut from: checkpoints at a
+// check of the fill, at the fill's end, at a check of the first settle, at its end (every grain stopped) and
+// at a check of the second settle, each through the binary format. The rattler of the test above holds the
+// every-grain restore to both settles, so that every stage is cut.
+TEST(DemPacking, APackingContinuedFromItsCheckpointIsBitwiseTheUncutOne) {
+  PackingConfig cfg = small_column(kL0, kH0);
+  cfg.restore_steps = 3000;
+  cfg.fast_grain_share = 0.0;
+  cfg.make_dem = [](const PackingConfig& c, ParticleStore lattice) -> std::unique_ptr<PackingDem> {
+    return std::make_unique<WithRattlers>(one_process_packing_dem(c, std::move(lattice)), 1);
+  };
+  using Stage = PackingCheckpoint::Stage;
+  using Moment = PackingConfig::CheckpointMoment;
+  struct Cut {
+    Moment moment;
+    Stage stage;
+    std::string bytes;
+  };
+  std::vector<Cut> cuts;
+  Moment moment = Moment::check;
+  cfg.checkpoint_due = [&](const PackingProgress&, Moment m) {
+    moment = m;
+    return true;
+  };
+  cfg.save_checkpoint = [&](const PackingCheckpoint& c) {
+    cuts.push_back({moment, c.stage, encode_packing_checkpoint(c)});
+  };
+  const PackingResult uncut = pack_column(cfg);
+  ASSERT_TRUE(uncut.velocities_reset);  // both settles ran
+  EXPECT_EQ(uncut.checkpoints_written, cuts.size());
+  auto pick = [&](Moment m, Stage s, bool last) -> const Cut* {
+    const Cut* found = nullptr;
+    for (const Cut& c : cuts)
+      if (c.moment == m && c.stage == s && (!found || last)) found = &c;
+    return found;
+  };
+  const Cut* chosen[] = {
+      pick(Moment::check, Stage::fill, false), pick(Moment::stage_end, Stage::restore, false),
+      pick(Moment::check, Stage::restore, true), pick(Moment::stage_end, Stage::restore_after_stop, false),
+      pick(Moment::check, Stage::restore_after_stop, false)};
+  cfg.checkpoint_due = nullptr;
+  cfg.save_checkpoint = nullptr;
+  for (const Cut* cut : chosen) {
+    ASSERT_NE(cut, nullptr);
+    auto c = std::make_shared<const PackingCheckpoint>(decode_packing_checkpoint(cut->bytes));
+    cfg.resume_from = c;
+    cfg.threads = 1;  // and on another thread count
+    const PackingResult resumed = pack_column(cfg);
+    SCOPED_TRACE("continued from step " + std::to_string(c->total_steps) + ", stage " +
+                 std::to_string(static_cast<int>(c->stage)));
+    EXPECT_EQ(resumed.resumed_at_step, c->total_steps);
+    EXPECT_EQ(resumed.fill_steps, uncut.fill_steps);
+    EXPECT_EQ(resumed.restore_steps, uncut.restore_steps);
+    EXPECT_EQ(resumed.settled, uncut.settled);
+    EXPECT_EQ(resumed.velocities_reset, uncut.velocities_reset);
+    EXPECT_EQ(resumed.final_kinetic_ratio, uncut.final_kinetic_ratio);
+    EXPECT_EQ(resumed.rest_max_speed, uncut.rest_max_speed);
+    EXPECT_EQ(resumed.phi, uncut.phi);
+    EXPECT_EQ(resumed.particles.id, uncut.particles.id);
+    for (auto field : {&ParticleStore::x, &ParticleStore::y, &ParticleStore::z, &ParticleStore::vx,
+                       &ParticleStore::vy, &ParticleStore::vz, &ParticleStore::wx})
+      EXPECT_TRUE(same_bits(resumed.particles.*field, uncut.particles.*field));
+  }
+  std::printf("%zu grains: %zu checkpoints (fill %llu, restore %llu steps), five continued bitwise\n",
+              uncut.particles.size(), cuts.size(), static_cast<unsigned long long>(uncut.fill_steps),
+              static_cast<unsigned long long>(uncut.restore_steps));
+  // A checkpoint of another column is refused by name.
+  PackingConfig other = cfg;
+  other.column_length = 0.5 * kL0;
+  EXPECT_THROW(pack_column(other), std::invalid_argument);
+}
+
+// The checkpoint's binary format rejects a truncated, corrupt or foreign block with a StateFormatError.
+TEST(DemPacking, APackingCheckpointThatIsTruncatedOrCorruptIsRefused) {
+  PackingConfig cfg = small_column(0.006, 0.004);
+  cfg.max_fill_steps = 2000;
+  cfg.restore_steps = 1000;
+  PackingCheckpoint c;
+  cfg.checkpoint_due = [](const PackingProgress& p, PackingConfig::CheckpointMoment) {
+    return p.stage == PackingProgress::Stage::fill;
+  };
+  cfg.save_checkpoint = [&](const PackingCheckpoint& cut) { c = cut; };
+  const PackingResult r = pack_column(cfg);
+  ASSERT_EQ(r.checkpoints_written, 2u);  // the fill's one check before its last, and the fill's end
+  c.fill_steps = 7000;                   // values to find again
+  c.fill_settled = true;
+  const std::string bytes = encode_packing_checkpoint(c);
+  const PackingCheckpoint back = decode_packing_checkpoint(bytes);
+  EXPECT_EQ(back.stage, PackingCheckpoint::Stage::restore);
+  EXPECT_EQ(back.total_steps, 2000u);
+  EXPECT_EQ(back.stage_steps, 0u);
+  EXPECT_EQ(back.fill_steps, 7000u);
+  EXPECT_TRUE(back.fill_settled);
+  EXPECT_EQ(back.grains, r.particles.size());
+  EXPECT_EQ(encode_packing_checkpoint(back), bytes);
+  EXPECT_THROW(decode_packing_checkpoint(bytes.substr(0, bytes.size() - 9)), StateFormatError);
+  std::string flipped = bytes;
+  flipped[40] ^= 0x10;
+  EXPECT_THROW(decode_packing_checkpoint(flipped), StateFormatError);
+  EXPECT_THROW(decode_packing_checkpoint(encode_engine_state(c.state)), StateFormatError);
 }
 
 TEST(DemPacking, SaveLoadRoundTrip) {

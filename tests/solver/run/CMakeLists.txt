@@ -2,6 +2,7 @@
 grainflow_add_gtest(NAME test_job_runner LABEL integration TIMEOUT 900 SOURCES test_job_runner.cpp
                     LIBS grainflow_run)
 target_compile_definitions(test_job_runner PRIVATE GRAINFLOW_TEST_CACHE="${CMAKE_BINARY_DIR}/test-packing-cache")
+target_include_directories(test_job_runner PRIVATE ${PROJECT_SOURCE_DIR}/solver/run)
 # Checkpoints: the file format and store (unit), and stop/resume against uninterrupted runs (verification).
 grainflow_add_gtest(NAME test_checkpoint LABEL unit SOURCES test_checkpoint.cpp LIBS grainflow_run)
 target_include_directories(test_checkpoint PRIVATE ${PROJECT_SOURCE_DIR}/solver/run)

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include <gtest/gtest.h>
 
@@ -14,6 +16,7 @@
 #include "grainflow/api/spec_io.hpp"
 #include "grainflow/solver/io/result_file.hpp"
 #include "grainflow/solver/run/job_runner.hpp"
+#include "packing_cache.hpp"
 
 namespace grainflow::run {
 namespace {
@@ -151,6 +154,69 @@ TEST(JobRunner, CancellationStopsWithinASecondAndKeepsThePartialResult) {
   io::ResultReader r(out);
   EXPECT_EQ(r.string_attribute("status"), "cancelled");
   EXPECT_GE(r.series("T").size(), 1u);
+  std::filesystem::remove(out);
+}
+
+// A packing cut by a cancel in its restore leaves its checkpoint in the packing cache; the next run of the
+// same spec continues from it, says so, removes it once the packing is stored, and stores bitwise the packing
+// of a run that was never cut (the same bytes in the cache file).
+TEST(JobRunner, APackingCutByACancelContinuesFromItsCheckpoint) {
+  const auto spec = tiny("D1", 0.05);
+  const auto cut_cache = temp_file("cut-cache"), uncut_cache = temp_file("uncut-cache");
+  const auto out = temp_file("cut.h5");
+  std::filesystem::remove_all(cut_cache);
+  std::filesystem::remove_all(uncut_cache);
+  std::atomic<bool> cancel{false};
+  auto options = options_for(out);
+  options.packing_cache_dir = cut_cache;
+  options.packing_checkpoint_interval_s = 0.0;  // at every check
+  options.progress_interval_s = 0.0;
+  options.cancel = &cancel;
+  options.on_progress = [&](const Progress& p) {
+    if (p.packing.is_object() && p.packing.value("stage", "") == "restore") cancel = true;
+  };
+  const auto cut = run_job(spec, options);
+  EXPECT_EQ(cut.status, "cancelled");
+  const std::string key = packing_key(spec);
+  const auto checkpoint = cut_cache / (key + ".packing-checkpoint");
+  ASSERT_TRUE(std::filesystem::exists(checkpoint));
+  EXPECT_FALSE(std::filesystem::exists(cut_cache / (key + ".packing")));
+
+  std::vector<std::string> notices;
+  options.cancel = nullptr;
+  options.on_progress = nullptr;
+  options.on_notice = [&](const std::string& m) { notices.push_back(m); };
+  const auto resumed = run_job(spec, options);
+  EXPECT_EQ(resumed.status, "succeeded");
+  ASSERT_EQ(notices.size(), 1u);
+  EXPECT_NE(notices[0].find("continues from its checkpoint at step"), std::string::npos) << notices[0];
+  EXPECT_FALSE(std::filesystem::exists(checkpoint));
+
+  auto uncut_options = options_for(out);
+  uncut_options.packing_cache_dir = uncut_cache;
+  const auto uncut = run_job(spec, uncut_options);
+  EXPECT_EQ(uncut.status, "succeeded");
+  EXPECT_EQ(resumed.phi0_achieved, uncut.phi0_achieved);
+  auto bytes = [](const std::filesystem::path& f) {
+    std::ifstream in(f, std::ios::binary);
+    return std::string{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  };
+  const std::string a = bytes(cut_cache / (key + ".packing")), b = bytes(uncut_cache / (key + ".packing"));
+  EXPECT_GT(a.size(), 1000u);
+  EXPECT_TRUE(a == b) << "the continued packing differs from the uncut one";
+  // A damaged checkpoint is not used: the packing starts again, with a notice saying why.
+  std::filesystem::remove(cut_cache / (key + ".packing"));
+  std::filesystem::remove(cut_cache / (key + ".json"));
+  { std::ofstream(checkpoint, std::ios::binary) << "GFPACKCK and nothing else"; }
+  notices.clear();
+  options.packing_checkpoint_interval_s = 600.0;
+  const auto again = run_job(spec, options);
+  EXPECT_EQ(again.status, "succeeded");
+  ASSERT_EQ(notices.size(), 1u);
+  EXPECT_NE(notices[0].find("was not used"), std::string::npos) << notices[0];
+  EXPECT_EQ(again.phi0_achieved, uncut.phi0_achieved);
+  std::filesystem::remove_all(cut_cache);
+  std::filesystem::remove_all(uncut_cache);
   std::filesystem::remove(out);
 }
 

@@ -482,7 +482,8 @@ TEST(RunOnRanks, ADamBreakCheckpointMovesBetweenTheRanksAndOneProcess) {
 // another packing of the same column, not the one-process one grain by grain: asserted are the grain count,
 // a settled column, and its interior solid fraction within 0.005 of the one-process packing's (the fill's
 // seed-to-seed scale is +-0.003, docs/dem.md "Packing"). It is cached under the ranks' key: a second run on
-// the ranks reuses it, and the one-process packing's key still finds nothing there.
+// the ranks reuses it, and the one-process packing's key still finds nothing there. Cut by a cancel and
+// continued from its checkpoint, it is another packing of the column too.
 TEST(RunOnRanks, APackingOnTheRanksMatchesTheOneProcessPacking) {
   if (world_size() != 2) GTEST_SKIP() << "run on 2 ranks only (a packing takes a minute)";
   const api::JobSpec spec = tiny_d1(false, 1, 0.05);
@@ -495,16 +496,47 @@ TEST(RunOnRanks, APackingOnTheRanksMatchesTheOneProcessPacking) {
     phi_one = s.phi0_achieved;
     grains_one = s.grains;
   });
+  // Cut by a cancel in its restore (a checkpoint at every check, the engine state gathered on rank 0), then
+  // continued on the ranks from the checkpoint; and the same packing uncut, in a cache of its own.
+  RunOptions cut = options_for("pack-ranks-cut");
+  cut.packing_cache_dir = work_dir() / "packing-on-ranks";
+  cut.packing_checkpoint_interval_s = 0.0;
+  cut.progress_interval_s = 0.0;
+  std::atomic<bool> cancel{false};
+  cut.cancel = &cancel;
+  cut.on_progress = [&](const Progress& p) {
+    if (p.packing.is_object() && p.packing.value("stage", "") == "restore") cancel = true;
+  };
+  RunOptions uncut = options_for("pack-ranks-uncut");
+  uncut.packing_cache_dir = work_dir() / "packing-on-ranks-uncut";
+  on_root([&] {
+    std::filesystem::remove_all(cut.packing_cache_dir);
+    std::filesystem::remove_all(uncut.packing_cache_dir);
+  });
+  const auto cancelled = run_job_on_ranks(MPI_COMM_WORLD, spec, cut);
   RunOptions fresh = options_for("pack-ranks");
-  fresh.packing_cache_dir = work_dir() / "packing-on-ranks";
+  fresh.packing_cache_dir = cut.packing_cache_dir;
+  std::vector<std::string> notices;
+  fresh.on_notice = [&](const std::string& m) { notices.push_back(m); };
   const auto packed = run_job_on_ranks(MPI_COMM_WORLD, spec, fresh);
+  const auto whole = run_job_on_ranks(MPI_COMM_WORLD, spec, uncut);
   RunOptions again = options_for("pack-ranks-again");
   again.packing_cache_dir = fresh.packing_cache_dir;
   const auto reused = run_job_on_ranks(MPI_COMM_WORLD, spec, again);
   if (world_rank() != 0) return;
-  ASSERT_TRUE(packed && reused);
+  ASSERT_TRUE(cancelled && packed && whole && reused);
+  EXPECT_EQ(cancelled->status, "cancelled");
   EXPECT_EQ(packed->status, "succeeded");
+  ASSERT_EQ(notices.size(), 1u);
+  EXPECT_NE(notices[0].find("continues from its checkpoint"), std::string::npos) << notices[0];
   EXPECT_FALSE(packed->packing_from_cache);
+  // Not bitwise the uncut packing: the ranks continue from the gathered state in the (cell, id) order of a
+  // fresh decomposition, not in the slot order the uncut run had reached since its last migration, so a
+  // grain's force terms are added in another order (docs/parallel.md "Determinism"). Measured here: the
+  // phi0 of the two differ by 1e-16. Asserted, as for the uncut one: phi0 within 0.005 of the one process's.
+  std::printf("[ cut and continued on the ranks ] %s: phi0 %.17g, uncut %.17g\n", notices[0].c_str(),
+              packed->phi0_achieved, whole->phi0_achieved);
+  EXPECT_NEAR(whole->phi0_achieved, phi_one, 0.005);
   EXPECT_EQ(packed->grains, grains_one);
   for (const std::string& w : packed->warnings) EXPECT_EQ(w.find("did not settle"), std::string::npos) << w;
   std::printf("[ packing on %d ranks ] phi0 %.4f (one process %.4f), packing wall %.1f s\n", world_size(),

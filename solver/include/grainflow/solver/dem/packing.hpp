@@ -11,6 +11,7 @@
 
 #include "grainflow/solver/dem/engine.hpp"
 #include "grainflow/solver/dem/material.hpp"
+#include "grainflow/solver/dem/packing_checkpoint.hpp"
 #include "grainflow/solver/dem/particles.hpp"
 
 namespace grainflow::dem {
@@ -51,6 +52,10 @@ class PackingDem {
   virtual void stop_grains() = 0;
   // Every grain (one process: the engine's slot order; on ranks: id order).
   virtual ParticleStore grains() = 0;
+  // The whole dynamic state, for a checkpoint (on ranks: gathered on rank 0).
+  virtual EngineState state() = 0;
+  // Continue from a checkpoint's state, with the fill's materials (`filling`) or the true ones.
+  virtual void resume(const EngineState& state, bool filling) = 0;
 };
 // The DEM of a packing from its configuration and the grains on the insertion lattice (packing_engine_config,
 // packing_materials(cfg, true)).
@@ -105,6 +110,19 @@ struct PackingConfig {
   std::function<bool(const PackingProgress& progress)> should_stop;
   // The DEM that settles the grains; empty: one process's Engine (one_process_packing_dem).
   MakePackingDem make_dem;
+  // Checkpoints (packing_checkpoint.hpp), for a packing of hours that a crash, a cancel or a restart must not
+  // lose. checkpoint_due is asked at every check that does not end its stage (moment check), at the end of
+  // the fill and of the first settle when a second follows (stage_end), and when should_stop cancels at a
+  // check that does not end its stage (cancel); when it says yes, save_checkpoint is handed one. Both
+  // empty: none.
+  enum class CheckpointMoment { check, stage_end, cancel };
+  std::function<bool(const PackingProgress& progress, CheckpointMoment moment)> checkpoint_due;
+  std::function<void(const PackingCheckpoint& checkpoint)> save_checkpoint;
+  // Continue from this checkpoint instead of from the lattice (throws std::invalid_argument when its grain
+  // count is not the lattice's). One process: bitwise the packing it was cut from, on any thread count. On
+  // ranks: another packing of the column, the same to rounding at first (the ranks continue in the slot
+  // order of a fresh decomposition, not the one the cut run had reached).
+  std::shared_ptr<const PackingCheckpoint> resume_from;
 };
 
 struct PhiSample {
@@ -134,6 +152,9 @@ struct PackingResult {
   std::uint64_t fast_grains = 0;     // grains at speed_tolerance or faster at the end
   double rest_max_speed =
       0.0;  // max grain speed after rest_check_steps more steps (same engine, gate closed)
+  // Continued from PackingConfig::resume_from: the steps it had done (0: packed from the lattice).
+  std::uint64_t resumed_at_step = 0;
+  std::uint64_t checkpoints_written = 0;
 };
 
 // Engine configuration of the filled tank (gate closed at x = l0); also used to continue from a packing.

@@ -40,8 +40,14 @@ struct Progress {
 struct RunOptions {
   std::filesystem::path output;             // result file (written as <output>.partial, then renamed)
   std::filesystem::path packing_cache_dir;  // "" = pack every time
-  int threads = 0;                          // 0 = the spec's numerics.threads (0 there = all cores)
-  double progress_interval_s = 1.0;         // wall time between progress reports
+  // Checkpoints of a packing under way (dem::PackingCheckpoint), in packing_cache_dir beside the packing it
+  // becomes (none without a cache directory): one every packing_checkpoint_interval_s of wall time (< 0: the
+  // default, 600 s; 0: at every check), one at the end of the fill and of the first settle and one at a
+  // cancel once the packing has run that long. A run of the same packing continues from it (with a notice);
+  // it is removed once the packing is stored.
+  double packing_checkpoint_interval_s = -1.0;
+  int threads = 0;                   // 0 = the spec's numerics.threads (0 there = all cores)
+  double progress_interval_s = 1.0;  // wall time between progress reports
   std::function<void(const Progress&)> on_progress;
   const std::atomic<bool>* cancel = nullptr;  // checked between engine chunks and CFD steps (<< 1 s)
 
