@@ -925,6 +925,19 @@ std::vector<std::string> error_lines(unsigned status, const std::string& body) {
   return lines;
 }
 
+std::string packing_text(const json& packing) {
+  if (!packing.is_object()) return "";
+  std::ostringstream os;
+  os << str(packing, "stage") << ", " << packing.value("grains", 0) << " grains, KE " << std::scientific
+     << std::setprecision(1) << packing.value("kinetic_ratio", 0.0) << " / "
+     << packing.value("kinetic_tolerance", 0.0);
+  const auto fast = packing.find("fast_grains"), allowed = packing.find("fast_grains_allowed");
+  if (fast != packing.end() && fast->is_number_integer() && allowed != packing.end() &&
+      allowed->is_number_integer())  // the restore: the grains still above the speed threshold
+    os << ", fast grains " << fast->get<std::uint64_t>() << " / " << allowed->get<std::uint64_t>();
+  return os.str();
+}
+
 std::string ranks_text(const json& ranks) {
   if (!ranks.is_object()) return "";
   std::ostringstream os;
@@ -945,13 +958,7 @@ std::string progress_text(const json& job) {
      << 100.0 * p.value("fraction", 0.0) << "%";
   const json k = p.contains("packing") ? p["packing"] : json();
   if (k.is_object()) {  // the packing phase: its settling energy against the threshold that ends it
-    os << "  " << str(k, "stage") << ", " << k.value("grains", 0) << " grains, KE " << std::scientific
-       << std::setprecision(1) << k.value("kinetic_ratio", 0.0) << " / " << k.value("kinetic_tolerance", 0.0)
-       << std::fixed;
-    const auto fast = k.find("fast_grains"), allowed = k.find("fast_grains_allowed");
-    if (fast != k.end() && fast->is_number_integer() && allowed != k.end() && allowed->is_number_integer())
-      os << ", fast grains " << fast->get<std::uint64_t>() << " / " << allowed->get<std::uint64_t>();
-    os << "  ETA ";
+    os << "  " << packing_text(k) << "  ETA ";
   } else
     os << "  T " << std::setprecision(2) << p.value("T", 0.0) << "  ETA ";
   const double eta = p.value("eta_s", 0.0);

@@ -47,6 +47,9 @@ std::vector<std::string> error_lines(unsigned status, const std::string& body);
 std::string progress_text(const nlohmann::json& job);
 // "4 ranks (2 x 2), imbalance 1.03" from a progress object's `ranks` (the imbalance: a collapse's grains).
 std::string ranks_text(const nlohmann::json& ranks);
+// "restore, 1087081 grains, KE 2.4e-05 / 1.0e-05, fast grains 37 / 10" from a progress object's `packing`
+// (the fast grains in the restore only), for `grainflow jobs` and `grainflow run`'s line.
+std::string packing_text(const nlohmann::json& packing);
 // A 30-character bar "[########......................]".
 std::string progress_bar(double fraction, int width = 30);
 // The series reply {"series": {name: [..]}, "units": {name: unit}} as CSV: a header "name [unit]" and one

@@ -55,14 +55,7 @@ void print_progress(const run::Progress& p, bool json, bool tty) {
   std::ostringstream line;
   line << std::fixed << std::setprecision(1) << p.phase << " " << std::setw(5) << 100.0 * p.fraction << "%";
   if (p.packing.is_object()) {  // the fill's settling energy against the threshold that ends it
-    line << "  " << p.packing.value("stage", "") << ", " << p.packing.value("grains", 0) << " grains, KE "
-         << std::setprecision(1) << std::scientific << p.packing.value("kinetic_ratio", 0.0) << " / "
-         << p.packing.value("kinetic_tolerance", 0.0) << std::fixed;
-    const auto fast = p.packing.find("fast_grains"), allowed = p.packing.find("fast_grains_allowed");
-    if (fast != p.packing.end() && fast->is_number_integer() && allowed != p.packing.end() &&
-        allowed->is_number_integer())  // the restore: the grains still above the speed threshold
-      line << ", fast grains " << fast->get<std::uint64_t>() << " / " << allowed->get<std::uint64_t>();
-    line << "  wall " << std::setprecision(0) << p.wall_s << " s  ETA "
+    line << "  " << packing_text(p.packing) << "  wall " << std::setprecision(0) << p.wall_s << " s  ETA "
          << (p.eta_s > 0.0 ? std::to_string(std::lround(p.eta_s)) + " s" : "unknown");
   } else if (p.phase == "packing") {  // the phase's start: the cache is read, or the fill starts
     line << "  wall " << std::setprecision(0) << p.wall_s << " s";
