@@ -97,9 +97,12 @@ void store_packing_checkpoint(const std::filesystem::path& dir, const std::strin
   const auto tmp = std::filesystem::path(path.string() + unique_suffix());
   {
     std::ofstream out(tmp, std::ios::binary);
-    const std::string bytes = dem::encode_packing_checkpoint(checkpoint);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
+    try {
+      dem::write_packing_checkpoint(out, checkpoint);
+      out.flush();
+    } catch (const std::exception&) {
+      out.setstate(std::ios::failbit);
+    }
     if (!out) {
       std::error_code ec;
       std::filesystem::remove(tmp, ec);

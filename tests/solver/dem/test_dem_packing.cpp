@@ -276,7 +276,10 @@ TEST(DemPacking, APackingCheckpointThatIsTruncatedOrCorruptIsRefused) {
   EXPECT_THROW(decode_packing_checkpoint(bytes.substr(0, bytes.size() - 9)), StateFormatError);
   std::string flipped = bytes;
   flipped[40] ^= 0x10;
-  EXPECT_THROW(decode_packing_checkpoint(flipped), StateFormatError);
+  EXPECT_THROW(decode_packing_checkpoint(flipped), StateFormatError);  // in the header block
+  flipped = bytes;
+  flipped[bytes.size() - 20] ^= 0x10;
+  EXPECT_THROW(decode_packing_checkpoint(flipped), StateFormatError);  // in the engine state's block
   EXPECT_THROW(decode_packing_checkpoint(encode_engine_state(c.state)), StateFormatError);
 }
 

@@ -3,10 +3,13 @@
 // the stage it was in, the steps done, and the whole engine state (engine_state.hpp). pack_column() given one
 // (PackingConfig::resume_from) continues from it and produces bitwise the packing it was cut from.
 //
-// Binary format (version kPackingCheckpointVersion = 1), the envelope of binary_io.hpp with magic "GFPACKCK":
-// u8 stage, u64 grains, u64 stage_steps, u64 total_steps, u64 fill_steps, u8 fill_settled,
-// u64 first_restore_steps, then the sealed engine state.
+// Binary format (version kPackingCheckpointVersion = 1): two sealed blocks (the envelope of binary_io.hpp),
+// one after the other. The first, magic "GFPACKCK": u8 stage, u64 grains, u64 stage_steps, u64 total_steps,
+// u64 fill_steps, u8 fill_settled, u64 first_restore_steps. The second: the engine state (engine_state.hpp).
+// Two blocks rather than one around both, so that writing a million-grain state costs one encoded copy of
+// it, not three.
 #include <cstdint>
+#include <iosfwd>
 #include <string>
 #include <string_view>
 
@@ -31,6 +34,7 @@ struct PackingCheckpoint {
 };
 
 std::string encode_packing_checkpoint(const PackingCheckpoint& c);
+void write_packing_checkpoint(std::ostream& out, const PackingCheckpoint& c);
 // Throws StateFormatError for a truncated, corrupt, foreign or other-version block; `what` names the source.
 PackingCheckpoint decode_packing_checkpoint(std::string_view bytes,
                                             const std::string& what = "packing checkpoint");
