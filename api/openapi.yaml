@@ -714,12 +714,12 @@ components:
           type: [object, "null"]
           description: the packing phase only
           properties:
-            stage: {type: string, enum: [fill, restore]}
+            stage: {type: string, enum: [fill, restore, quench], description: 'the quench: each grain moving against its force stopped every 10 steps, for a column of 100 000 grains or more that the restore does not settle within 4000 steps'}
             grains: {type: integer, description: grains placed}
             steps: {type: integer}
             kinetic_ratio: {type: number, description: 'settling kinetic energy KE / (N m g d)'}
             kinetic_tolerance: {type: number, description: 'the stage ends below this'}
-            fast_grains: {type: [integer, "null"], minimum: 0, description: 'the restore: grains at the speed threshold (5e-4 m/s) or faster now; null in the fill'}
+            fast_grains: {type: [integer, "null"], minimum: 0, description: 'the restore and the quench: grains at the speed threshold (5e-4 m/s) or faster now; null in the fill'}
             fast_grains_allowed: {type: [integer, "null"], minimum: 0, description: 'the restore ends with at most this many fast grains (floor(1e-5 grains)); null in the fill'}
             steps_left: {type: [integer, "null"], description: 'extrapolated from the decay of ln KE; null when unknown'}
         ranks:

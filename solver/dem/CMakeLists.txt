@@ -16,6 +16,7 @@ target_sources(grainflow_solver PRIVATE
   grain_exchange.cpp
   packing.cpp
   packing_checkpoint.cpp
+  quench.cpp
   domain_cuts.cpp)
 # The force loop's schedule and its passes as one translation unit (the schedule can then inline them).
 option(GRAINFLOW_UNITY_FORCE_LOOP "compile the DEM force schedule and its passes as one translation unit" OFF)

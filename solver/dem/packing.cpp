@@ -9,6 +9,7 @@
 #include <random>
 #include <stdexcept>
 #include "grainflow/api/physical_constants.hpp"
+#include "grainflow/solver/dem/quench.hpp"
 
 namespace grainflow::dem {
 
@@ -117,6 +118,7 @@ class OneProcessPackingDem final : public PackingDem {
     ParticleStore& q = engine_->particles();
     for (auto* v : {&q.vx, &q.vy, &q.vz, &q.wx, &q.wy, &q.wz}) std::fill(v->begin(), v->end(), 0.0);
   }
+  void quench_grains() override { stop_grains_moving_against_their_force(engine_->particles()); }
   ParticleStore grains() override { return engine_->particles(); }
   EngineState state() override { return engine_->capture_state(); }
   void resume(const EngineState& state, bool filling) override {
@@ -142,6 +144,8 @@ PackingResult pack_column(const PackingConfig& cfg) {
     throw std::invalid_argument("packing: phi_target must be in (0, 0.74)");
   if (!(cfg.fast_grain_share >= 0.0 && cfg.fast_grain_share <= 1e-2))
     throw std::invalid_argument("packing: fast_grain_share must be in [0, 0.01]");
+  if (cfg.check_every == 0 || cfg.quench_every == 0 || cfg.check_every % cfg.quench_every != 0)
+    throw std::invalid_argument("packing: check_every must be a positive multiple of quench_every (> 0)");
   const double spread = cfg.size_spread;
   if (!(spread >= 0.0 && spread <= 0.5))
     throw std::invalid_argument("packing: size_spread must be in [0, 0.5]");
@@ -208,6 +212,7 @@ PackingResult pack_column(const PackingConfig& cfg) {
     fill_ok = c.fill_settled;
     first_restore_steps = c.first_restore_steps;
     res.velocities_reset = stage == Stage::restore_after_stop;
+    res.quenched = stage == Stage::quench || stage == Stage::restore_after_quench;
     res.resumed_at_step = c.total_steps;
   }
   auto save_checkpoint = [&](std::uint64_t stage_steps) {
@@ -228,18 +233,28 @@ PackingResult pack_column(const PackingConfig& cfg) {
   const auto fast_allowed =
       static_cast<std::uint64_t>(std::floor(cfg.fast_grain_share * static_cast<double>(placed)));
   PackingProgress progress;
-  // One stage from `done` steps on: until settled (and min_steps done), max_steps, or a cancel.
+  // One stage from `done` steps on: until settled (and min_steps done), max_steps, or a cancel. The quench
+  // never settles: it runs its max_steps.
   auto settle = [&](std::uint64_t done, std::uint64_t max_steps, std::uint64_t min_steps) {
-    const bool check_speed = stage != Stage::fill;
+    const bool check_speed = stage != Stage::fill, quench = stage == Stage::quench;
     while (done < max_steps) {
-      eng.run(cfg.check_every);
+      if (quench) {
+        for (std::uint64_t k = 0; k < cfg.check_every; k += cfg.quench_every) {
+          eng.run(cfg.quench_every);
+          eng.quench_grains();
+        }
+      } else {
+        eng.run(cfg.check_every);
+      }
       done += cfg.check_every;
       total_steps += cfg.check_every;
       const double ke = eng.kinetic_energy() / ke_scale;
       const std::uint64_t fast = check_speed ? eng.grains_faster_than(cfg.speed_tolerance) : 0;
       const bool settled =
-          done >= min_steps && ke < cfg.ke_tolerance && (!check_speed || fast <= fast_allowed);
-      progress.stage = check_speed ? PackingProgress::Stage::restore : PackingProgress::Stage::fill;
+          !quench && done >= min_steps && ke < cfg.ke_tolerance && (!check_speed || fast <= fast_allowed);
+      progress.stage = quench        ? PackingProgress::Stage::quench
+                       : check_speed ? PackingProgress::Stage::restore
+                                     : PackingProgress::Stage::fill;
       progress.grains = placed;
       progress.steps = total_steps;
       progress.stage_steps = done;
@@ -250,6 +265,8 @@ PackingResult pack_column(const PackingConfig& cfg) {
       progress.fast_grains = fast;
       progress.fast_grains_allowed = fast_allowed;
       progress.sim_time = eng.time();
+      progress.check_steps = cfg.check_every;
+      progress.quench_steps = cfg.quench_steps;
       if (cfg.should_stop && cfg.should_stop(progress)) {
         res.cancelled = true;
         // A checkpoint resumes with the next check's steps, so none where this check ended the stage.
@@ -288,29 +305,43 @@ PackingResult pack_column(const PackingConfig& cfg) {
     stage_ends(Stage::restore);
   }
   bool restore_ok = false;
+  const bool large = placed >= cfg.quench_min_grains;
   if (stage == Stage::restore) {
-    const auto [steps, ok] = settle(stage_start, cfg.restore_steps, cfg.check_every);
+    // The first settle: a large column up to quench_after steps, a smaller one up to restore_steps.
+    const auto [steps, ok] =
+        settle(stage_start, large ? std::min(cfg.quench_after, cfg.restore_steps) : cfg.restore_steps,
+               cfg.check_every);
     if (res.cancelled) return cancelled_result();
     first_restore_steps = steps;
     restore_ok = ok;
-    if (!ok && eng.kinetic_energy() / ke_scale < cfg.ke_tolerance) {
-      // Settled but for a few grains still rolling: without rolling resistance (mu_r = 0) nothing stops a
-      // sphere rolling on the floor under a void of the pile (seen in a polydisperse column: a small grain at
-      // ~0.8 mm/s, w r = v). Stop every grain once and settle again: the rest check below then shows whether
-      // the column stays at rest on its own.
+    if (!ok && large) {
+      stage_start = 0;
+      stage_ends(Stage::quench);
+    } else if (!ok && eng.kinetic_energy() / ke_scale < cfg.ke_tolerance) {
+      // Settled but for a few grains still rolling (PackingConfig::quench_min_grains): every grain stopped
+      // once, and settled again; the rest check below then shows whether the column stays at rest by itself.
       eng.stop_grains();
       res.velocities_reset = true;
       stage_start = 0;
       stage_ends(Stage::restore_after_stop);
     }
   }
+  if (stage == Stage::quench) {
+    // A column that does not settle by itself (a ringing bed, a rolling sphere): quenched (PackingConfig).
+    res.quenched = true;
+    settle(stage_start, cfg.quench_steps, cfg.quench_steps);
+    if (res.cancelled) return cancelled_result();
+    stage_start = 0;
+    stage_ends(Stage::restore_after_quench);
+  }
   std::uint64_t restore_steps = first_restore_steps;
-  if (stage == Stage::restore_after_stop) {
+  if (stage == Stage::restore_after_stop || stage == Stage::restore_after_quench) {
     const auto [more_steps, ok] = settle(stage_start, cfg.restore_steps, cfg.check_every);
     if (res.cancelled) return cancelled_result();
     restore_steps += more_steps;
     restore_ok = ok;
   }
+  if (res.quenched) res.quench_steps = cfg.quench_steps;
   res.restore_steps = restore_steps;
   res.settled = fill_ok && restore_ok;
   res.final_kinetic_ratio = eng.kinetic_energy() / ke_scale;

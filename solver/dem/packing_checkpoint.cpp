@@ -49,7 +49,7 @@ PackingCheckpoint decode_packing_checkpoint(std::string_view bytes, const std::s
   BinaryReader in(payload, what);
   PackingCheckpoint c;
   const auto stage = in.get<std::uint8_t>("stage");
-  if (stage > static_cast<std::uint8_t>(PackingCheckpoint::Stage::restore_after_stop))
+  if (stage > static_cast<std::uint8_t>(PackingCheckpoint::Stage::restore_after_quench))
     throw StateFormatError(what + ": unknown packing stage " + std::to_string(stage));
   c.stage = static_cast<PackingCheckpoint::Stage>(stage);
   c.grains = in.get<std::uint64_t>("grains");

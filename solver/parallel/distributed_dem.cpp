@@ -11,6 +11,7 @@
 
 #include <omp.h>
 
+#include "grainflow/solver/dem/quench.hpp"
 #include "grainflow/solver/parallel/rank_grid.hpp"
 #include "grainflow/solver/parallel/rank_ordered_sum.hpp"
 
@@ -903,6 +904,10 @@ void DistributedDem::stop_grains() {
   if (!engine_) return;
   dem::ParticleStore& q = engine_->particles();
   for (auto* v : {&q.vx, &q.vy, &q.vz, &q.wx, &q.wy, &q.wz}) std::fill(v->begin(), v->end(), 0.0);
+}
+
+void DistributedDem::quench_grains() {
+  if (engine_) dem::stop_grains_moving_against_their_force(engine_->particles());
 }
 
 dem::Vec3 DistributedDem::momentum() const {

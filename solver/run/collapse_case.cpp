@@ -65,6 +65,23 @@ mapping::UniformGrid tank_grid(const api::JobSpec& spec) {
   return grid;
 }
 
+const char* packing_stage_name(dem::PackingCheckpoint::Stage stage) {
+  using Stage = dem::PackingCheckpoint::Stage;
+  switch (stage) {
+    case Stage::fill:
+      return "fill";
+    case Stage::restore:
+      return "restore";
+    case Stage::restore_after_stop:
+      return "restore after every grain was stopped";
+    case Stage::quench:
+      return "quench";
+    case Stage::restore_after_quench:
+      return "restore after the quench";
+  }
+  return "unknown stage";
+}
+
 // A fresh packing (the collapse always starts from the packing as the cache holds it: positions, radii, ids,
 // strips; at rest, no contact history; so a run from a fresh packing and one from the cache are bitwise
 // identical). nullopt: cancelled while packing.
@@ -86,7 +103,7 @@ std::optional<dem::ParticleStore> pack_fresh(const ScenarioSetup& setup, const d
     if (auto c = load_packing_checkpoint(options.packing_cache_dir, key, why)) {
       steps0 = c->total_steps;
       notice("the packing continues from its checkpoint at step " + std::to_string(steps0) + " (" +
-             (c->stage == dem::PackingCheckpoint::Stage::fill ? "fill" : "restore") + ")");
+             packing_stage_name(c->stage) + ")");
       watched.resume_from = std::make_shared<const dem::PackingCheckpoint>(std::move(*c));
     } else if (!why.empty()) {
       notice("the packing checkpoint was not used (" + why + "): packing from the start");

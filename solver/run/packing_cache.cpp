@@ -26,8 +26,9 @@ std::string packing_key(const api::JobSpec& s, int ranks) {
   // Bump when the packer changes what it produces (2: fill friction by size spread; 3: the fill friction
   // calibrated against the target column.phi0, and phi's spread in the metadata; 4: the restore ends with
   // a share of 1e-5 of the grains still above the speed threshold, which changes columns of 100 000 grains
-  // or more).
-  key["format"] = 4;
+  // or more; 5: the restore of a column of 100 000 grains or more that has not settled after 4000 steps ends
+  // in a quench).
+  key["format"] = 5;
   key["grains"] = full["grains"];
   key["column"] = full["column"];
   key["tank"] = {{"width", s.tank.width}, {"sides", s.tank.sides}};

@@ -6,8 +6,8 @@
 namespace grainflow::run {
 
 void PackingProgressEstimate::update(const dem::PackingProgress& p, double wall_s) {
-  // A new stage, or the same stage settled again from its start (the restore after every grain was
-  // stopped): the decay so far is another settle's.
+  // A new stage, or the same stage settled again from its start (the restore after the quench): the decay so
+  // far is another settle's.
   if (p.stage != last_.stage || p.stage_steps < last_.stage_steps) history_.clear();
   last_ = p;
   history_.emplace_back(p.stage_steps, std::log(std::max(p.kinetic_ratio, 1e-300)));
@@ -16,11 +16,21 @@ void PackingProgressEstimate::update(const dem::PackingProgress& p, double wall_
   const std::uint64_t floor_left = p.stage_min_steps > p.stage_steps ? p.stage_min_steps - p.stage_steps : 0;
   const std::uint64_t cap_left = p.stage_max_steps > p.stage_steps ? p.stage_max_steps - p.stage_steps : 0;
   known_ = false;
-  if (p.kinetic_ratio < p.kinetic_tolerance) {
-    // Below the threshold: the stage ends at its next check once its minimum is done (the restore stage also
-    // waits for the fast grains, so at least one more check).
-    const std::uint64_t one_check =
-        history_.size() >= 2 ? p.stage_steps - history_[history_.size() - 2].first : 0;
+  const std::uint64_t one_check = p.check_steps;
+  const bool too_many_fast =
+      p.stage != dem::PackingProgress::Stage::fill && p.fast_grains > p.fast_grains_allowed;
+  if (p.stage == dem::PackingProgress::Stage::quench) {
+    // The quench runs its fixed length; then the restore settles again, at least one check.
+    steps_left_ = cap_left + one_check;
+    known_ = true;
+  } else if (p.stage == dem::PackingProgress::Stage::restore && p.kinetic_ratio < p.kinetic_tolerance &&
+             too_many_fast) {
+    // The energy is low but too many grains are fast: a bed that rings (docs/dem.md "Packing") rarely settles
+    // by itself, so the bound: the restore's max, the quench and one check of the settle after it.
+    steps_left_ = cap_left + p.quench_steps + one_check;
+    known_ = true;
+  } else if (p.kinetic_ratio < p.kinetic_tolerance) {
+    // Below the threshold: the stage ends at its next check once its minimum is done.
     steps_left_ = std::max(floor_left, one_check);
     known_ = true;
   } else if (history_.size() >= 2) {
@@ -44,8 +54,12 @@ void PackingProgressEstimate::update(const dem::PackingProgress& p, double wall_
 }
 
 nlohmann::json PackingProgressEstimate::to_json() const {
-  const bool restore = last_.stage == dem::PackingProgress::Stage::restore;
-  return {{"stage", restore ? "restore" : "fill"},
+  const bool fill = last_.stage == dem::PackingProgress::Stage::fill;
+  const bool restore = !fill;  // the fast grains are counted in the restore and the quench
+  const char* stage = fill                                                 ? "fill"
+                      : last_.stage == dem::PackingProgress::Stage::quench ? "quench"
+                                                                           : "restore";
+  return {{"stage", stage},
           {"grains", last_.grains},
           {"steps", last_.steps},
           {"kinetic_ratio", last_.kinetic_ratio},

@@ -58,6 +58,7 @@ enum Op : std::int64_t {
   kPackFast = 26,       // arg: a speed, the bits of the double; how many grains move that fast or faster
   kPackState = 27,      // gather_state() on rank 0, for a checkpoint
   kPackResume = 28,     // from a checkpoint's state on rank 0; arg: 1 the fill's materials, 0 the true ones
+  kPackQuench = 29,     // each grain moving against its force stopped (the packing's quench)
   // The coupling of a collapse with water or air (kCreate's arg bit 1: the DEM on the fluid's boxes):
   kCoupledStart = 31,    // arg 1: resuming; rank 0's whole-grid fluid scattered, then the coupling made
   kCoupledAdvance = 32,  // then a broadcast of {t, max_dt}
@@ -499,6 +500,10 @@ class RankPackingDem final : public dem::PackingDem {
     send(control_, kPackStop);
     dem_->stop_grains();
   }
+  void quench_grains() override {
+    send(control_, kPackQuench);
+    dem_->quench_grains();
+  }
   dem::ParticleStore grains() override {
     send(control_, kGrains);
     dem::ParticleStore all;
@@ -666,6 +671,9 @@ void serve(MPI_Comm control, const api::JobSpec& spec, int threads) {
           break;
         case kPackStop:
           dem->stop_grains();
+          break;
+        case kPackQuench:
+          dem->quench_grains();
           break;
         case kPackState:
           dem->gather_state();

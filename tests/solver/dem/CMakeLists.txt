@@ -6,6 +6,7 @@ grainflow_add_gtest(NAME test_dem_unit LABEL unit SOURCES test_dem_unit.cpp LIBS
 grainflow_add_gtest(NAME test_pair_batch LABEL unit SOURCES test_pair_batch.cpp LIBS grainflow_solver)
 grainflow_add_gtest(NAME test_dem_threads LABEL verification SOURCES test_dem_threads.cpp LIBS grainflow_solver)
 grainflow_add_gtest(NAME test_dem_packing LABEL verification SOURCES test_dem_packing.cpp LIBS grainflow_solver)
+grainflow_add_gtest(NAME test_dem_quench LABEL unit SOURCES test_dem_quench.cpp LIBS grainflow_solver)
 # the same packing checks on a larger column (excluded from CI)
 grainflow_add_gtest(NAME test_dem_packing_slow LABEL slow SOURCES test_dem_packing.cpp LIBS grainflow_solver)
 target_compile_definitions(test_dem_packing_slow PRIVATE GRAINFLOW_DEM_SLOW=1)

@@ -117,6 +117,7 @@ class WithRattlers final : public PackingDem {
   double total_mass() const override { return dem_->total_mass(); }
   void set_materials(bool filling) override { dem_->set_materials(filling); }
   void stop_grains() override { dem_->stop_grains(); }
+  void quench_grains() override { dem_->quench_grains(); }
   ParticleStore grains() override { return dem_->grains(); }
   EngineState state() override { return dem_->state(); }
   void resume(const EngineState& state, bool filling) override { dem_->resume(state, filling); }
@@ -129,13 +130,17 @@ class WithRattlers final : public PackingDem {
 }  // namespace
 
 // The restore ends once at most floor(fast_grain_share N) grains are at the speed threshold or above: one
-// grain that never stops holds the every-grain test (share 0) to its whole restore, twice (every grain
-// stopped in between), and the packing is reported unsettled; a share that allows one grain ends the restore
-// at the first check where the other grains are below the threshold, and the column is at rest behind the
-// gate and at phi0 like the one-process packing above.
+// grain that never stops holds the every-grain test (share 0; the column quenched as a large one) to its
+// first settle (quench_after steps), the quench and a whole second settle, and the packing is reported
+// unsettled; a share that allows one grain ends the restore at the first check where the other grains are
+// below the threshold, and the column is at rest behind the gate and at phi0 like the one-process packing
+// above. Both start from the same fill, so the quenched column's phi0 against the other's is what the quench
+// does to the packing.
 TEST(DemPacking, TheRestoreEndsWithAShareOfTheGrainsStillAboveTheSpeedThreshold) {
   PackingConfig cfg = small_column(kL0, kH0);
-  cfg.restore_steps = 6000;
+  cfg.restore_steps = 10000;
+  cfg.quench_min_grains = 0;  // this column quenched as a large one is
+  cfg.quench_after = 4000;
   cfg.make_dem = [](const PackingConfig& c, ParticleStore lattice) -> std::unique_ptr<PackingDem> {
     return std::make_unique<WithRattlers>(one_process_packing_dem(c, std::move(lattice)), 1);
   };
@@ -144,24 +149,36 @@ TEST(DemPacking, TheRestoreEndsWithAShareOfTheGrainsStillAboveTheSpeedThreshold)
   const double n = static_cast<double>(every.particles.size());
   cfg.fast_grain_share = 1.5 / n;  // floor(1.5) = 1 grain allowed
   const PackingResult share = pack_column(cfg);
-  // The real grains after the rest check (share.rest_max_speed includes the rattler).
-  double rest_speed = 0.0;
-  const ParticleStore& q = share.particles;
-  for (std::size_t i = 0; i < q.size(); ++i)
-    rest_speed = std::max(rest_speed, std::sqrt(q.vx[i] * q.vx[i] + q.vy[i] * q.vy[i] + q.vz[i] * q.vz[i]));
+  // The real grains after the rest check (rest_max_speed includes the rattler).
+  auto real_max_speed = [](const ParticleStore& q) {
+    double v = 0.0;
+    for (std::size_t i = 0; i < q.size(); ++i)
+      v = std::max(v, std::sqrt(q.vx[i] * q.vx[i] + q.vy[i] * q.vy[i] + q.vz[i] * q.vz[i]));
+    return v;
+  };
+  const double rest_speed = real_max_speed(share.particles),
+               quenched_rest_speed = real_max_speed(every.particles);
   std::printf(
-      "%zu grains and a rattler: every grain below 5e-4 m/s: settled %d after %llu restore steps (velocities "
-      "reset %d); all but one: settled %d after %llu, phi0 %.4f, rest max speed %.3g m/s\n",
+      "%zu grains and a rattler: every grain below 5e-4 m/s: settled %d after %llu restore steps (quenched "
+      "%d "
+      "for %llu steps), phi0 %.4f, rest max speed %.3g m/s; all but one: settled %d after %llu, phi0 %.4f, "
+      "rest max speed %.3g m/s\n",
       every.particles.size(), every.settled, static_cast<unsigned long long>(every.restore_steps),
-      every.velocities_reset, share.settled, static_cast<unsigned long long>(share.restore_steps), share.phi,
-      rest_speed);
+      every.quenched, static_cast<unsigned long long>(every.quench_steps), every.phi, quenched_rest_speed,
+      share.settled, static_cast<unsigned long long>(share.restore_steps), share.phi, rest_speed);
   EXPECT_FALSE(every.settled);
-  EXPECT_TRUE(every.velocities_reset);
-  EXPECT_EQ(every.restore_steps, 2 * cfg.restore_steps);
+  EXPECT_TRUE(every.quenched);
+  EXPECT_EQ(every.quench_steps, cfg.quench_steps);
+  EXPECT_EQ(every.restore_steps, cfg.quench_after + cfg.restore_steps);
   EXPECT_EQ(every.fast_grains, 1u);  // the rattler
+  // The quench relaxes the packing, it does not compact it: phi0 within 0.003 of the same fill restored
+  // without one (0.003: the seed-to-seed scale of phi0, packing.cpp's calibration notes), and the real
+  // grains at rest behind the gate (1e-3 m/s, the packing's rest criterion).
+  EXPECT_NEAR(every.phi, share.phi, 0.003);
+  EXPECT_LT(quenched_rest_speed, 1e-3);
   EXPECT_TRUE(share.settled);
-  EXPECT_FALSE(share.velocities_reset);
-  EXPECT_LT(share.restore_steps, cfg.restore_steps);
+  EXPECT_FALSE(share.quenched);
+  EXPECT_LE(share.restore_steps, cfg.quench_after);
   EXPECT_EQ(share.fast_grains, 1u);
   EXPECT_NEAR(share.phi, 0.61, 0.01) << "interior phi0";  // as above (paper: 0.61 +- 0.005)
   // The real grains at rest behind the closed gate (the packing's rest criterion, max speed < 1e-3 m/s).
@@ -179,12 +196,18 @@ bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
 }  // namespace
 
 // A packing continued from any of its checkpoints is bitwise the packing it was cut from: checkpoints at a
-// check of the fill, at the fill's end, at a check of the first settle, at its end (every grain stopped) and
-// at a check of the second settle, each through the binary format. The rattler of the test above holds the
-// every-grain restore to both settles, so that every stage is cut.
-TEST(DemPacking, APackingContinuedFromItsCheckpointIsBitwiseTheUncutOne) {
+// check of the fill, at the fill's end, at a check of the first settle, at its end, and then, for a column
+// quenched (quench_min_grains 0), at a check of the quench, at its end and at a check of the second settle;
+// for one whose grains are all stopped once (the default below 100 000 grains), at a check of the second
+// settle. Each through the binary format. The rattler of the test above holds the every-grain restore to
+// the second settle, so that every stage is cut.
+class DemPackingCheckpoint : public ::testing::TestWithParam<bool> {};
+
+TEST_P(DemPackingCheckpoint, APackingContinuedFromItsCheckpointIsBitwiseTheUncutOne) {
+  const bool quench = GetParam();
   PackingConfig cfg = small_column(kL0, kH0);
   cfg.restore_steps = 3000;
+  if (quench) cfg.quench_min_grains = 0;
   cfg.fast_grain_share = 0.0;
   cfg.make_dem = [](const PackingConfig& c, ParticleStore lattice) -> std::unique_ptr<PackingDem> {
     return std::make_unique<WithRattlers>(one_process_packing_dem(c, std::move(lattice)), 1);
@@ -206,7 +229,8 @@ TEST(DemPacking, APackingContinuedFromItsCheckpointIsBitwiseTheUncutOne) {
     cuts.push_back({moment, c.stage, encode_packing_checkpoint(c)});
   };
   const PackingResult uncut = pack_column(cfg);
-  ASSERT_TRUE(uncut.velocities_reset);  // both settles ran
+  ASSERT_EQ(uncut.quenched, quench);  // both settles ran
+  ASSERT_EQ(uncut.velocities_reset, !quench);
   EXPECT_EQ(uncut.checkpoints_written, cuts.size());
   auto pick = [&](Moment m, Stage s, bool last) -> const Cut* {
     const Cut* found = nullptr;
@@ -214,10 +238,19 @@ TEST(DemPacking, APackingContinuedFromItsCheckpointIsBitwiseTheUncutOne) {
       if (c.moment == m && c.stage == s && (!found || last)) found = &c;
     return found;
   };
-  const Cut* chosen[] = {
-      pick(Moment::check, Stage::fill, false), pick(Moment::stage_end, Stage::restore, false),
-      pick(Moment::check, Stage::restore, true), pick(Moment::stage_end, Stage::restore_after_stop, false),
-      pick(Moment::check, Stage::restore_after_stop, false)};
+  std::vector<const Cut*> chosen = {pick(Moment::check, Stage::fill, false),
+                                    pick(Moment::stage_end, Stage::restore, false),
+                                    pick(Moment::check, Stage::restore, true)};
+  if (quench) {
+    for (const Cut* c :
+         {pick(Moment::stage_end, Stage::quench, false), pick(Moment::check, Stage::quench, false),
+          pick(Moment::stage_end, Stage::restore_after_quench, false),
+          pick(Moment::check, Stage::restore_after_quench, false)})
+      chosen.push_back(c);
+  } else {
+    chosen.push_back(pick(Moment::stage_end, Stage::restore_after_stop, false));
+    chosen.push_back(pick(Moment::check, Stage::restore_after_stop, false));
+  }
   cfg.checkpoint_due = nullptr;
   cfg.save_checkpoint = nullptr;
   for (const Cut* cut : chosen) {
@@ -232,7 +265,9 @@ TEST(DemPacking, APackingContinuedFromItsCheckpointIsBitwiseTheUncutOne) {
     EXPECT_EQ(resumed.fill_steps, uncut.fill_steps);
     EXPECT_EQ(resumed.restore_steps, uncut.restore_steps);
     EXPECT_EQ(resumed.settled, uncut.settled);
+    EXPECT_EQ(resumed.quenched, uncut.quenched);
     EXPECT_EQ(resumed.velocities_reset, uncut.velocities_reset);
+    EXPECT_EQ(resumed.quench_steps, uncut.quench_steps);
     EXPECT_EQ(resumed.final_kinetic_ratio, uncut.final_kinetic_ratio);
     EXPECT_EQ(resumed.rest_max_speed, uncut.rest_max_speed);
     EXPECT_EQ(resumed.phi, uncut.phi);
@@ -241,14 +276,20 @@ TEST(DemPacking, APackingContinuedFromItsCheckpointIsBitwiseTheUncutOne) {
                        &ParticleStore::vy, &ParticleStore::vz, &ParticleStore::wx})
       EXPECT_TRUE(same_bits(resumed.particles.*field, uncut.particles.*field));
   }
-  std::printf("%zu grains: %zu checkpoints (fill %llu, restore %llu steps), five continued bitwise\n",
-              uncut.particles.size(), cuts.size(), static_cast<unsigned long long>(uncut.fill_steps),
-              static_cast<unsigned long long>(uncut.restore_steps));
+  std::printf("%zu grains (%s): %zu checkpoints (fill %llu, restore %llu steps), %zu continued bitwise\n",
+              uncut.particles.size(), quench ? "quenched" : "every grain stopped once", cuts.size(),
+              static_cast<unsigned long long>(uncut.fill_steps),
+              static_cast<unsigned long long>(uncut.restore_steps), chosen.size());
   // A checkpoint of another column is refused by name.
   PackingConfig other = cfg;
   other.column_length = 0.5 * kL0;
   EXPECT_THROW(pack_column(other), std::invalid_argument);
 }
+
+INSTANTIATE_TEST_SUITE_P(DemPacking, DemPackingCheckpoint, ::testing::Values(false, true),
+                         [](const ::testing::TestParamInfo<bool>& i) {
+                           return i.param ? std::string("Quenched") : std::string("StoppedOnce");
+                         });
 
 // The checkpoint's binary format rejects a truncated, corrupt or foreign block with a StateFormatError.
 TEST(DemPacking, APackingCheckpointThatIsTruncatedOrCorruptIsRefused) {

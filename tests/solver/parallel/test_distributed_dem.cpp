@@ -517,6 +517,45 @@ TEST(DistributedDem, TheGrainsAtOrAboveASpeedAreCountedOverAllRanks) {
               parallel::testing::world_size(), vmax, static_cast<unsigned long long>(counted[2]));
 }
 
+// The packing's quench on the ranks (DistributedDem::quench_grains, each rank's grains, owned and ghosts):
+// a ghost holds its owner's velocity and force after every step, so the ranks stop the grains one rank stops
+// and the run stays bitwise one rank's. The settled column against its gate, quenched every 10 steps for
+// 1000 steps while the gate lifts and the column starts to flow.
+TEST(DistributedDem, TheQuenchOnTheRanksStopsTheGrainsOneRankStops) {
+  const dem::EngineConfig cfg = collapse_config(0.005, false);
+  const dem::MaterialSet mats = materials(0.1);
+  auto quenched = [&](MPI_Comm comm, std::size_t& stopped_last) {
+    int rank = 0;
+    MPI_Comm_rank(comm, &rank);
+    DistributedDem run(comm, cfg, mats, rank == 0 ? settled_column(cfg, mats, 0.005, 41) : dem::EngineState{},
+                       {});
+    for (int k = 0; k < 100; ++k) {
+      run.run(10);
+      run.quench_grains();
+    }
+    dem::ParticleStore g = run.gather_grains();
+    stopped_last = 0;
+    for (std::size_t i = 0; i < g.size(); ++i) stopped_last += g.vx[i] == 0.0 && g.vz[i] == 0.0 ? 1 : 0;
+    return g;
+  };
+  std::size_t stopped_many = 0, stopped_one = 0;
+  const dem::ParticleStore many = quenched(MPI_COMM_WORLD, stopped_many);
+  if (world_rank() != 0) return;
+  const dem::ParticleStore one = quenched(MPI_COMM_SELF, stopped_one);
+  ASSERT_EQ(one.size(), many.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < one.size(); ++i)
+    differ += one.x[i] != many.x[i] || one.vz[i] != many.vz[i] || one.wy[i] != many.wy[i] ? 1 : 0;
+  std::printf(
+      "%zu grains quenched every 10 steps on %d ranks: %zu stopped at the last quench (one rank %zu), %zu "
+      "differ\n",
+      one.size(), parallel::testing::world_size(), stopped_many, stopped_one, differ);
+  EXPECT_EQ(differ, 0u);
+  EXPECT_EQ(stopped_many, stopped_one);
+  EXPECT_GT(stopped_one, 0u);          // the quench acted ...
+  EXPECT_LT(stopped_one, one.size());  // ... on some grains, not all
+}
+
 // The pairs of two ghosts are left out of every rank's list (DistributedDemOptions::ghost_pairs_left_out):
 // the same run with them evaluated gives bitwise the same grains, and its lists hold exactly those pairs
 // more.

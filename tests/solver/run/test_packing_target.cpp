@@ -111,36 +111,55 @@ TEST(PACKING_TARGET_SUITE, ProgressExtrapolatesTheDecayOfTheSettlingEnergy) {
   EXPECT_EQ(e.fraction(), before);
 }
 
-// The restore that ends its 20 000 steps with a grain still too fast stops every grain and settles again
-// from step 0 of the same stage (dem::pack_column). Seen on the full-width column: the next report said
-// 18446744073709532616 steps left (the last check's steps taken from the new count) and an ETA of 1.8e18 s.
-// The new settle's first check below the threshold: one check left at most, the ETA one check's wall time.
-TEST(PACKING_TARGET_SUITE, ARestoreSettledAgainFromItsStartKeepsAFiniteEstimate) {
+// A restore whose energy is below its threshold but with too many grains fast (a ringing bed) ends in the
+// quench and settles again from step 0 of a restore stage (dem::pack_column). The estimate counts the rest of
+// the restore, the quench and one check of the settle after it; in the quench, its steps left and one check;
+// in the settle after it, one check. Each with a finite ETA: a settle that starts again from its step 0 once
+// gave 18446744073709532616 steps left (the last check's steps taken from the new count).
+TEST(PACKING_TARGET_SUITE, ARingingRestoreCountsTheQuenchAndTheSettleAfterIt) {
   PackingProgressEstimate e;
   dem::PackingProgress p;
-  p.stage = dem::PackingProgress::Stage::restore;
-  p.grains = 100;
+  p.grains = 1000000;
   p.kinetic_tolerance = 1e-5;
+  p.check_steps = 1000;
+  p.quench_steps = 6000;
+  p.fast_grains_allowed = 10;
+  p.stage = dem::PackingProgress::Stage::restore;
   p.stage_min_steps = 1000;
-  p.stage_max_steps = 20000;
-  for (std::uint64_t s = 18000; s <= 20000; s += 1000) {
+  p.stage_max_steps = 4000;  // min(quench_after, restore_steps)
+  for (std::uint64_t s = 1000; s <= 3000; s += 1000) {
     p.steps = 72000 + s;
     p.stage_steps = s;
     p.kinetic_ratio = 4e-6;
-    e.update(p, static_cast<double>(p.steps) / 10.0);
+    p.fast_grains = 40000;
+    e.update(p, static_cast<double>(s) / 10.0);  // 10 steps per wall second from the run's start
   }
-  p.steps = 93000;
-  p.stage_steps = 1000;  // every grain stopped, settling again
+  EXPECT_EQ(e.to_json()["steps_left"], 1000 + 6000 + 1000) << "the restore's last check, the quench, a check";
+  EXPECT_EQ(e.to_json()["stage"], "restore");
+  p.stage = dem::PackingProgress::Stage::quench;
+  p.stage_min_steps = p.stage_max_steps = 6000;
+  p.steps = 77000;
+  p.stage_steps = 1000;
+  p.kinetic_ratio = 5e-8;
+  p.fast_grains = 30;
+  e.update(p, 500.0);
+  EXPECT_EQ(e.to_json()["stage"], "quench");
+  EXPECT_EQ(e.to_json()["fast_grains"], 30) << "the quench reports its fast grains";
+  EXPECT_EQ(e.to_json()["steps_left"], 5000 + 1000);
+  p.stage = dem::PackingProgress::Stage::restore;
+  p.stage_min_steps = 1000;
+  p.stage_max_steps = 20000;
+  p.steps = 83000;
+  p.stage_steps = 1000;  // settling again from its start
   p.kinetic_ratio = 1e-7;
   p.fast_grains = 3;
-  p.fast_grains_allowed = 10;
-  e.update(p, 9300.0);
+  e.update(p, 1100.0);
   const auto left = e.to_json()["steps_left"];
-  EXPECT_EQ(e.to_json()["fast_grains"], 3) << "the restore reports its fast grains";
   EXPECT_EQ(e.to_json()["fast_grains_allowed"], 10);
   ASSERT_TRUE(left.is_number());
   EXPECT_LE(left.get<double>(), 1000.0);
   EXPECT_LE(e.eta_s(), 100.0 + 1e-9);  // 1000 steps at the run's 10 steps per wall second
+  EXPECT_GT(e.fraction(), 0.98);
 }
 
 TEST(PACKING_TARGET_SUITE, TinyColumnsReachTheirTargetAndReportIt) {

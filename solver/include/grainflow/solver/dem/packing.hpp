@@ -1,7 +1,8 @@
 #pragma once
 // Filling the column behind the closed gate: grains inserted without overlap on a jittered lattice,
 // settled under gravity with a fill friction that sets the solid fraction (low: dense, high: loose), then the
-// true friction restored and the column settled again. Coloured vertical strips from the initial x.
+// true friction restored and the column settled again (quenched first where it does not settle by itself).
+// Coloured vertical strips from the initial x.
 // Deterministic for a seed.
 #include <cstdint>
 #include <functional>
@@ -19,7 +20,7 @@ namespace grainflow::dem {
 // Where a packing is, for progress reports: the stage, the steps done, and the settling kinetic energy
 // against the threshold that ends the stage.
 struct PackingProgress {
-  enum class Stage { fill, restore } stage = Stage::fill;
+  enum class Stage { fill, restore, quench } stage = Stage::fill;
   std::size_t grains = 0;             // grains placed on the insertion lattice (all of them, at once)
   std::uint64_t steps = 0;            // steps done in all stages so far
   std::uint64_t stage_steps = 0;      // steps done in this stage
@@ -27,10 +28,13 @@ struct PackingProgress {
   std::uint64_t stage_max_steps = 0;  // nor after
   double kinetic_ratio = 0.0;         // KE / (N m g d) now
   double kinetic_tolerance = 0.0;     // the stage ends once kinetic_ratio is below this (and min_steps done)
-  // The restore only: the grains at the speed threshold or above now, and how many of them may be left
-  // when it ends (PackingConfig::fast_grain_share).
+  // The restore and the quench: the grains at the speed threshold or above now, and how many of them may be
+  // left when the restore ends (PackingConfig::fast_grain_share).
   std::uint64_t fast_grains = 0, fast_grains_allowed = 0;
-  double sim_time = 0.0;  // simulated time of the packing (s)
+  double sim_time = 0.0;          // simulated time of the packing (s)
+  std::uint64_t check_steps = 0;  // steps between two checks (PackingConfig::check_every)
+  std::uint64_t quench_steps =
+      0;  // the quench's length (a restore that has not settled by its max ends in it)
 };
 
 struct PackingConfig;
@@ -50,6 +54,8 @@ class PackingDem {
   virtual void set_materials(bool filling) = 0;
   // Every grain's velocity and spin to zero.
   virtual void stop_grains() = 0;
+  // The quench's rule: each grain moving against its force stopped (stop_grains_moving_against_their_force).
+  virtual void quench_grains() = 0;
   // Every grain (one process: the engine's slot order; on ranks: id order).
   virtual ParticleStore grains() = 0;
   // The whole dynamic state, for a checkpoint (on ranks: gathered on rank 0).
@@ -102,7 +108,29 @@ struct PackingConfig {
       3000;  // after settling: steps run on, gate closed, to check the column stays at rest
   std::uint64_t check_every = 1000;
   std::uint64_t max_fill_steps = 400000;
-  std::uint64_t restore_steps = 20000;  // max steps with the true friction restored
+  std::uint64_t restore_steps = 20000;  // max steps of each settle with the true friction restored
+  // The quench, for a column of quench_min_grains or more that the restore has not settled after quench_after
+  // steps: every quench_every steps
+  // each grain moving against its force is stopped (quench.hpp), for quench_steps steps; then the column
+  // settles again (restore_steps at most) under the same test. The contact damping leaves the slow collective
+  // modes of a large bed nearly undamped (they compress the contacts in phase, so the relative velocities at
+  // the contacts are small): the full-width paper-resolution D1 column (1 087 081 grains) rings at e = 0.9
+  // with a period of about 2000 steps and keeps 30 000 to 50 000 grains above speed_tolerance at its peaks,
+  // and stopping every grain once only rings it again from the stored elastic energy. The quench takes a
+  // grain's kinetic energy as it passes its equilibrium, so it removes those modes, and it lets a grain that
+  // topples from the surface fall until it lands (stopping every grain at fixed intervals holds it balanced
+  // instead, and it topples after the quench). check_every must be a multiple of quench_every.
+  //
+  // A smaller column that the restore has not settled after restore_steps, its energy below ke_tolerance,
+  // has every grain stopped once and settles again (restore_steps at most): the fallback for a sphere rolling
+  // on the floor under a void of the pile, which nothing else stops without rolling resistance (a
+  // polydisperse column: a small grain at ~0.8 mm/s, w r = v). Below quench_min_grains the slow modes of the
+  // bed are fast enough for the contacts to damp (the tiny presets' columns settle within 7000 steps, the
+  // full-width one rings for 20 000), and every column measured in the docs packs as before the quench.
+  std::uint64_t quench_min_grains = 100000;
+  std::uint64_t quench_after = 4000;
+  std::uint64_t quench_every = 10;
+  std::uint64_t quench_steps = 6000;
   int threads = 0;
   bool verbose = false;  // progress lines (step, KE ratio) on stderr
   // Called every check_every steps with where the packing is; returning true stops the packing at once
@@ -146,6 +174,10 @@ struct PackingResult {
   // The column had settled (KE below tolerance) but some grain kept rolling, so every grain was stopped once
   // and the column settled again (pack_column(); restore_steps counts both settles).
   bool velocities_reset = false;
+  // The restore of a large column had not settled after quench_after steps, so the column was quenched and
+  // settled again (PackingConfig::quench_steps; restore_steps counts both settles, not the quench).
+  bool quenched = false;
+  std::uint64_t quench_steps = 0;
   bool cancelled = false;  // stopped by PackingConfig::should_stop: the grains are not a usable packing
   double final_kinetic_ratio = 0.0;  // KE / (N m g d) at the end
   double max_speed = 0.0;            // m/s at the end

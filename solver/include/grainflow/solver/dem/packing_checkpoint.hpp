@@ -21,15 +21,22 @@ inline constexpr std::uint32_t kPackingCheckpointVersion = 1;
 
 struct PackingCheckpoint {
   // fill: settling with the fill's materials; restore: the true materials, first settle; restore_after_stop:
-  // the true materials, every grain stopped once and settling again (pack_column()).
-  enum class Stage : std::uint8_t { fill = 0, restore = 1, restore_after_stop = 2 };
+  // every grain stopped once and settling again; quench: the grains moving against their forces stopped every
+  // PackingConfig::quench_every steps; restore_after_quench: settling again (pack_column()).
+  enum class Stage : std::uint8_t {
+    fill = 0,
+    restore = 1,
+    restore_after_stop = 2,
+    quench = 3,
+    restore_after_quench = 4
+  };
   Stage stage = Stage::fill;
   std::uint64_t grains = 0;               // grains on the insertion lattice (a check against the spec)
   std::uint64_t stage_steps = 0;          // steps done in this stage
   std::uint64_t total_steps = 0;          // steps done in all stages
   std::uint64_t fill_steps = 0;           // the fill's steps (restore stages)
   bool fill_settled = false;              // whether the fill ended settled (restore stages)
-  std::uint64_t first_restore_steps = 0;  // the first settle's steps (restore_after_stop)
+  std::uint64_t first_restore_steps = 0;  // the first settle's steps (the stages after it)
   EngineState state;
 };
 

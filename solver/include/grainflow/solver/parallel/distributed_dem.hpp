@@ -169,6 +169,10 @@ class DistributedDem {
   // Every grain at rest: the velocities and spins of this rank's grains, owned and ghosts, set to zero
   // (every rank calls it; no communication).
   void stop_grains();
+  // The packing's quench: dem::stop_grains_moving_against_their_force on this rank's grains, owned and
+  // ghosts (every rank calls it; no communication). A ghost holds its owner's velocity and force after each
+  // step (exchange_ghosts), so it is stopped where its owner is.
+  void quench_grains();
 
  private:
   void join(MPI_Comm comm);  // comm_ (a duplicate of comm), rank_, size_
