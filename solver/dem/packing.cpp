@@ -136,7 +136,7 @@ std::unique_ptr<PackingDem> one_process_packing_dem(const PackingConfig& cfg, Pa
   return std::make_unique<OneProcessPackingDem>(cfg, std::move(lattice));
 }
 
-PackingResult pack_column(const PackingConfig& cfg) {
+PackingResult pack_column(PackingConfig cfg) {
   const double d = cfg.diameter, r = 0.5 * d;
   if (!(cfg.lattice_spacing > 1.0 + 2.0 * cfg.jitter))
     throw std::invalid_argument("packing: lattice_spacing must exceed 1 + 2 jitter (no initial overlap)");
@@ -214,6 +214,7 @@ PackingResult pack_column(const PackingConfig& cfg) {
     res.velocities_reset = stage == Stage::restore_after_stop;
     res.quenched = stage == Stage::quench || stage == Stage::restore_after_quench;
     res.resumed_at_step = c.total_steps;
+    cfg.resume_from.reset();  // the DEM holds the state now
   }
   auto save_checkpoint = [&](std::uint64_t stage_steps) {
     PackingCheckpoint c;

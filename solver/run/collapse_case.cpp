@@ -140,14 +140,15 @@ std::optional<dem::ParticleStore> pack_fresh(const ScenarioSetup& setup, const d
     }
     return setup.cancelled();
   };
-  dem::PackingResult packed = dem::pack_column(watched);
+  // Moved in, so that the checkpoint continued from is freed once the DEM holds its state.
+  dem::PackingResult packed = dem::pack_column(std::move(watched));
   if (packed.cancelled) return std::nullopt;
   if (!packed.settled)
     summary.warnings.push_back("the packing did not settle fully (kinetic energy ratio " +
                                std::to_string(packed.final_kinetic_ratio) + ", fastest grain " +
                                std::to_string(packed.max_speed) + " m/s, " +
                                std::to_string(packed.fast_grains) + " grains at " +
-                               std::to_string(watched.speed_tolerance) + " m/s or faster)");
+                               std::to_string(packing.speed_tolerance) + " m/s or faster)");
   const auto cache_dir = options.packing_cache_dir.empty()
                              ? std::filesystem::path(options.output).parent_path() / ".packing-tmp"
                              : options.packing_cache_dir;

@@ -256,9 +256,23 @@ TEST_P(DemPackingCheckpoint, APackingContinuedFromItsCheckpointIsBitwiseTheUncut
   for (const Cut* cut : chosen) {
     ASSERT_NE(cut, nullptr);
     auto c = std::make_shared<const PackingCheckpoint>(decode_packing_checkpoint(cut->bytes));
-    cfg.resume_from = c;
-    cfg.threads = 1;  // and on another thread count
-    const PackingResult resumed = pack_column(cfg);
+    const std::weak_ptr<const PackingCheckpoint> held = c;
+    PackingConfig run = cfg;
+    run.resume_from = c;
+    run.threads = 1;  // and on another thread count
+    // Moved in as the last reference: pack_column() frees the checkpoint once the DEM holds its state, so
+    // it is gone at the first check (a million-grain checkpoint is 0.7 GB).
+    c.reset();
+    bool freed_at_first_check = false, checked = false;
+    run.should_stop = [&](const PackingProgress&) {
+      if (!checked) freed_at_first_check = held.expired();
+      checked = true;
+      return false;
+    };
+    const PackingResult resumed = pack_column(std::move(run));
+    EXPECT_TRUE(checked && freed_at_first_check);
+    c = std::make_shared<const PackingCheckpoint>(decode_packing_checkpoint(cut->bytes));
+    cfg.resume_from = c;  // for the foreign-column check below
     SCOPED_TRACE("continued from step " + std::to_string(c->total_steps) + ", stage " +
                  std::to_string(static_cast<int>(c->stage)));
     EXPECT_EQ(resumed.resumed_at_step, c->total_steps);

@@ -193,7 +193,10 @@ struct PackingResult {
 EngineConfig packing_engine_config(const PackingConfig& cfg);
 MaterialSet packing_materials(const PackingConfig& cfg, bool filling);
 
-PackingResult pack_column(const PackingConfig& cfg);
+// The configuration by value: pack_column() drops its resume_from once the DEM holds the checkpoint's state,
+// which frees the checkpoint (0.7 GB at a million grains) for the rest of the packing where the caller moved
+// its last reference in.
+PackingResult pack_column(PackingConfig cfg);
 // One process's Engine as the packing's DEM.
 std::unique_ptr<PackingDem> one_process_packing_dem(const PackingConfig& cfg, ParticleStore lattice);
 
